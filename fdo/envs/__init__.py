@@ -1,0 +1,39 @@
+"""Grid worlds for temporal-logic tasks: batched NumPy worlds with a Gymnasium face.
+
+``make_batch("fdo/Letter-v0", 64)`` builds a `BatchedGridWorld`; ``gymnasium.make`` builds the
+single env of any id in `ENV_SPECS`. See docs/envs.md.
+"""
+
+from fdo.envs.core import (
+    ACTION_NAMES,
+    DOWN,
+    LEFT,
+    RIGHT,
+    UP,
+    BatchedGridWorld,
+    Layout,
+    TabularModel,
+)
+from fdo.envs.letter import BatchedLetterWorld, LetterEnv, letter_layout
+from fdo.envs.registry import ENV_SPECS, PRESETS, make_batch, register_envs, resolve_env_id
+
+register_envs()
+
+__all__ = [
+    "ACTION_NAMES",
+    "DOWN",
+    "ENV_SPECS",
+    "LEFT",
+    "PRESETS",
+    "RIGHT",
+    "UP",
+    "BatchedGridWorld",
+    "BatchedLetterWorld",
+    "Layout",
+    "LetterEnv",
+    "TabularModel",
+    "letter_layout",
+    "make_batch",
+    "register_envs",
+    "resolve_env_id",
+]

@@ -1,0 +1,98 @@
+"""Every environment id of the project, registered in this one place.
+
+Episode limits: 75 steps on the 7x7 Letter worlds (as LTL2Action's letter world), ``15 * n``
+on the long-horizon Letter worlds of Appendix A.6 (150, 225, 300), 100 on the 9x9 Room.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+
+from fdo.envs.core import BatchedGridWorld
+from fdo.envs.letter import BatchedLetterWorld
+
+
+@dataclass(frozen=True)
+class EnvSpec:
+    """How to build one registered world, batched (``world_cls``) or single (``entry_point``)."""
+
+    world_cls: type[BatchedGridWorld]
+    entry_point: str
+    kwargs: dict[str, Any] = field(default_factory=dict)
+    max_episode_steps: int = 75
+
+
+_LETTER = "fdo.envs.letter:LetterEnv"
+
+ENV_SPECS: dict[str, EnvSpec] = {
+    "fdo/Letter-v0": EnvSpec(BatchedLetterWorld, _LETTER, dict(n=7, m=10, k=5), 75),
+    "fdo/LetterWorld-v0": EnvSpec(
+        BatchedLetterWorld, _LETTER, dict(n=7, m=24, k=12, balanced=True), 75
+    ),
+    "fdo/Letter10-v0": EnvSpec(
+        BatchedLetterWorld, _LETTER, dict(n=10, m=16, k=8, balanced=True), 150
+    ),
+    "fdo/Letter15-v0": EnvSpec(
+        BatchedLetterWorld, _LETTER, dict(n=15, m=16, k=8, balanced=True), 225
+    ),
+    "fdo/Letter20-v0": EnvSpec(
+        BatchedLetterWorld, _LETTER, dict(n=20, m=16, k=8, balanced=True), 300
+    ),
+}
+
+#: Short names accepted wherever an env id is.
+PRESETS: dict[str, str] = {
+    "letter": "fdo/Letter-v0",
+    "letterworld": "fdo/LetterWorld-v0",
+    "letter10": "fdo/Letter10-v0",
+    "letter15": "fdo/Letter15-v0",
+    "letter20": "fdo/Letter20-v0",
+}
+
+
+def _add_room() -> None:
+    try:
+        from fdo.envs.room import BatchedRoomWorld
+    except ImportError:
+        return
+    ENV_SPECS["fdo/Room-v0"] = EnvSpec(
+        BatchedRoomWorld, "fdo.envs.room:RoomEnv", dict(size=9, k=5, m=8), 100
+    )
+    PRESETS["room"] = "fdo/Room-v0"
+
+
+_add_room()
+
+
+def resolve_env_id(name_or_id: str) -> str:
+    """``"letter"`` -> ``"fdo/Letter-v0"``; a registered id is returned as is."""
+    if name_or_id in ENV_SPECS:
+        return name_or_id
+    key = name_or_id.lower()
+    if key in PRESETS:
+        return PRESETS[key]
+    known = ", ".join([*ENV_SPECS, *PRESETS])
+    raise ValueError(f"unknown environment {name_or_id!r}; known: {known}")
+
+
+def make_batch(env_id: str, num_envs: int, **overrides: Any) -> BatchedGridWorld:
+    """A batch of ``num_envs`` worlds of ``env_id`` (or preset name); ``overrides`` replace the
+    registered constructor arguments (including ``max_episode_steps``). Call ``reset`` next."""
+    spec = ENV_SPECS[resolve_env_id(env_id)]
+    kwargs = {**spec.kwargs, "max_episode_steps": spec.max_episode_steps, **overrides}
+    return spec.world_cls(num_envs=num_envs, **kwargs)
+
+
+def register_envs() -> None:
+    """Register every id with Gymnasium (idempotent)."""
+    for env_id, spec in ENV_SPECS.items():
+        if env_id not in gym.registry:
+            gym.register(
+                id=env_id,
+                entry_point=spec.entry_point,
+                kwargs={**spec.kwargs, "max_episode_steps": spec.max_episode_steps},
+                max_episode_steps=spec.max_episode_steps,
+            )
