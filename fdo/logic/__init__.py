@@ -1,0 +1,85 @@
+"""Task Temporal Logic: formulas, parsing, satisfaction, progression and decomposition.
+
+The contract is ``shared/design/semantics.md``; ``docs/logic.md`` documents the decisions taken
+where it is silent. Everything here is pure Python over immutable, hashable formula values.
+"""
+
+from fdo.logic.decompose import decompose, depth
+from fdo.logic.formula import (
+    FALSE,
+    TRUE,
+    AnyOf,
+    Choice,
+    Constant,
+    Formula,
+    Literal,
+    LiteralLike,
+    Reach,
+    Sequence,
+    Until,
+    any_of,
+    choice,
+    literals,
+    propositions,
+    seq,
+    size,
+)
+from fdo.logic.ltlf import to_ltlf
+from fdo.logic.parser import FormulaError, parse
+from fdo.logic.progression import implies, progress, simplify, unsafe_symbols
+from fdo.logic.sampling import P_NEGATED, sample_dnf, sample_recursive, sample_sequence
+from fdo.logic.semantics import satisfies
+
+
+def clear_caches() -> None:
+    """Empty the memo tables of progression and decomposition (for benchmarks and long runs)."""
+    from fdo.logic import decompose as _decompose
+    from fdo.logic import formula as _formula
+    from fdo.logic import progression as _progression
+
+    for cached in (
+        _progression._progress,
+        _progression.simplify,
+        _progression.implies,
+        _decompose._sequences,
+        _decompose._depth,
+        _formula._text,
+        _formula.propositions,
+    ):
+        cached.cache_clear()
+
+
+__all__ = [
+    "FALSE",
+    "P_NEGATED",
+    "TRUE",
+    "AnyOf",
+    "Choice",
+    "Constant",
+    "Formula",
+    "FormulaError",
+    "Literal",
+    "LiteralLike",
+    "Reach",
+    "Sequence",
+    "Until",
+    "any_of",
+    "choice",
+    "clear_caches",
+    "decompose",
+    "depth",
+    "implies",
+    "literals",
+    "parse",
+    "progress",
+    "propositions",
+    "sample_dnf",
+    "sample_recursive",
+    "sample_sequence",
+    "satisfies",
+    "seq",
+    "simplify",
+    "size",
+    "to_ltlf",
+    "unsafe_symbols",
+]
