@@ -16,6 +16,7 @@ from fdo.envs.core import (
 )
 from fdo.envs.letter import BatchedLetterWorld, LetterEnv, letter_layout
 from fdo.envs.registry import ENV_SPECS, PRESETS, make_batch, register_envs, resolve_env_id
+from fdo.envs.room import BatchedRoomWorld, RoomEnv, room_layout
 
 register_envs()
 
@@ -29,6 +30,7 @@ __all__ = [
     "UP",
     "BatchedGridWorld",
     "BatchedLetterWorld",
+    "BatchedRoomWorld",
     "Layout",
     "LetterEnv",
     "TabularModel",
@@ -36,4 +38,6 @@ __all__ = [
     "make_batch",
     "register_envs",
     "resolve_env_id",
+    "RoomEnv",
+    "room_layout",
 ]
