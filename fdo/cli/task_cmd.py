@@ -1,0 +1,92 @@
+"""``fdo task``: inspect a temporal-logic task, or sample some."""
+
+from __future__ import annotations
+
+from enum import Enum
+from typing import Annotated
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.markup import escape
+
+from fdo.logic import (
+    FALSE,
+    FormulaError,
+    Literal,
+    decompose,
+    depth,
+    parse,
+    propositions,
+    sample_dnf,
+    sample_recursive,
+    sample_sequence,
+    to_ltlf,
+    unsafe_symbols,
+)
+
+
+class SampleKind(str, Enum):
+    dnf = "dnf"
+    recursive = "recursive"
+    sequence = "sequence"
+
+
+def _path(sequence: list[Literal]) -> str:
+    return " → ".join(map(str, sequence)) if sequence else "(nothing left to reach)"
+
+
+def _show(console: Console, text: str) -> None:
+    try:
+        formula = parse(text)
+    except FormulaError as error:
+        console.print(f"[red]error:[/red] {escape(str(error))}")
+        console.print(f"  {escape(text)}", markup=True)
+        console.print(f"  {' ' * error.position}[red]^[/red]")
+        raise typer.Exit(code=2) from None
+    props = propositions(formula)
+    sequences = decompose(formula)
+    console.print(f"[bold]task[/bold]     {escape(str(formula))}")
+    console.print(f"[bold]depth[/bold]    {depth(formula) if formula != FALSE else '-'}")
+    unsafe = ", ".join(sorted(unsafe_symbols(formula, props))) or "none"
+    console.print(f"[bold]unsafe[/bold]   {unsafe}")
+    console.print(f"[bold]LTLf[/bold]     {escape(to_ltlf(formula, props))}")
+    console.print(f"[bold]subgoal sequences[/bold] ({len(sequences)})")
+    for i, sequence in enumerate(sequences, 1):
+        console.print(f"  {i}. {escape(_path(sequence))}")
+
+
+def task(
+    formula: Annotated[
+        str | None,
+        typer.Argument(help="A task such as 'a ; (b | c) ; (!d U e)'. Omit it with --sample."),
+    ] = None,
+    sample: Annotated[
+        SampleKind | None,
+        typer.Option("--sample", help="Sample tasks of this kind (Appendix A.3) instead."),
+    ] = None,
+    n: Annotated[int, typer.Option("--n", min=1, help="How many tasks to sample.")] = 5,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the sampler.")] = 0,
+    props: Annotated[
+        str, typer.Option("--props", help="Comma-separated propositions.")
+    ] = "a,b,c,d,e",
+    length: Annotated[
+        int, typer.Option("--length", min=1, help="Length of sampled sequences.")
+    ] = 3,
+) -> None:
+    """Show a task's subgoal sequences, depth, unsafe symbols and LTLf form, or sample tasks."""
+    console = Console(highlight=False, soft_wrap=True)
+    if (formula is None) == (sample is None):
+        console.print("[red]error:[/red] give either a FORMULA or --sample, not both or neither")
+        raise typer.Exit(code=2)
+    if formula is not None:
+        _show(console, formula)
+        return
+    names = [p.strip() for p in props.split(",") if p.strip()]
+    rng = np.random.default_rng(seed)
+    for i in range(1, n + 1):
+        if sample is SampleKind.sequence:
+            console.print(f"{i}. {escape(_path(sample_sequence(rng, names, length)))}")
+            continue
+        drawn = sample_dnf(rng, names) if sample is SampleKind.dnf else sample_recursive(rng, names)
+        console.print(f"{i}. {escape(str(drawn))}   [dim](depth {depth(drawn)})[/dim]")
