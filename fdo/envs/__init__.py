@@ -15,8 +15,10 @@ from fdo.envs.core import (
     TabularModel,
 )
 from fdo.envs.letter import BatchedLetterWorld, LetterEnv, letter_layout
+from fdo.envs.oracle import OracleResult, myopic_steps, optimal_steps, optimal_steps_batch
 from fdo.envs.registry import ENV_SPECS, PRESETS, make_batch, register_envs, resolve_env_id
 from fdo.envs.room import BatchedRoomWorld, RoomEnv, room_layout
+from fdo.envs.task import TaskEnv, make_task_env
 
 register_envs()
 
@@ -32,6 +34,12 @@ __all__ = [
     "BatchedLetterWorld",
     "BatchedRoomWorld",
     "Layout",
+    "OracleResult",
+    "TaskEnv",
+    "make_task_env",
+    "myopic_steps",
+    "optimal_steps",
+    "optimal_steps_batch",
     "LetterEnv",
     "TabularModel",
     "letter_layout",

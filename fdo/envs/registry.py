@@ -28,7 +28,7 @@ class EnvSpec:
 _LETTER = "fdo.envs.letter:LetterEnv"
 
 ENV_SPECS: dict[str, EnvSpec] = {
-    "fdo/Letter-v0": EnvSpec(BatchedLetterWorld, _LETTER, dict(n=7, m=10, k=5), 75),
+    "fdo/Letter-v0": EnvSpec(BatchedLetterWorld, _LETTER, dict(n=7, m=10), 75),
     "fdo/LetterWorld-v0": EnvSpec(
         BatchedLetterWorld, _LETTER, dict(n=7, m=24, k=12, balanced=True), 75
     ),
@@ -59,7 +59,7 @@ def _add_room() -> None:
     except ImportError:
         return
     ENV_SPECS["fdo/Room-v0"] = EnvSpec(
-        BatchedRoomWorld, "fdo.envs.room:RoomEnv", dict(size=9, k=5, m=8), 100
+        BatchedRoomWorld, "fdo.envs.room:RoomEnv", dict(size=9, m=8), 100
     )
     PRESETS["room"] = "fdo/Room-v0"
 
@@ -83,6 +83,8 @@ def make_batch(env_id: str, num_envs: int, **overrides: Any) -> BatchedGridWorld
     registered constructor arguments (including ``max_episode_steps``). Call ``reset`` next."""
     spec = ENV_SPECS[resolve_env_id(env_id)]
     kwargs = {**spec.kwargs, "max_episode_steps": spec.max_episode_steps, **overrides}
+    if "propositions" in overrides and "k" not in overrides:
+        kwargs.pop("k", None)  # custom names fix the number of letters
     return spec.world_cls(num_envs=num_envs, **kwargs)
 
 

@@ -1,0 +1,103 @@
+"""The task MDP of semantics.md: a world plus a temporal-logic task, progressed every step."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from fdo.logic import FALSE, TRUE, Formula, parse, progress
+
+TaskSampler = Callable[[np.random.Generator], Formula]
+
+
+class TaskEnv(gym.Wrapper):
+    """Turn a world env (``info["propositions"]`` each step) into a task MDP.
+
+    Each step progresses the live formula on ``L(s)`` (the propositions of the state entered)
+    and pays ``-step_cost``, plus ``success_reward`` (``R_F``) at the step the formula becomes
+    true. ``terminated`` when the formula is true or false; ``truncated`` at
+    ``max_episode_steps`` (default: the wrapped env's registered limit, else its world's).
+    ``info["formula"]`` is the live formula. With ``task_sampler`` a new task is drawn from the
+    env's generator on each reset (after the layout); ``reset(options={"task": ...})`` sets one.
+
+    Args:
+        env: a world env of ``fdo.envs`` (or any env that reports ``info["propositions"]``).
+        task: the task, a `Formula` or text for `fdo.logic.parse`.
+        task_sampler: ``callable(rng) -> Formula`` drawing a task per episode.
+        step_cost: ``c``, paid every step (0.01).
+        success_reward: ``R_F``, paid when the task is satisfied (1.0).
+        max_episode_steps: the time limit.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env,
+        task: Formula | str | None = None,
+        task_sampler: TaskSampler | None = None,
+        step_cost: float = 0.01,
+        success_reward: float = 1.0,
+        max_episode_steps: int | None = None,
+    ) -> None:
+        super().__init__(env)
+        if (task is None) == (task_sampler is None):
+            raise ValueError("give exactly one of task and task_sampler")
+        self.task = parse(task) if isinstance(task, str) else task
+        self.task_sampler = task_sampler
+        self.step_cost = float(step_cost)
+        self.success_reward = float(success_reward)
+        if max_episode_steps is None:
+            spec_limit = env.spec.max_episode_steps if env.spec is not None else None
+            world = getattr(env.unwrapped, "world", None)
+            max_episode_steps = spec_limit or getattr(world, "max_episode_steps", None)
+        self.max_episode_steps = max_episode_steps
+        self.formula: Formula | None = self.task
+        self._elapsed = 0
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(seed=seed, options=options)
+        task = (options or {}).get("task")
+        if task is not None:
+            self.formula = parse(task) if isinstance(task, str) else task
+        elif self.task_sampler is not None:
+            self.formula = self.task_sampler(self.np_random)
+        else:
+            self.formula = self.task
+        self._elapsed = 0
+        return obs, {**info, "formula": self.formula}
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        if self.formula is None:
+            raise RuntimeError("call reset() before step()")
+        obs, _, terminated, truncated, info = self.env.step(action)
+        self.formula = progress(self.formula, info["propositions"])
+        self._elapsed += 1
+        reward = -self.step_cost
+        if self.formula == TRUE:
+            reward += self.success_reward
+        terminated = terminated or self.formula in (TRUE, FALSE)
+        limit = self.max_episode_steps
+        truncated = (truncated or (limit is not None and self._elapsed >= limit)) and not terminated
+        return obs, reward, terminated, truncated, {**info, "formula": self.formula}
+
+
+def make_task_env(
+    env_id: str,
+    task: Formula | str | None = None,
+    task_sampler: TaskSampler | None = None,
+    **kwargs: Any,
+) -> TaskEnv:
+    """``TaskEnv(gymnasium.make(env_id), ...)``; ``env_id`` may be a preset name. Keyword
+    arguments that `TaskEnv` takes go to it, the rest to the world."""
+    from fdo.envs.registry import resolve_env_id
+
+    task_keys = {"step_cost", "success_reward", "max_episode_steps"}
+    task_kwargs = {k: kwargs.pop(k) for k in list(kwargs) if k in task_keys}
+    if task_kwargs.get("max_episode_steps") is not None:
+        kwargs["max_episode_steps"] = task_kwargs["max_episode_steps"]  # gym.make's TimeLimit
+    env = gym.make(resolve_env_id(env_id), **kwargs)
+    return TaskEnv(env, task=task, task_sampler=task_sampler, **task_kwargs)
