@@ -4,7 +4,7 @@ The contract is ``shared/design/semantics.md``; ``docs/logic.md`` documents the 
 where it is silent. Everything here is pure Python over immutable, hashable formula values.
 """
 
-from fdo.logic.decompose import decompose, depth
+from fdo.logic.decomposition import decompose, depth
 from fdo.logic.formula import (
     FALSE,
     TRUE,
@@ -33,18 +33,16 @@ from fdo.logic.semantics import satisfies
 
 def clear_caches() -> None:
     """Empty the memo tables of progression and decomposition (for benchmarks and long runs)."""
-    from fdo.logic import decompose as _decompose
-    from fdo.logic import formula as _formula
-    from fdo.logic import progression as _progression
+    from fdo.logic import decomposition, formula, progression
 
     for cached in (
-        _progression._progress,
-        _progression.simplify,
-        _progression.implies,
-        _decompose._sequences,
-        _decompose._depth,
-        _formula._text,
-        _formula.propositions,
+        progression._progress,
+        progression.simplify,
+        progression.implies,
+        decomposition._sequences,
+        decomposition._depth,
+        formula._text,
+        formula.propositions,
     ):
         cached.cache_clear()
 
