@@ -69,11 +69,11 @@ def test_sampled_tasks_are_seeded():
 def test_random_rollout_matches_progression():
     from fdo.logic import progress
 
-    env = make_task_env("room", task="a ; b", max_episode_steps=500)
+    env = make_task_env("room", task="a ; b", max_episode_steps=5000)
     _, info = env.reset(seed=1)
     f = info["formula"]
     rng = np.random.default_rng(0)
-    for _ in range(500):
+    for _ in range(5000):
         obs, r, terminated, truncated, info = env.step(int(rng.integers(4)))
         f = progress(f, info["propositions"])
         assert info["formula"] == f and obs.dtype == np.uint8

@@ -1,0 +1,48 @@
+"""``fdo show``: draw a layout (a random one or a paper scenario) to a PNG and the terminal."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import imageio.v3 as iio
+import typer
+
+
+def show(
+    env: Annotated[str, typer.Option(help="Env id or preset name (letter, room, ...).")] = (
+        "fdo/Letter-v0"
+    ),
+    seed: Annotated[int, typer.Option(help="Seed of the random layout.")] = 0,
+    out: Annotated[Path, typer.Option(help="Where to write the PNG.")] = Path("layout.png"),
+    scenario: Annotated[
+        str | None, typer.Option(help="A paper scenario (figure1, figure2) instead of --env.")
+    ] = None,
+) -> None:
+    """Render a layout to a PNG and print it as text, with the optimum for a scenario."""
+    from fdo.envs import make_batch
+    from fdo.envs.scenarios import SCENARIOS
+
+    if scenario is not None:
+        if scenario not in SCENARIOS:
+            raise typer.BadParameter(
+                f"unknown scenario {scenario!r}; known: {', '.join(SCENARIOS)}"
+            )
+        sc = SCENARIOS[scenario]
+        world = sc.make_world()
+        header = (
+            f"{sc.name} ({sc.env_id}): task {sc.task}; optimal {sc.optimal_steps} steps, "
+            f"myopic {sc.myopic_steps}\n{sc.description}"
+        )
+    else:
+        try:
+            world = make_batch(env, 1)
+        except ValueError as err:
+            raise typer.BadParameter(str(err)) from err
+        world.reset(seed=seed)
+        header = f"{env} seed {seed}: propositions {', '.join(world.propositions)}"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    iio.imwrite(out, world.render_rgb(0))
+    typer.echo(header)
+    typer.echo(world.render_ansi(0), nl=False)
+    typer.echo(f"wrote {out}")
