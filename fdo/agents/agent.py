@@ -1,0 +1,92 @@
+"""The agent: option critics Q_g(s, a; xi), multi-step value V(s; xi), their lagged copies, and
+the sequence-value that the planner and the adversarial curriculum rank sequences by."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import torch
+
+from fdo.agents.config import TrainConfig
+from fdo.agents.subgoals import SubgoalSpace
+from fdo.nets import OptionCritic, SequenceValue
+
+
+class Agent(torch.nn.Module):
+    def __init__(self, config: TrainConfig, obs_shape: tuple[int, ...], n_actions: int,
+                 propositions: tuple[str, ...]):
+        super().__init__()
+        self.config = config
+        self.obs_shape = tuple(obs_shape)
+        self.n_actions = n_actions
+        self.space = SubgoalSpace(propositions)
+        future = config.method == "fdo"
+        self.q = OptionCritic(obs_shape, self.space.n, n_actions, config.encoder, use_future=future,
+                              hidden=config.hidden, gcn_steps=config.gcn_steps)
+        self.q_target = copy.deepcopy(self.q).requires_grad_(False)
+        if config.use_value:
+            self.v = SequenceValue(obs_shape, self.space.n, config.encoder, hidden=config.hidden,
+                                   gcn_steps=config.gcn_steps)
+            self.v_target = copy.deepcopy(self.v).requires_grad_(False)
+        else:
+            self.v = self.v_target = None
+
+    # ------------------------------------------------------------------ helpers
+    def sync_targets(self) -> None:
+        self.q_target.load_state_dict(self.q.state_dict())
+        if self.v is not None:
+            self.v_target.load_state_dict(self.v.state_dict())
+
+    @staticmethod
+    def tensor(x, dtype=None) -> torch.Tensor:
+        return torch.as_tensor(np.asarray(x), dtype=dtype)
+
+    def q_values(self, obs, sequences, target: bool = False) -> torch.Tensor:
+        """Q_{xi[0]}(s, .; xi[1:]) for remaining sequences xi (padded; xi[0] must exist)."""
+        seq = self.tensor(sequences, torch.long)
+        net = self.q_target if target else self.q
+        return net(self.tensor(obs), seq[:, 0], seq[:, 1:])
+
+    def sequence_value(self, obs, sequences, target: bool = False) -> torch.Tensor:
+        """How good it is to follow xi from s: what the planner (Alg. 2 line 5) maximises and the
+        adversarial scheme (A.10) minimises. V(s; xi) for FDO; max_a Q_{xi[0]}(s, a; xi[1:]) in the
+        No-value ablation; for the myopic Option baseline, which has no value of a whole sequence,
+        max_a Q_{xi[0]}(s, a) discounted by a step per further subgoal (ties go to shorter sequences).
+        Empty sequences are worth 0."""
+        seq = self.tensor(sequences, torch.long)
+        obs_t = self.tensor(obs)
+        empty = seq[:, 0] == self.space.pad
+        if self.v is not None:
+            net = self.v_target if target else self.v
+            return net(obs_t, seq)
+        goal = seq[:, 0].clamp(max=self.space.n - 1)
+        net = self.q_target if target else self.q
+        value = net(obs_t, goal, seq[:, 1:]).max(1).values
+        if self.config.method == "option":
+            rest = (seq[:, 1:] != self.space.pad).sum(1)
+            value = value * self.config.gamma ** rest.float()
+        return torch.where(empty, torch.zeros_like(value), value)
+
+    # ------------------------------------------------------------------ persistence
+    def export(self) -> dict:
+        return {
+            "format": "fdo-agent-v1",
+            "config": self.config.to_dict(),
+            "obs_shape": list(self.obs_shape),
+            "n_actions": self.n_actions,
+            "propositions": list(self.space.propositions),
+            "state_dict": self.state_dict(),
+        }
+
+    @classmethod
+    def from_export(cls, data: dict) -> Agent:
+        if not isinstance(data, dict) or data.get("format") != "fdo-agent-v1":
+            raise ValueError("not an fdo agent checkpoint (missing format tag 'fdo-agent-v1')")
+        agent = cls(TrainConfig.from_dict(data["config"]), tuple(data["obs_shape"]),
+                    int(data["n_actions"]), tuple(data["propositions"]))
+        try:
+            agent.load_state_dict(data["state_dict"])
+        except RuntimeError as err:
+            raise ValueError(f"checkpoint weights do not match its config: {err}") from None
+        return agent

@@ -1,0 +1,180 @@
+"""Training configuration. Defaults are the paper's Table 2 (deep Q-learning in Letter and Room);
+presets hold the per-world values of that table and the budgets this project trains with.
+
+Where the paper leaves a choice open, the field says what we chose and why.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+Method = Literal["fdo", "option"]
+Encoder = Literal["gcn", "gru"]
+
+
+@dataclass
+class TrainConfig:
+    # --- what to train -------------------------------------------------------------------
+    env: str = "letter"
+    """World preset (letter, letterworld, room, letter10, ...) or a registered id (fdo/Letter-v0)."""
+    method: Method = "fdo"
+    """'fdo': future-dependent options with V (the paper's method). 'option': the myopic Option
+    baseline of A.4 (options ignore the future, no multi-step value function)."""
+    encoder: Encoder = "gcn"
+    """Sequence encoder for xi: the chain GCN (paper) or a 2-layer bidirectional GRU (A.5 ablation)."""
+    use_her: bool = True
+    """Hindsight relabelling of failed episodes (A.10). False is the No-HER ablation."""
+    use_value: bool = True
+    """Multi-step value V (A.2). False is the No-value ablation: Q targets at a reached subgoal
+    bootstrap from the next option's own critic, and the planner ranks sequences by max_a Q."""
+    seed: int = 0
+
+    # --- budget and parallelism ----------------------------------------------------------
+    total_steps: int = 10_000_000
+    """Environment steps of training (Table 2: 10e6)."""
+    num_envs: int = 16
+    """Worlds stepped together (batched along axis 0). The paper does not say; this only changes
+    throughput, since all hyperparameters below are counted in environment steps."""
+    learning_starts: int = 10_000
+    """Env steps collected before the first update (not in the paper; standard DQN warm-up)."""
+
+    # --- Table 2 -------------------------------------------------------------------------
+    batch_size: int = 256
+    """Batch size for training options (Q)."""
+    v_batch_size: int = 64
+    """Batch size for training the planner's value V (Table 2: 'training planner')."""
+    gamma: float = 0.99
+    eps_init: float = 0.75
+    eps_final: float = 0.05
+    eps_fraction: float = 0.5
+    """Table 2's 'exploration epsilon factor 0.5', read as the fraction of total_steps over which
+    epsilon decays linearly from eps_init to eps_final (the paper does not define it)."""
+    max_level: int = 5
+    """Curriculum levels K: level k trains subgoal sequences of length k."""
+    level_threshold: float = 0.8
+    """zeta: advance a level when the recent success rate reaches it (A.10: 80%)."""
+    level_window: int = 200
+    """Episodes of the current level that make up 'recent' (not in the paper)."""
+    reward_final: float = 1.0
+    """R_F, paid when the last subgoal is reached."""
+    step_cost: float = 0.01
+    """c: every step pays -c (semantics.md)."""
+    q_update_every: int = 10
+    """Env steps between updates of Q (Table 2: 10 Letter, 5 Room)."""
+    v_update_every: int = 10
+    """Env steps between updates of V (Table 2: 10 Letter, 5 Room)."""
+    target_update_every: int = 2000
+    """Env steps between copies of the online nets into the lagged ones (Table 2: 2000 / 1500)."""
+    her_ratio: float = 0.5
+    """Fraction of failed episodes relabelled by HER (Table 2: 0.5 Letter, 1.0 Room)."""
+    lr: float = 3e-4
+    """Adam learning rate (Table 2: 3e-4 Letter, 2e-4 Room)."""
+    adam_eps: float = 2e-5
+    adam_betas: tuple[float, float] = (0.9, 0.999)
+    buffer_size: int = 1_000_000
+    """Replay capacity in transitions (Table 2: 1e6)."""
+
+    # --- choices the paper leaves open -----------------------------------------------------
+    n_candidates: int = 8
+    """N_S: candidate sequences drawn at each episode start; the one with the lowest V(s_0; xi)
+    is trained (A.10 adversarial scheme). The paper does not give N_S."""
+    p_negated: float = 0.2
+    """Probability that a training subgoal is a negated letter (!a); G holds both kinds (A.9)."""
+    double_q: bool = True
+    """Double-DQN targets (the paper cites Van Hasselt et al. 2016 for its lagged networks)."""
+    grad_clip: float = 10.0
+    """Gradient-norm clip for both critics (DQN practice; not in the paper)."""
+    gcn_steps: int = 8
+    """Message-passing rounds of the chain GCN (A.9: T = 8)."""
+    hidden: tuple[int, ...] = (64, 64)
+    """MLP hidden units (A.9: [64, 64, |A|])."""
+    threads: int = 0
+    """torch threads; 0 = one per core of this machine."""
+
+    # --- evaluation during training -------------------------------------------------------
+    eval_every: int = 100_000
+    """Env steps between zero-shot evaluations (learning curve points)."""
+    eval_episodes: int = 50
+    """Episodes per task family (DNF and Recursive) at each evaluation."""
+    eval_seed: int = 12345
+    """Fixed seed of the evaluation layouts and tasks (disjoint from training seeds)."""
+    checkpoint_every: int = 250_000
+    """Env steps between resumable checkpoints."""
+
+    def __post_init__(self) -> None:
+        checks = {
+            "total_steps": self.total_steps > 0,
+            "num_envs": self.num_envs > 0,
+            "batch_size": self.batch_size > 0,
+            "v_batch_size": 0 < self.v_batch_size <= self.batch_size,
+            "gamma": 0.0 < self.gamma <= 1.0,
+            "eps_init": 0.0 <= self.eps_final <= self.eps_init <= 1.0,
+            "eps_fraction": 0.0 < self.eps_fraction <= 1.0,
+            "max_level": self.max_level >= 1,
+            "level_threshold": 0.0 < self.level_threshold <= 1.0,
+            "her_ratio": 0.0 <= self.her_ratio <= 1.0,
+            "lr": self.lr > 0,
+            "q_update_every": self.q_update_every > 0,
+            "v_update_every": self.v_update_every > 0,
+            "target_update_every": self.target_update_every > 0,
+            "n_candidates": self.n_candidates >= 1,
+            "p_negated": 0.0 <= self.p_negated < 1.0,
+            "buffer_size": self.buffer_size >= self.batch_size,
+        }
+        bad = [name for name, ok in checks.items() if not ok]
+        if bad:
+            raise ValueError(
+                "invalid training config: "
+                + ", ".join(f"{name}={getattr(self, name)!r}" for name in bad)
+            )
+        if self.method == "option" and self.use_value:
+            # The Option baseline has no multi-step value (A.4); make the flag say so.
+            object.__setattr__(self, "use_value", False)
+        if self.method not in ("fdo", "option"):
+            raise ValueError(f"unknown method {self.method!r}: use 'fdo' or 'option'")
+        if self.encoder not in ("gcn", "gru"):
+            raise ValueError(f"unknown encoder {self.encoder!r}: use 'gcn' or 'gru'")
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> TrainConfig:
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise ValueError(f"unknown config fields: {', '.join(sorted(unknown))}")
+        data = dict(data)
+        for key in ("adam_betas", "hidden"):
+            if key in data and isinstance(data[key], list):
+                data[key] = tuple(data[key])
+        return cls(**data)
+
+    def save(self, path: Path) -> None:
+        Path(path).write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+
+
+# Per-world values of Table 2, plus this project's budgets (2M / 3M steps, issue targets).
+PRESETS: dict[str, dict] = {
+    "letter": dict(env="letter", total_steps=2_000_000),
+    "letterworld": dict(env="letterworld", total_steps=2_000_000),
+    "room": dict(
+        env="room", total_steps=3_000_000, q_update_every=5, v_update_every=5,
+        target_update_every=1500, her_ratio=1.0, lr=2e-4,
+    ),
+}
+
+
+def preset(name: str, **overrides) -> TrainConfig:
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; known: {', '.join(sorted(PRESETS))}")
+    values = dict(PRESETS[name])
+    values.update(overrides)
+    return TrainConfig(**values)
+
+
+__all__ = ["PRESETS", "TrainConfig", "preset"]

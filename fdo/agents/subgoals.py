@@ -1,0 +1,44 @@
+"""The subgoal set G (paper A.9): every proposition and every negated proposition.
+
+Index ``i < k`` is the literal ``props[i]``; index ``k + i`` is ``!props[i]`` ("reach anything but
+props[i]", semantics.md). Sequences are int arrays padded with ``pad = 2k`` on the right.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from fdo.logic import Literal
+
+
+class SubgoalSpace:
+    def __init__(self, propositions: Sequence[str]):
+        self.propositions = tuple(propositions)
+        self.k = len(self.propositions)
+        self.n = 2 * self.k
+        self.pad = self.n
+        self._index = {p: i for i, p in enumerate(self.propositions)}
+
+    def index(self, lit: Literal) -> int:
+        if lit.name not in self._index:
+            raise ValueError(
+                f"proposition {lit.name!r} is not in this world (it has {', '.join(self.propositions)})"
+            )
+        return self._index[lit.name] + (self.k if lit.negated else 0)
+
+    def literal(self, idx: int) -> Literal:
+        return Literal(self.propositions[idx % self.k], negated=idx >= self.k)
+
+    def encode(self, seq: Sequence[Literal], length: int) -> np.ndarray:
+        if len(seq) > length:
+            raise ValueError(f"subgoal sequence of length {len(seq)} exceeds the maximum {length}")
+        out = np.full(length, self.pad, dtype=np.int64)
+        out[: len(seq)] = [self.index(lit) for lit in seq]
+        return out
+
+    def reached(self, goals: np.ndarray, labels: np.ndarray) -> np.ndarray:
+        """Vectorised "literal reached" (semantics.md) for subgoal indices and world labels (-1 = none)."""
+        positive = goals < self.k
+        return np.where(positive, labels == goals, (labels >= 0) & (labels != goals - self.k))

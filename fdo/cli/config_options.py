@@ -1,0 +1,63 @@
+"""Generate CLI options from a config dataclass: one ``--field-name`` per field, with the field's
+docstring as its ``--help`` text, so the CLI and the config never drift apart."""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import inspect
+import textwrap
+import typing
+
+import typer
+
+
+def field_docs(cls) -> dict[str, str]:
+    """Attribute docstrings (the string literal right after a field) of a dataclass."""
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    body = tree.body[0].body
+    docs = {}
+    for node, nxt in zip(body, body[1:]):
+        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) \
+                and isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant) \
+                and isinstance(nxt.value.value, str):
+            docs[node.target.id] = " ".join(nxt.value.value.split())
+    return docs
+
+
+def _cli_type(tp):
+    origin = typing.get_origin(tp)
+    if origin is typing.Literal:
+        return str
+    if origin is tuple:
+        return str  # given as "a,b"
+    return tp
+
+
+def config_parameters(cls, skip: set[str]) -> list[inspect.Parameter]:
+    docs = field_docs(cls)
+    hints = typing.get_type_hints(cls)
+    params = []
+    for f in dataclasses.fields(cls):
+        if f.name in skip:
+            continue
+        tp = _cli_type(hints[f.name])
+        params.append(inspect.Parameter(
+            f.name, inspect.Parameter.KEYWORD_ONLY, annotation=typing.Optional[tp],  # noqa: UP007
+            default=typer.Option(None, help=docs.get(f.name, ""), rich_help_panel="Config"),
+        ))
+    return params
+
+
+def overrides(cls, values: dict) -> dict:
+    """The options the user gave (not None), converted to the field types."""
+    hints = typing.get_type_hints(cls)
+    out = {}
+    for name, value in values.items():
+        if value is None or name not in hints:
+            continue
+        if typing.get_origin(hints[name]) is tuple:
+            inner = typing.get_args(hints[name])[0]
+            value = tuple(inner(v) for v in str(value).split(","))
+        out[name] = value
+    return out

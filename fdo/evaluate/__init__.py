@@ -1,0 +1,5 @@
+"""Zero-shot evaluation of a trained agent on unseen tasks and fresh layouts."""
+
+from fdo.evaluate.zero_shot import EpisodeRecord, Summary, evaluate, summarize, task_sampler
+
+__all__ = ["EpisodeRecord", "Summary", "evaluate", "summarize", "task_sampler"]

@@ -1,0 +1,147 @@
+"""Zero-shot evaluation: unseen DNF / Recursive tasks (A.3) on fresh layouts, run by the MPC
+option planner, each episode scored against the exact optimum (``fdo.envs.oracle``).
+
+Every episode has its own seed, from which both its layout and (for sampled families) its task
+are drawn, so any single episode can be replayed with ``fdo solve --seed``. A drawn (layout,
+task) pair that no agent could finish within the episode limit (the oracle says so) is redrawn:
+such episodes would measure the layout generator, not the agent.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from fdo.agents.agent import Agent
+from fdo.envs import make_batch
+from fdo.envs.oracle import optimal_steps
+from fdo.logic import TRUE, Formula, parse, sample_dnf, sample_recursive
+from fdo.planner import OptionPlanner
+
+FAMILIES = ("dnf", "recursive")
+
+
+@dataclass
+class EpisodeRecord:
+    task: str
+    seed: int
+    success: bool
+    steps: int
+    optimal_steps: int
+    # 'return' is a keyword; records are written with the key "return" (to_json)
+    episode_return: float
+
+    @property
+    def optimality(self) -> float:
+        return self.optimal_steps / self.steps if self.success else 0.0
+
+    def to_json(self) -> dict:
+        d = asdict(self)
+        d["return"] = d.pop("episode_return")
+        d["optimality"] = self.optimality
+        return d
+
+
+@dataclass
+class Summary:
+    episodes: int
+    success: tuple[float, float]  # (mean, 95% CI half-width)
+    episode_return: tuple[float, float]
+    steps: tuple[float, float]
+    optimality: tuple[float, float]
+
+    def row(self) -> dict:
+        return {k: v for k, v in asdict(self).items()}
+
+
+def _mean_ci(x: np.ndarray) -> tuple[float, float]:
+    if len(x) == 0:
+        return float("nan"), float("nan")
+    half = 1.96 * x.std(ddof=1) / math.sqrt(len(x)) if len(x) > 1 else float("nan")
+    return float(x.mean()), float(half)
+
+
+def summarize(records: list[EpisodeRecord]) -> Summary:
+    return Summary(
+        episodes=len(records),
+        success=_mean_ci(np.array([r.success for r in records], dtype=float)),
+        episode_return=_mean_ci(np.array([r.episode_return for r in records])),
+        steps=_mean_ci(np.array([r.steps for r in records], dtype=float)),
+        optimality=_mean_ci(np.array([r.optimality for r in records])),
+    )
+
+
+def task_sampler(tasks: str, propositions: tuple[str, ...]) -> Callable[[np.random.Generator], Formula]:
+    """'dnf', 'recursive' or a formula in the text syntax (parsed now, so errors surface early)."""
+    if tasks == "dnf":
+        return lambda rng: sample_dnf(rng, propositions)
+    if tasks == "recursive":
+        return lambda rng: sample_recursive(rng, propositions)
+    formula = parse(tasks)
+    return lambda rng: formula
+
+
+def episode_seed(seed: int, index: int) -> int:
+    return int(np.random.default_rng([seed, index]).integers(2**31 - 1))
+
+
+def draw_episode(env_id: str, episode_seed_: int, sample: Callable, max_tries: int = 50):
+    """The layout, task and optimum of one episode, redrawn until the task is solvable."""
+    world = make_batch(env_id, 1)
+    rng = np.random.default_rng(episode_seed_)
+    for attempt in range(max_tries):
+        world.reset(seed=episode_seed_ if attempt == 0 else int(rng.integers(2**31 - 1)))
+        formula = sample(rng)
+        result = optimal_steps(world.tabular(0), formula, world.max_episode_steps)
+        if result.steps is not None and formula != TRUE:
+            return world.get_layout(0), formula, result.steps
+    raise RuntimeError(f"no solvable layout for the task after {max_tries} draws (seed {episode_seed_})")
+
+
+def run_episodes(agent: Agent, env_id: str, layouts: list, formulas: list[Formula],
+                 planner: OptionPlanner | None = None, frames: list | None = None):
+    """Run one episode per (layout, formula) in a batch; returns (steps, success, plans)."""
+    world = make_batch(env_id, len(layouts))
+    obs = world.reset(layouts=layouts)
+    planner = planner or OptionPlanner(agent)
+    planner.reset(formulas)
+    n = len(layouts)
+    steps = np.zeros(n, dtype=np.int64)
+    finished = np.zeros(n, dtype=bool)
+    if frames is not None:
+        frames.append(world.render_rgb(0))
+    for _ in range(world.max_episode_steps):
+        live = ~planner.done
+        if not live.any():
+            break
+        actions = planner.act(obs)
+        obs, labels = world.step(actions)
+        planner.observe(labels)
+        steps[live] += 1
+        if frames is not None and live[0]:
+            frames.append(world.render_rgb(0))
+        finished |= planner.done
+    success = np.array([f == TRUE for f in planner.formulas])
+    return steps, success, planner.history
+
+
+def evaluate(agent: Agent, env_id: str, tasks: str = "dnf", episodes: int = 100, seed: int = 0,
+             batch: int = 100, kappa: float | None = None) -> list[EpisodeRecord]:
+    sample = task_sampler(tasks, agent.space.propositions)
+    c = agent.config
+    records: list[EpisodeRecord] = []
+    for start in range(0, episodes, batch):
+        idx = range(start, min(episodes, start + batch))
+        seeds = [episode_seed(seed, i) for i in idx]
+        drawn = [draw_episode(env_id, s, sample) for s in seeds]
+        layouts = [d[0] for d in drawn]
+        formulas = [d[1] for d in drawn]
+        steps, success, _ = run_episodes(agent, env_id, layouts, formulas,
+                                         OptionPlanner(agent, kappa=kappa))
+        for s, (_, formula, opt), n, ok in zip(seeds, drawn, steps, success):
+            ret = -c.step_cost * int(n) + (c.reward_final if ok else 0.0)
+            records.append(EpisodeRecord(str(formula), s, bool(ok), int(n), int(opt), float(ret)))
+    return records

@@ -1,0 +1,58 @@
+"""Critics (paper A.9, Figure 12): option critic Q_g(s, a; xi) and multi-step value V(s; xi)."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from fdo.nets.perception import perception_for
+from fdo.nets.sequence import make_sequence_encoder
+
+
+def _mlp(inp: int, hidden: tuple[int, ...], out: int) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for h in hidden:
+        layers += [nn.Linear(inp, h), nn.ReLU()]
+        inp = h
+    layers.append(nn.Linear(inp, out))
+    return nn.Sequential(*layers)
+
+
+class OptionCritic(nn.Module):
+    """Q_g(s, a; xi): CNN(s) ++ one-hot(g) ++ enc(xi) -> MLP [64, 64, |A|].
+
+    With ``use_future=False`` (the myopic Option baseline, A.4) there is no sequence module and
+    xi is ignored.
+    """
+
+    def __init__(self, obs_shape, n_subgoals: int, n_actions: int, encoder: str = "gcn",
+                 use_future: bool = True, hidden=(64, 64), gcn_steps: int = 8, dim: int = 32):
+        super().__init__()
+        self.n_subgoals = n_subgoals
+        self.perception = perception_for(obs_shape)
+        self.use_future = use_future
+        self.encoder = make_sequence_encoder(encoder, n_subgoals, dim, gcn_steps) if use_future else None
+        width = self.perception.out_dim + n_subgoals + (self.encoder.out_dim if use_future else 0)
+        self.head = _mlp(width, tuple(hidden), n_actions)
+
+    def forward(self, obs: torch.Tensor, goal: torch.Tensor, future: torch.Tensor) -> torch.Tensor:
+        parts = [self.perception(obs), nn.functional.one_hot(goal, self.n_subgoals).float()]
+        if self.encoder is not None:
+            parts.append(self.encoder(future))
+        return self.head(torch.cat(parts, dim=1))
+
+
+class SequenceValue(nn.Module):
+    """V(s; xi): the critic's architecture without the subgoal input (A.9). V(s; empty) = 0."""
+
+    def __init__(self, obs_shape, n_subgoals: int, encoder: str = "gcn", hidden=(64, 64),
+                 gcn_steps: int = 8, dim: int = 32):
+        super().__init__()
+        self.pad = n_subgoals
+        self.perception = perception_for(obs_shape)
+        self.encoder = make_sequence_encoder(encoder, n_subgoals, dim, gcn_steps)
+        self.head = _mlp(self.perception.out_dim + self.encoder.out_dim, tuple(hidden), 1)
+
+    def forward(self, obs: torch.Tensor, seq: torch.Tensor) -> torch.Tensor:
+        v = self.head(torch.cat([self.perception(obs), self.encoder(seq)], dim=1)).squeeze(1)
+        return v * (seq[:, 0] != self.pad).float()

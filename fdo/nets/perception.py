@@ -1,0 +1,37 @@
+"""Perception module for image observations (paper A.9): 3 conv layers, 16/32/64 channels, stride 1."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+
+class CNN(nn.Module):
+    """Three stride-1 convolutions with kernel sizes 2, 3 and 4 (A.9 gives l in {2, 3, 4}).
+
+    On the 7x7 egocentric Letter view the last layer sees the whole grid (7 -> 6 -> 4 -> 1).
+    Input is uint8 channels-first; it is cast to float here so the buffer can stay compact.
+    """
+
+    def __init__(self, obs_shape: tuple[int, int, int], channels=(16, 32, 64), kernels=(2, 3, 4)):
+        super().__init__()
+        c, h, w = obs_shape
+        if min(h, w) < sum(k - 1 for k in kernels) + 1:
+            raise ValueError(f"observation {obs_shape} is too small for kernels {kernels}")
+        layers: list[nn.Module] = []
+        for out, k in zip(channels, kernels):
+            layers += [nn.Conv2d(c, out, kernel_size=k, stride=1), nn.ReLU()]
+            c = out
+        self.net = nn.Sequential(*layers, nn.Flatten())
+        with torch.no_grad():
+            self.out_dim = int(self.net(torch.zeros(1, *obs_shape)).shape[1])
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.net(obs.float())
+
+
+def perception_for(obs_shape: tuple[int, ...]) -> nn.Module:
+    """The perception module the paper uses for an observation space (A.9)."""
+    if len(obs_shape) == 3:
+        return CNN(tuple(obs_shape))
+    raise ValueError(f"no perception module for observations of shape {obs_shape}")

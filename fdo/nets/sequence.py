@@ -1,0 +1,86 @@
+"""Encoders of a future subgoal sequence xi (paper A.5, A.9).
+
+A sequence is a LongTensor (B, L) of subgoal indices, padded with ``pad`` (= |G|) on the right;
+an empty sequence (all padding) encodes to the zero vector.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+
+
+class ChainGCN(nn.Module):
+    """Relational GCN over the chain graph g_1 -> g_2 -> ... -> g_L (A.5: directed successor edges).
+
+    Each of the ``steps`` rounds (8 in the paper) updates node i from itself, its successor i+1 and
+    its predecessor i-1 through three separate weights (a self loop plus two edge types, as in an
+    R-GCN), so the order of the subgoals is visible:
+    ``h_i <- relu(W_self h_i + W_next h_{i+1} + W_prev h_{i-1} + b)``.
+    On a chain of length L that is one (L*dim x L*dim) block-tridiagonal matrix per round, built
+    once per forward pass; a round is then a single addmm. On this CPU that is several times
+    faster than gather/scatter message passing or conv1d (profiled), for the short sequences
+    (L <= 5 in training) the agent sees. The read-out is the first node: the subgoal to reach
+    next, in the context of the ones after it.
+    """
+
+    def __init__(self, n_subgoals: int, dim: int = 32, steps: int = 8):
+        super().__init__()
+        self.pad = n_subgoals
+        self.dim = dim
+        self.embed = nn.Embedding(n_subgoals + 1, dim, padding_idx=n_subgoals)
+        # weight[k, r]: round k, relation r in (self, from successor, from predecessor)
+        self.weight = nn.Parameter(torch.randn(steps, 3, dim, dim) / math.sqrt(3 * dim))
+        self.bias = nn.Parameter(torch.zeros(steps, dim))
+        self.out_dim = dim
+
+    def forward(self, seq: torch.Tensor) -> torch.Tensor:
+        n = seq.shape[0]
+        length = int((seq != self.pad).sum(1).max()) if seq.numel() else 0
+        if length == 0:
+            return torch.zeros(n, self.dim, device=seq.device)
+        seq = seq[:, :length]  # padding is on the right; the columns past it carry nothing
+        d = self.dim
+        eye = torch.eye(length, device=seq.device)
+        # rel[1][i, j] = 1 iff i = j + 1 (j hears its successor), rel[2] the predecessor
+        rel = torch.stack([eye, eye.roll(1, 0).tril(-1), eye.roll(-1, 0).triu(1)])
+        big = torch.einsum("rij,krab->kiajb", rel, self.weight).reshape(-1, length * d, length * d)
+        bias = self.bias.repeat(1, length)  # (steps, L*d)
+        mask = (seq != self.pad).float().repeat_interleave(d, dim=1)  # (n, L*d)
+        h = self.embed(seq).reshape(n, length * d)  # padding embeds to zero
+        for k in range(big.shape[0]):
+            h = torch.relu(torch.addmm(bias[k], h, big[k])) * mask  # padded nodes stay silent
+        return h[:, :d]
+
+
+class SequenceGRU(nn.Module):
+    """2-layer bidirectional GRU over one-hot subgoals (A.5 ablation "GRU"); 32 hidden units."""
+
+    def __init__(self, n_subgoals: int, dim: int = 32, layers: int = 2):
+        super().__init__()
+        self.pad = n_subgoals
+        self.n = n_subgoals
+        self.gru = nn.GRU(n_subgoals, dim, num_layers=layers, batch_first=True, bidirectional=True)
+        self.proj = nn.Linear(2 * dim, dim)
+        self.out_dim = dim
+
+    def forward(self, seq: torch.Tensor) -> torch.Tensor:
+        lengths = (seq != self.pad).sum(1)
+        onehot = nn.functional.one_hot(seq.clamp(max=self.n - 1), self.n).float()
+        onehot = onehot * (seq != self.pad).unsqueeze(-1)
+        packed = nn.utils.rnn.pack_padded_sequence(
+            onehot, lengths.clamp(min=1).cpu(), batch_first=True, enforce_sorted=False
+        )
+        _, h = self.gru(packed)  # (layers*2, B, dim)
+        out = self.proj(torch.cat([h[-2], h[-1]], dim=1))
+        return out * (lengths > 0).unsqueeze(-1).float()
+
+
+def make_sequence_encoder(kind: str, n_subgoals: int, dim: int = 32, steps: int = 8) -> nn.Module:
+    if kind == "gcn":
+        return ChainGCN(n_subgoals, dim, steps)
+    if kind == "gru":
+        return SequenceGRU(n_subgoals, dim)
+    raise ValueError(f"unknown sequence encoder {kind!r}: use 'gcn' or 'gru'")

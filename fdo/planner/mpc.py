@@ -1,0 +1,124 @@
+"""The model-free MPC option planner: Algorithm 2 of the paper, batched over episodes.
+
+For every episode of the batch:
+  line 3    decompose the live formula into its accepting subgoal sequences (Algorithm 3)
+  line 4    its unsafe symbols U_s = {q : prog({q}, phi) = false}
+  line 5    xi* = argmax_xi V(s; xi)
+  line 8    act with the option of xi*[0] conditioned on xi*[1:], masking actions that come too
+            close to an unsafe symbol (Q_q(s, a; empty) >= kappa)
+  line 11   progress the formula on every step's label, and
+  line 12-14 re-plan (decompose, unsafe set, argmax V) whenever the formula changed.
+Algorithm 2 progresses only when xi*[0] is reached and pops reached subgoals from every
+sequence; progressing on every label and decomposing the progressed formula is the exact form
+of the same idea (semantics.md): an event that is no subgoal can still change what remains.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from fdo.agents.agent import Agent
+from fdo.logic import FALSE, TRUE, Formula, Literal, decompose, progress, unsafe_symbols
+from fdo.planner.safety import default_kappa, safe_actions
+
+
+@dataclass
+class Plan:
+    """What the planner chose at one re-plan, for display (``fdo solve``)."""
+
+    step: int
+    formula: Formula
+    sequence: tuple[Literal, ...]
+    value: float
+
+
+class OptionPlanner:
+    def __init__(self, agent: Agent, kappa: float | None = None, avoid_unsafe: bool = True):
+        self.agent = agent
+        self.space = agent.space
+        c = agent.config
+        self.kappa = default_kappa(c.gamma, c.step_cost, c.reward_final) if kappa is None else kappa
+        self.avoid_unsafe = avoid_unsafe
+
+    def reset(self, formulas: list[Formula]) -> None:
+        self.formulas = list(formulas)
+        self.plans: list[tuple[Literal, ...] | None] = [None] * len(formulas)
+        self.unsafe: list[list[int]] = [[] for _ in formulas]
+        self.history: list[list[Plan]] = [[] for _ in formulas]
+        self.needs_plan = np.ones(len(formulas), dtype=bool)
+        self.t = 0
+
+    @property
+    def done(self) -> np.ndarray:
+        return np.array([f in (TRUE, FALSE) for f in self.formulas])
+
+    # ------------------------------------------------------------------ lines 3-5, 12-14
+    def _encode(self, seqs: list[tuple[Literal, ...]]) -> np.ndarray:
+        width = max(1, max(len(s) for s in seqs))
+        return np.stack([self.space.encode(s, width) for s in seqs])
+
+    @torch.no_grad()
+    def _replan(self, obs: np.ndarray, envs: np.ndarray) -> None:
+        owners, cands = [], []
+        for b in envs:
+            seqs = [tuple(s) for s in decompose(self.formulas[b]) if s]
+            owners += [b] * len(seqs)
+            cands += seqs
+            self.unsafe[b] = [self.space.index(Literal(q)) for q in
+                              sorted(unsafe_symbols(self.formulas[b], self.space.propositions))]
+        if not cands:
+            return
+        owners_arr = np.array(owners)
+        values = self.agent.sequence_value(obs[owners_arr], self._encode(cands)).numpy()
+        for b in envs:
+            idx = np.flatnonzero(owners_arr == b)
+            if len(idx) == 0:
+                continue
+            best = idx[np.argmax(values[idx])]  # line 5 / 14: xi* = argmax V(s; xi)
+            self.plans[b] = cands[best]
+            self.history[b].append(Plan(self.t, self.formulas[b], cands[best], float(values[best])))
+        self.needs_plan[envs] = False
+
+    # ------------------------------------------------------------------ line 8
+    @torch.no_grad()
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        live = ~self.done
+        replan = np.flatnonzero(live & self.needs_plan)
+        if len(replan):
+            self._replan(obs, replan)
+        actions = np.zeros(len(obs), dtype=np.int64)
+        envs = [b for b in np.flatnonzero(live) if self.plans[b]]
+        if not envs:
+            return actions
+        q = self.agent.q_values(obs[envs], self._encode([self.plans[b] for b in envs])).numpy()
+        if self.avoid_unsafe:
+            pairs = [(i, g) for i, b in enumerate(envs) for g in self.unsafe[b]]
+            if pairs:
+                rows = np.array([i for i, _ in pairs])
+                goals = np.full((len(pairs), 1), self.space.pad)
+                goals[:, 0] = [g for _, g in pairs]
+                unsafe_q = self.agent.q_values(obs[np.array(envs)[rows]], goals).numpy()
+                for i in range(len(envs)):
+                    allowed, danger = safe_actions(unsafe_q[rows == i], self.kappa)
+                    if allowed.any():
+                        q[i] = np.where(allowed, q[i], -np.inf)
+                    else:
+                        q[i] = -danger
+        actions[envs] = q.argmax(1)
+        return actions
+
+    # ------------------------------------------------------------------ line 11
+    def observe(self, labels: np.ndarray) -> None:
+        self.t += 1
+        for b, label in enumerate(labels):
+            f = self.formulas[b]
+            if f in (TRUE, FALSE):
+                continue
+            symbols = frozenset() if label < 0 else frozenset((self.space.propositions[label],))
+            g = progress(f, symbols)
+            if g != f:
+                self.formulas[b] = g
+                self.needs_plan[b] = True
