@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import pickle
 
 import pytest
 from hypothesis import given, settings
@@ -101,3 +102,9 @@ def test_propositions():
 @given(formulas_and_constants)
 def test_printing_round_trips(formula):
     assert parse(str(formula)) == formula
+
+
+def test_values_pickle():
+    f = parse("(!a U (b | c)) ; e ; (!f U g) | (a ; !b)")
+    assert pickle.loads(pickle.dumps(f)) == f
+    assert pickle.loads(pickle.dumps(TRUE)) == TRUE

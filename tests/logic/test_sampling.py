@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -99,3 +103,23 @@ def test_samplers_reject_too_small_vocabularies():
         sample_sequence(rng, ["a"], 3)
     with pytest.raises(ValueError):
         sample_dnf(rng, PROPS, n_terms=(4, 2))
+
+
+def test_tasks_do_not_depend_on_the_hash_seed():
+    code = (
+        "import numpy as np; from fdo.logic import sample_dnf, sample_recursive, decompose;"
+        "r = np.random.default_rng(11); p = {'a', 'b', 'c', 'd', 'e'};"
+        "t = [sample_dnf(r, p), sample_recursive(r, p)];"
+        "print([str(x) for x in t], [[str(l) for l in s] for s in decompose(t[0])])"
+    )
+    outputs = {
+        subprocess.run(
+            [sys.executable, "-c", code],
+            env={**os.environ, "PYTHONHASHSEED": seed},
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+        for seed in ("1", "2")
+    }
+    assert len(outputs) == 1
