@@ -63,7 +63,9 @@ class Trainer:
         # One optimiser over both critics: their losses are summed and stepped together (same
         # learning rate and Adam settings in Table 2), which halves the per-update overhead.
         self.optimizer = torch.optim.Adam(params, lr=c.lr, eps=c.adam_eps, betas=c.adam_betas)
-        self.buffer = EpisodeReplay(c.buffer_size, self.world.observation_shape, c.max_level,
+        # Sequences are stored one column wider than the longest, so xi[1:] is never empty.
+        self.width = c.max_level + 1
+        self.buffer = EpisodeReplay(c.buffer_size, self.world.observation_shape, self.width,
                                     self.space.pad)
         self.curriculum = Curriculum(c.max_level, c.level_threshold, c.level_window)
         self.stats = Stats()
@@ -73,14 +75,14 @@ class Trainer:
         self.ep_actions = np.zeros((B, self.limit), dtype=np.int64)
         self.ep_labels = np.full((B, self.limit), -1, dtype=np.int64)
         self.ep_len = np.zeros(B, dtype=np.int64)
-        self.ep_seq = np.full((B, c.max_level), self.space.pad, dtype=np.int64)  # xi of the episode
+        self.ep_seq = np.full((B, self.width), self.space.pad, dtype=np.int64)  # xi of the episode
         self.seq = self.ep_seq.copy()  # what remains of it
         self.obs = self.world.reset(seed=c.seed)
         self._start_episodes(np.ones(B, dtype=bool))
 
     # ------------------------------------------------------------------ Algorithm 1, lines 9-10
     def _draw_sequences(self, n: int, length: int) -> np.ndarray:
-        out = np.full((n, self.config.max_level), self.space.pad, dtype=np.int64)
+        out = np.full((n, self.width), self.space.pad, dtype=np.int64)
         for i in range(n):
             seq = sample_sequence(self.rng, self.space.propositions, length,
                                   p_negated=self.config.p_negated)
@@ -156,7 +158,7 @@ class Trainer:
         self.stats.successes += success
         self.stats.recent = (self.stats.recent + [(success, n)])[-200:]
         if not success and c.use_her and self.rng.random() < c.her_ratio:
-            relabel = hindsight_sequence(self.space, labels, self.curriculum.level, c.max_level,
+            relabel = hindsight_sequence(self.space, labels, self.curriculum.level, self.width,
                                          c.p_negated, self.rng)
             if relabel is not None:
                 seq = relabel
@@ -204,9 +206,13 @@ class Trainer:
             m = c.v_batch_size
             boot_obs = torch.from_numpy(batch["boot_obs"][:m])
             has_boot = torch.from_numpy(batch["has_boot"][:m])
-            with torch.no_grad():
-                boot_v = agent.v_target(boot_obs, future[:m])
-                own_v = agent.v_target(obs[:m], seq[:m])
+            with torch.no_grad():  # each row needs only one of the two bootstraps of eq. 2
+                boot_v, own_v = torch.zeros(m), torch.zeros(m)
+                hit, miss = torch.nonzero(has_boot).squeeze(1), torch.nonzero(~has_boot).squeeze(1)
+                if len(hit):
+                    boot_v[hit] = agent.v_target(boot_obs[hit], future[:m][hit])
+                if len(miss):
+                    own_v[miss] = agent.v_target(obs[:m][miss], seq[:m][miss])
                 target_v = v_target(torch.from_numpy(batch["mc_sub"][:m]),
                                     torch.from_numpy(batch["boot_offset"][:m]), boot_v, has_boot,
                                     own_v, torch.from_numpy(batch["mc_end"][:m]), c.gamma)  # eq. 2

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from fdo.cli import eval_cmd, show_cmd, solve_cmd, task_cmd, train_cmd
+from fdo.cli import demo_cmd, eval_cmd, show_cmd, solve_cmd, task_cmd, train_cmd
 
 app = typer.Typer(
     name="fdo",
@@ -18,6 +18,7 @@ app.command("show")(show_cmd.show)
 app.command("train")(train_cmd.train)
 app.command("eval")(eval_cmd.eval)
 app.command("solve")(solve_cmd.solve)
+app.command("demo")(demo_cmd.demo)
 
 if __name__ == "__main__":
     app()

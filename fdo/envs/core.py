@@ -286,6 +286,10 @@ class BatchedGridWorld(abc.ABC):
             observe_fn=functools.partial(self._observe_offset, off),
         )
 
+    def agent_cell(self, b: int = 0) -> Cell:
+        """The (row, col) of env ``b``'s agent."""
+        return self._agent_view(b)[0]
+
     def render_ansi(self, b: int = 0) -> str:
         agent, held = self._agent_view(b)
         return render.ansi(self.get_layout(b), agent, held, self.propositions)

@@ -102,17 +102,21 @@ def draw_episode(env_id: str, episode_seed_: int, sample: Callable, max_tries: i
 
 
 def run_episodes(agent: Agent, env_id: str, layouts: list, formulas: list[Formula],
-                 planner: OptionPlanner | None = None, frames: list | None = None):
-    """Run one episode per (layout, formula) in a batch; returns (steps, success, plans)."""
+                 planner: OptionPlanner | None = None, frames: list | None = None,
+                 cells: list | None = None):
+    """Run one episode per (layout, formula) in a batch; returns (steps, success, plans).
+
+    ``frames`` / ``cells``, if given, collect episode 0's pictures and agent cells."""
     world = make_batch(env_id, len(layouts))
     obs = world.reset(layouts=layouts)
     planner = planner or OptionPlanner(agent)
     planner.reset(formulas)
     n = len(layouts)
     steps = np.zeros(n, dtype=np.int64)
-    finished = np.zeros(n, dtype=bool)
     if frames is not None:
         frames.append(world.render_rgb(0))
+    if cells is not None:
+        cells.append(world.agent_cell(0))
     for _ in range(world.max_episode_steps):
         live = ~planner.done
         if not live.any():
@@ -123,7 +127,8 @@ def run_episodes(agent: Agent, env_id: str, layouts: list, formulas: list[Formul
         steps[live] += 1
         if frames is not None and live[0]:
             frames.append(world.render_rgb(0))
-        finished |= planner.done
+        if cells is not None and live[0]:
+            cells.append(world.agent_cell(0))
     success = np.array([f == TRUE for f in planner.formulas])
     return steps, success, planner.history
 

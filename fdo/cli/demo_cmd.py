@@ -1,0 +1,61 @@
+"""``fdo demo``: a trained agent solves a handful of unseen tasks, beside the exact optimum."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+
+def demo(
+    checkpoint: Path = typer.Option(Path("checkpoints/letter.pt"), help="agent to run"),
+    episodes: int = typer.Option(8, min=1, help="unseen tasks, each on a fresh layout"),
+    tasks: str = typer.Option("dnf", help="'dnf', 'recursive' or a formula"),
+    seed: int = typer.Option(2024, help="seed of the layouts and tasks"),
+    out: Path = typer.Option(Path("demo"), help="folder for the picture and animation"),
+) -> None:
+    """Solve unseen tasks zero-shot; print agent steps vs. optimal steps; draw one episode."""
+    import imageio.v2 as imageio
+
+    from fdo.agents import load_agent
+    from fdo.envs import make_batch, resolve_env_id
+    from fdo.evaluate import summarize
+    from fdo.evaluate.zero_shot import EpisodeRecord, draw_episode, episode_seed, run_episodes, task_sampler
+    from fdo.viz import draw_path
+
+    try:
+        agent = load_agent(checkpoint)
+    except (FileNotFoundError, ValueError) as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(2) from None
+    env_id = resolve_env_id(agent.config.env)
+    sample = task_sampler(tasks, agent.space.propositions)
+    seeds = [episode_seed(seed, i) for i in range(episodes)]
+    drawn = [draw_episode(env_id, s, sample) for s in seeds]
+    frames, cells = [], []
+    steps, success, history = run_episodes(agent, env_id, [d[0] for d in drawn], [d[1] for d in drawn],
+                                           frames=frames, cells=cells)
+    table = Table(title=f"{agent.config.method} agent on {env_id}: unseen {tasks} tasks")
+    for col in ("task", "solved", "agent steps", "optimal steps"):
+        table.add_column(col)
+    records = []
+    c = agent.config
+    for s, (_, formula, opt), n, ok in zip(seeds, drawn, steps, success):
+        table.add_row(str(formula), "yes" if ok else "no", str(int(n)), str(opt))
+        records.append(EpisodeRecord(str(formula), s, bool(ok), int(n), opt,
+                                     -c.step_cost * int(n) + (c.reward_final if ok else 0.0)))
+    console = Console()
+    console.print(table)
+    summary = summarize(records)
+    console.print(f"success {summary.success[0]:.2f}, mean optimality {summary.optimality[0]:.2f}")
+    out.mkdir(parents=True, exist_ok=True)
+    world = make_batch(env_id, 1)
+    world.reset(layouts=[drawn[0][0]])
+    picture = draw_path(frames[0], cells, world.get_layout(0).shape)
+    imageio.imwrite(out / "episode.png", picture)
+    imageio.mimsave(out / "episode.gif", frames, duration=0.25, loop=0)
+    plans = "; ".join(" -> ".join(map(str, p.sequence)) for p in history[0])
+    console.print(f"episode 1 ({drawn[0][1]}): plans {plans}")
+    console.print(f"wrote {out / 'episode.png'} and {out / 'episode.gif'}")

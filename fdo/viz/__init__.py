@@ -1,0 +1,5 @@
+"""Pictures of episodes and learning curves."""
+
+from fdo.viz.episode import draw_path
+
+__all__ = ["draw_path"]

@@ -1,0 +1,150 @@
+"""Tiny training runs: learning beats random, determinism, save/load round trips, bad input."""
+
+import numpy as np
+import pytest
+import torch
+
+from fdo.agents import Agent, TrainConfig, load_agent, preset
+from fdo.agents.train import Trainer, load_trainer, save_trainer
+
+
+def tiny(**kw) -> TrainConfig:
+    base = dict(total_steps=4000, num_envs=8, learning_starts=500, buffer_size=5000, batch_size=32,
+                v_batch_size=16, q_update_every=8, v_update_every=8, target_update_every=200,
+                eps_fraction=0.5, n_candidates=2, gcn_steps=2, max_level=2)
+    base.update(kw)
+    return preset("letter", **base)
+
+
+def run(trainer: Trainer, steps: int) -> None:
+    while trainer.stats.env_steps < steps:
+        trainer.step()
+
+
+def test_config_errors_name_the_field():
+    with pytest.raises(ValueError, match="gamma"):
+        TrainConfig(gamma=1.5)
+    with pytest.raises(ValueError, match="unknown method"):
+        TrainConfig(method="nope")
+    with pytest.raises(ValueError, match="unknown preset"):
+        preset("mars")
+
+
+def test_option_baseline_has_no_value_function():
+    cfg = TrainConfig(method="option")
+    assert cfg.use_value is False
+
+
+SMALL = dict(n=7, m=2, k=2)  # a 7x7 torus with two letters: learnable in seconds
+
+
+def reach_rate(world, policy, goals: np.ndarray, horizon: int) -> float:
+    obs = world.observe()
+    done = np.zeros(len(goals), dtype=bool)
+    for _ in range(horizon):
+        obs, labels = world.step(policy(obs))
+        done |= labels == goals
+    return float(done.mean())
+
+
+def test_tiny_training_beats_a_random_policy(monkeypatch):
+    from fdo.agents import train as train_module
+    from fdo.envs import make_batch
+
+    torch.set_num_threads(1)
+    monkeypatch.setattr(train_module, "make_world",
+                        lambda c, n: make_batch("fdo/Letter-v0", n, **SMALL))
+    trainer = Trainer(tiny(max_level=1, gcn_steps=1, q_update_every=2, v_update_every=2, lr=1e-3,
+                           eps_fraction=0.25, target_update_every=100, total_steps=4000))
+    run(trainer, 4000)
+    episodes, horizon = 200, 6  # the farthest cell of a 7x7 torus is 6 moves away
+    goals = np.random.default_rng(0).integers(0, 2, size=episodes)
+    seq = np.stack([goals, np.full(episodes, trainer.space.pad)], axis=1)
+
+    world = make_batch("fdo/Letter-v0", episodes, **SMALL)
+    world.reset(seed=123)
+    with torch.no_grad():
+        learned = reach_rate(world, lambda o: trainer.agent.q_values(o, seq).argmax(1).numpy(),
+                             goals, horizon)
+    world.reset(seed=123)
+    rng = np.random.default_rng(1)
+    rand = reach_rate(world, lambda o: rng.integers(0, 4, size=len(o)), goals, horizon)
+    assert learned > rand + 0.25, (learned, rand)
+
+
+def test_seeded_runs_are_identical():
+    a, b = Trainer(tiny(seed=3)), Trainer(tiny(seed=3))
+    run(a, 1500)
+    run(b, 1500)
+    assert a.stats.updates > 0
+    for pa, pb in zip(a.agent.parameters(), b.agent.parameters()):
+        assert torch.equal(pa, pb)
+    c = Trainer(tiny(seed=4))
+    run(c, 1500)
+    assert any(not torch.equal(pa, pc) for pa, pc in zip(a.agent.parameters(), c.agent.parameters()))
+
+
+def test_resume_gives_the_same_result_as_an_uninterrupted_run(tmp_path):
+    straight = Trainer(tiny(seed=5))
+    run(straight, 2000)
+    first = Trainer(tiny(seed=5))
+    run(first, 1000)
+    save_trainer(first, tmp_path / "ckpt.pt")
+    resumed = load_trainer(tmp_path / "ckpt.pt", tiny(seed=5))
+    run(resumed, 2000)
+    assert resumed.stats.updates == straight.stats.updates > 0
+    for pa, pb in zip(straight.agent.parameters(), resumed.agent.parameters()):
+        assert torch.equal(pa, pb)
+
+
+def test_checkpoint_from_another_config_is_refused(tmp_path):
+    t = Trainer(tiny())
+    save_trainer(t, tmp_path / "c.pt")
+    with pytest.raises(ValueError, match="lr"):
+        load_trainer(tmp_path / "c.pt", tiny(lr=1e-2))
+
+
+def test_agent_export_predicts_identically_and_keeps_training(tmp_path):
+    t = Trainer(tiny())
+    run(t, 1000)
+    torch.save(t.agent.export(), tmp_path / "agent.pt")
+    loaded = load_agent(tmp_path / "agent.pt")
+    obs = t.obs
+    with torch.no_grad():
+        assert torch.equal(t.agent.q_values(obs, t.seq), loaded.q_values(obs, t.seq))
+        assert torch.equal(t.agent.sequence_value(obs, t.seq), loaded.sequence_value(obs, t.seq))
+    # a resumable checkpoint loads as an agent too, and training goes on from it
+    save_trainer(t, tmp_path / "ckpt.pt")
+    again = load_trainer(tmp_path / "ckpt.pt")
+    before = [p.clone() for p in again.agent.q.parameters()]
+    run(again, 1600)
+    assert any(not torch.equal(p, q) for p, q in zip(before, again.agent.q.parameters()))
+    assert isinstance(load_agent(tmp_path / "ckpt.pt"), Agent)
+
+
+def test_corrupt_checkpoints_fail_clearly(tmp_path):
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"not a checkpoint at all")
+    with pytest.raises(ValueError, match="not a readable fdo checkpoint"):
+        load_agent(bad)
+    torch.save({"hello": 1}, tmp_path / "foreign.pt")
+    with pytest.raises(ValueError, match="not an fdo"):
+        load_agent(tmp_path / "foreign.pt")
+    t = Trainer(tiny())
+    data = t.agent.export()
+    data["state_dict"] = {k: v[..., :1] for k, v in data["state_dict"].items()}
+    torch.save(data, tmp_path / "mismatch.pt")
+    with pytest.raises(ValueError, match="do not match"):
+        load_agent(tmp_path / "mismatch.pt")
+    with pytest.raises(FileNotFoundError):
+        load_agent(tmp_path / "missing.pt")
+
+
+@pytest.mark.parametrize("kw", [dict(method="option"), dict(use_value=False), dict(use_her=False),
+                                dict(encoder="gru")])
+def test_baseline_and_ablations_train(kw):
+    t = Trainer(tiny(**kw))
+    run(t, 1200)
+    assert t.stats.updates > 0 and np.isfinite(t.stats.q_loss)
+    if kw.get("use_her") is False:
+        assert t.stats.relabelled == 0
