@@ -1,0 +1,100 @@
+"""The MPC option planner (Algorithm 2) with stub critics whose values are known."""
+
+import numpy as np
+import pytest
+import torch
+
+from fdo.agents import preset
+from fdo.agents.agent import Agent
+from fdo.logic import FALSE, TRUE, parse
+from fdo.planner import OptionPlanner, default_kappa
+from fdo.planner.safety import safe_actions
+
+PROPS = ("a", "b", "c", "d", "e")
+OBS = (5, 7, 7)
+
+
+class StubAgent(Agent):
+    """V(s; xi) from a table keyed by the sequence; Q from a fixed function of the goal."""
+
+    def __init__(self, values=None, q_fn=None):
+        super().__init__(preset("letter", buffer_size=1000), OBS, 4, PROPS)
+        self.values = values or {}
+        self.q_fn = q_fn or (lambda goal: np.array([0.1, 0.5, 0.2, 0.3]))
+
+    def sequence_value(self, obs, sequences, target=False):
+        out = []
+        for row in np.asarray(sequences):
+            key = tuple(str(self.space.literal(int(g))) for g in row if g != self.space.pad)
+            out.append(self.values.get(key, 0.0))
+        return torch.tensor(out, dtype=torch.float32)
+
+    def q_values(self, obs, sequences, target=False):
+        return torch.tensor(np.stack([self.q_fn(int(row[0])) for row in np.asarray(sequences)]),
+                            dtype=torch.float32)
+
+
+def obs(n=1):
+    return np.zeros((n, *OBS), dtype=np.uint8)
+
+
+def test_planner_picks_the_sequence_with_the_highest_value():
+    agent = StubAgent(values={("a", "b", "d"): 0.2, ("a", "b", "e"): 0.9, ("a", "c", "d"): 0.5,
+                              ("a", "c", "e"): 0.1})
+    planner = OptionPlanner(agent)
+    planner.reset([parse("a ; (b | c) ; (d | e)")])
+    planner.act(obs())
+    assert [str(x) for x in planner.plans[0]] == ["a", "b", "e"]
+    assert planner.history[0][0].value == pytest.approx(0.9)
+
+
+def test_planner_replans_after_progress_and_finishes():
+    agent = StubAgent(values={("b",): 0.1, ("c",): 0.7, ("a", "b"): 0.3, ("a", "c"): 0.2})
+    planner = OptionPlanner(agent)
+    planner.reset([parse("a ; (b | c)")])
+    planner.act(obs())
+    assert [str(x) for x in planner.plans[0]] == ["a", "b"]
+    planner.observe(np.array([-1]))  # an empty step changes nothing
+    assert not planner.needs_plan[0]
+    planner.observe(np.array([0]))  # entered a
+    assert planner.needs_plan[0] and str(planner.formulas[0]) == "b | c"
+    planner.act(obs())
+    assert [str(x) for x in planner.plans[0]] == ["c"]
+    planner.observe(np.array([2]))
+    assert planner.formulas[0] == TRUE and planner.done[0]
+
+
+def test_unsafe_actions_are_masked_with_a_fallback():
+    # Q_d(s, .; empty): action 1 steps right onto d. The task asks for e while avoiding d.
+    def q_fn(goal):
+        if goal == PROPS.index("d"):
+            return np.array([0.5, 0.99, 0.6, 0.7])
+        return np.array([0.1, 0.9, 0.2, 0.3])  # the option for e would like action 1
+
+    planner = OptionPlanner(StubAgent(values={("e",): 1.0}, q_fn=q_fn))
+    planner.reset([parse("!d U e")])
+    assert planner.act(obs())[0] == 3  # best allowed action
+    planner.reset([parse("!d U e")])
+    planner.avoid_unsafe = False
+    assert planner.act(obs())[0] == 1
+    planner.observe(np.array([3]))  # entering d falsifies the task
+    assert planner.formulas[0] == FALSE and planner.done[0]
+
+    allowed, danger = safe_actions(np.array([[0.99, 0.985, 0.995, 0.981]]), 0.98)
+    assert not allowed.any() and int(np.argmin(danger)) == 3  # fallback: the least dangerous
+
+
+def test_kappa_separates_one_step_from_two():
+    k = default_kappa(0.99, 0.01, 1.0)
+    assert 0.99 - 0.01 * 0 > k > -0.01 + 0.99 * 0.99
+    assert k == pytest.approx(0.5 * (0.99 + (-0.01 + 0.99 * 0.99)))
+
+
+def test_batched_planning_is_per_episode():
+    agent = StubAgent(values={("a",): 0.2, ("b",): 0.8})
+    planner = OptionPlanner(agent)
+    planner.reset([parse("a | b"), parse("a"), TRUE])
+    planner.act(obs(3))
+    assert [str(x) for x in planner.plans[0]] == ["b"]  # disjunctive literals are split
+    assert [str(x) for x in planner.plans[1]] == ["a"]
+    assert planner.plans[2] is None and planner.done[2]
