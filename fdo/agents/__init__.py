@@ -15,7 +15,9 @@ def load_agent(path) -> Agent:
     except FileNotFoundError:
         raise FileNotFoundError(f"no checkpoint at {path}") from None
     except Exception as err:
-        raise ValueError(f"{path}: not a readable fdo checkpoint ({type(err).__name__}: {err})") from None
+        raise ValueError(
+            f"{path}: not a readable fdo checkpoint ({type(err).__name__}: {err})"
+        ) from None
     if isinstance(data, dict) and data.get("format") == CHECKPOINT_FORMAT:
         return data["trainer"].agent
     try:

@@ -14,20 +14,37 @@ from fdo.nets import OptionCritic, SequenceValue
 
 
 class Agent(torch.nn.Module):
-    def __init__(self, config: TrainConfig, obs_shape: tuple[int, ...], n_actions: int,
-                 propositions: tuple[str, ...]):
+    def __init__(
+        self,
+        config: TrainConfig,
+        obs_shape: tuple[int, ...],
+        n_actions: int,
+        propositions: tuple[str, ...],
+    ):
         super().__init__()
         self.config = config
         self.obs_shape = tuple(obs_shape)
         self.n_actions = n_actions
         self.space = SubgoalSpace(propositions)
         future = config.method == "fdo"
-        self.q = OptionCritic(obs_shape, self.space.n, n_actions, config.encoder, use_future=future,
-                              hidden=config.hidden, gcn_steps=config.gcn_steps)
+        self.q = OptionCritic(
+            obs_shape,
+            self.space.n,
+            n_actions,
+            config.encoder,
+            use_future=future,
+            hidden=config.hidden,
+            gcn_steps=config.gcn_steps,
+        )
         self.q_target = copy.deepcopy(self.q).requires_grad_(False)
         if config.use_value:
-            self.v = SequenceValue(obs_shape, self.space.n, config.encoder, hidden=config.hidden,
-                                   gcn_steps=config.gcn_steps)
+            self.v = SequenceValue(
+                obs_shape,
+                self.space.n,
+                config.encoder,
+                hidden=config.hidden,
+                gcn_steps=config.gcn_steps,
+            )
             self.v_target = copy.deepcopy(self.v).requires_grad_(False)
         else:
             self.v = self.v_target = None
@@ -52,7 +69,8 @@ class Agent(torch.nn.Module):
         """How good it is to follow xi from s: what the planner (Alg. 2 line 5) maximises and the
         adversarial scheme (A.10) minimises. V(s; xi) for FDO; max_a Q_{xi[0]}(s, a; xi[1:]) in the
         No-value ablation; for the myopic Option baseline, which has no value of a whole sequence,
-        max_a Q_{xi[0]}(s, a) discounted by a step per further subgoal (ties go to shorter sequences).
+        max_a Q_{xi[0]}(s, a) discounted by a step per further subgoal (ties go to shorter
+        sequences).
         Empty sequences are worth 0."""
         seq = self.tensor(sequences, torch.long)
         obs_t = self.tensor(obs)
@@ -83,8 +101,12 @@ class Agent(torch.nn.Module):
     def from_export(cls, data: dict) -> Agent:
         if not isinstance(data, dict) or data.get("format") != "fdo-agent-v1":
             raise ValueError("not an fdo agent checkpoint (missing format tag 'fdo-agent-v1')")
-        agent = cls(TrainConfig.from_dict(data["config"]), tuple(data["obs_shape"]),
-                    int(data["n_actions"]), tuple(data["propositions"]))
+        agent = cls(
+            TrainConfig.from_dict(data["config"]),
+            tuple(data["obs_shape"]),
+            int(data["n_actions"]),
+            tuple(data["propositions"]),
+        )
         try:
             agent.load_state_dict(data["state_dict"])
         except RuntimeError as err:

@@ -64,10 +64,17 @@ class EpisodeReplay:
         nxt = (idx + 1) % self.capacity
         boot = (idx + self.boot_offset[idx]) % self.capacity
         return dict(
-            obs=self.frames[idx], next_obs=self.frames[nxt], boot_obs=self.frames[boot],
-            actions=self.actions[idx], rewards=self.rewards[idx], sequences=self.sequences[idx],
-            beta=self.beta[idx], boot_offset=self.boot_offset[idx], has_boot=self.has_boot[idx],
-            mc_sub=self.mc_sub[idx], mc_end=self.mc_end[idx],
+            obs=self.frames[idx],
+            next_obs=self.frames[nxt],
+            boot_obs=self.frames[boot],
+            actions=self.actions[idx],
+            rewards=self.rewards[idx],
+            sequences=self.sequences[idx],
+            beta=self.beta[idx],
+            boot_offset=self.boot_offset[idx],
+            has_boot=self.has_boot[idx],
+            mc_sub=self.mc_sub[idx],
+            mc_end=self.mc_end[idx],
         )
 
     def __len__(self) -> int:

@@ -20,12 +20,12 @@ Encoder = Literal["gcn", "gru"]
 class TrainConfig:
     # --- what to train -------------------------------------------------------------------
     env: str = "letter"
-    """World preset (letter, letterworld, room, letter10, ...) or a registered id (fdo/Letter-v0)."""
+    """World preset (letter, letterworld, room, letter10, ...) or a registered id."""
     method: Method = "fdo"
     """'fdo': future-dependent options with V (the paper's method). 'option': the myopic Option
     baseline of A.4 (options ignore the future, no multi-step value function)."""
     encoder: Encoder = "gcn"
-    """Sequence encoder for xi: the chain GCN (paper) or a 2-layer bidirectional GRU (A.5 ablation)."""
+    """Sequence encoder for xi: the chain GCN (paper) or a bidirectional GRU (A.5 ablation)."""
     use_her: bool = True
     """Hindsight relabelling of failed episodes (A.10). False is the No-HER ablation."""
     use_value: bool = True
@@ -84,8 +84,10 @@ class TrainConfig:
     is trained (A.10 adversarial scheme). The paper does not give N_S."""
     p_negated: float = 0.2
     """Probability that a training subgoal is a negated letter (!a); G holds both kinds (A.9)."""
-    double_q: bool = True
-    """Double-DQN targets (the paper cites Van Hasselt et al. 2016 for its lagged networks)."""
+    double_q: bool = False
+    """Double-DQN targets. The paper cites Van Hasselt et al. 2016 only for its lagged networks;
+    off by default, since the extra forward pass costs about 15% of an update on this CPU and the
+    worlds are deterministic with four actions (little over-estimation to correct)."""
     grad_clip: float = 10.0
     """Gradient-norm clip for both critics (DQN practice; not in the paper)."""
     gcn_steps: int = 8
@@ -163,8 +165,13 @@ PRESETS: dict[str, dict] = {
     "letter": dict(env="letter", total_steps=2_000_000),
     "letterworld": dict(env="letterworld", total_steps=2_000_000),
     "room": dict(
-        env="room", total_steps=3_000_000, q_update_every=5, v_update_every=5,
-        target_update_every=1500, her_ratio=1.0, lr=2e-4,
+        env="room",
+        total_steps=3_000_000,
+        q_update_every=5,
+        v_update_every=5,
+        target_update_every=1500,
+        her_ratio=1.0,
+        lr=2e-4,
     ),
 }
 

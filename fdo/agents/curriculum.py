@@ -19,8 +19,11 @@ class Curriculum:
         """Count one finished episode of the current level; True if the level went up."""
         self.episodes += 1
         self.results.append(success)
-        if self.level < self.max_level and len(self.results) == self.window \
-                and self.success_rate >= self.threshold:
+        if (
+            self.level < self.max_level
+            and len(self.results) == self.window
+            and self.success_rate >= self.threshold
+        ):
             self.level += 1
             self.results.clear()
             self.history.append((self.episodes, self.level))

@@ -31,7 +31,9 @@ class Rows:
     success: bool
 
 
-def walk(space: SubgoalSpace, labels: np.ndarray, seq: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+def walk(
+    space: SubgoalSpace, labels: np.ndarray, seq: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, int]:
     """Index j_t of the active subgoal at each step, beta_t, and the number of steps used.
 
     Stops right after the step that reaches the last subgoal (the episode ends there).
@@ -50,8 +52,15 @@ def walk(space: SubgoalSpace, labels: np.ndarray, seq: np.ndarray) -> tuple[np.n
     return j, beta, len(labels)
 
 
-def episode_rows(space: SubgoalSpace, labels: np.ndarray, actions: np.ndarray, seq: np.ndarray,
-                 gamma: float, step_cost: float, reward_final: float) -> Rows:
+def episode_rows(
+    space: SubgoalSpace,
+    labels: np.ndarray,
+    actions: np.ndarray,
+    seq: np.ndarray,
+    gamma: float,
+    step_cost: float,
+    reward_final: float,
+) -> Rows:
     """Replay rows for one episode following subgoal sequence ``seq`` (padded, length K)."""
     j, beta, n = walk(space, labels, seq)
     length = int((seq != space.pad).sum())
@@ -62,7 +71,7 @@ def episode_rows(space: SubgoalSpace, labels: np.ndarray, actions: np.ndarray, s
     k = len(seq)
     sequences = np.full((n, k), space.pad, dtype=np.int64)
     for t in range(n):
-        rest = seq[j[t]:]
+        rest = seq[j[t] :]
         sequences[t, : len(rest)] = rest
 
     # Discounted sums backwards: mc_end to the end, mc_sub to the end of the current segment.
@@ -80,12 +89,27 @@ def episode_rows(space: SubgoalSpace, labels: np.ndarray, actions: np.ndarray, s
         mc_sub[t] = run_sub
         has_boot[t] = end_t >= 0
         boot_offset[t] = end_t + 1 - t if end_t >= 0 else 0
-    return Rows(actions[:n].astype(np.int64), rewards, sequences, beta.astype(np.float32),
-                boot_offset, has_boot, mc_sub, mc_end, success)
+    return Rows(
+        actions[:n].astype(np.int64),
+        rewards,
+        sequences,
+        beta.astype(np.float32),
+        boot_offset,
+        has_boot,
+        mc_sub,
+        mc_end,
+        success,
+    )
 
 
-def hindsight_sequence(space: SubgoalSpace, labels: np.ndarray, max_length: int, width: int,
-                       p_negated: float, rng: np.random.Generator) -> np.ndarray | None:
+def hindsight_sequence(
+    space: SubgoalSpace,
+    labels: np.ndarray,
+    max_length: int,
+    width: int,
+    p_negated: float,
+    rng: np.random.Generator,
+) -> np.ndarray | None:
     """A subgoal sequence of 1..max_length subgoals (padded to ``width``) that the labels do
     satisfy (A.10 HER), or None if the episode reached no letter at all.
 

@@ -24,7 +24,8 @@ class SubgoalSpace:
     def index(self, lit: Literal) -> int:
         if lit.name not in self._index:
             raise ValueError(
-                f"proposition {lit.name!r} is not in this world (it has {', '.join(self.propositions)})"
+                f"proposition {lit.name!r} is not in this world "
+                f"(it has {', '.join(self.propositions)})"
             )
         return self._index[lit.name] + (self.k if lit.negated else 0)
 
@@ -39,6 +40,6 @@ class SubgoalSpace:
         return out
 
     def reached(self, goals: np.ndarray, labels: np.ndarray) -> np.ndarray:
-        """Vectorised "literal reached" (semantics.md) for subgoal indices and world labels (-1 = none)."""
+        """Vectorised "literal reached" (semantics.md) for subgoal indices and labels (-1 none)."""
         positive = goals < self.k
         return np.where(positive, labels == goals, (labels >= 0) & (labels != goals - self.k))

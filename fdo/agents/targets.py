@@ -5,9 +5,14 @@ from __future__ import annotations
 import torch
 
 
-def q_target(rewards: torch.Tensor, beta: torch.Tensor, next_value: torch.Tensor,
-             next_q: torch.Tensor, gamma: float) -> torch.Tensor:
-    """Eq. 4: r + gamma * beta_g(s') * V(s'; xi) + gamma * (1 - beta_g(s')) * max_a' Q_g^-(s', a'; xi).
+def q_target(
+    rewards: torch.Tensor,
+    beta: torch.Tensor,
+    next_value: torch.Tensor,
+    next_q: torch.Tensor,
+    gamma: float,
+) -> torch.Tensor:
+    """Eq. 4: r + gamma beta_g(s') V(s'; xi) + gamma (1 - beta_g(s')) max_a' Q_g^-(s', a'; xi).
 
     ``next_value`` is V^-(s'; future) (0 for an empty future, so reaching the last subgoal
     leaves just r, which holds R_F); ``next_q`` is the lagged critic's value of s' under the
@@ -16,9 +21,15 @@ def q_target(rewards: torch.Tensor, beta: torch.Tensor, next_value: torch.Tensor
     return rewards + gamma * beta * next_value + gamma * (1.0 - beta) * next_q
 
 
-def v_target(mc_sub: torch.Tensor, boot_steps: torch.Tensor, boot_value: torch.Tensor,
-             has_boot: torch.Tensor, own_value: torch.Tensor, mc_end: torch.Tensor,
-             gamma: float) -> torch.Tensor:
+def v_target(
+    mc_sub: torch.Tensor,
+    boot_steps: torch.Tensor,
+    boot_value: torch.Tensor,
+    has_boot: torch.Tensor,
+    own_value: torch.Tensor,
+    mc_end: torch.Tensor,
+    gamma: float,
+) -> torch.Tensor:
     """Eq. 2: max{ V_MC(t, t') + gamma^(t'-t) V^-(s_t'; xi[1:]),  V_MC(t, T) }.
 
     If the next subgoal is never reached in the trajectory the first term is V^-(s_t; xi)

@@ -54,8 +54,9 @@ class Trainer:
         torch.manual_seed(c.seed)
         self.rng = np.random.default_rng(c.seed)
         self.world = make_world(c, c.num_envs)
-        self.agent = Agent(c, self.world.observation_shape, self.world.n_actions,
-                           self.world.propositions)
+        self.agent = Agent(
+            c, self.world.observation_shape, self.world.n_actions, self.world.propositions
+        )
         self.space = self.agent.space
         params = list(self.agent.q.parameters())
         if self.agent.v is not None:
@@ -65,8 +66,9 @@ class Trainer:
         self.optimizer = torch.optim.Adam(params, lr=c.lr, eps=c.adam_eps, betas=c.adam_betas)
         # Sequences are stored one column wider than the longest, so xi[1:] is never empty.
         self.width = c.max_level + 1
-        self.buffer = EpisodeReplay(c.buffer_size, self.world.observation_shape, self.width,
-                                    self.space.pad)
+        self.buffer = EpisodeReplay(
+            c.buffer_size, self.world.observation_shape, self.width, self.space.pad
+        )
         self.curriculum = Curriculum(c.max_level, c.level_threshold, c.level_window)
         self.stats = Stats()
         self.limit = self.world.max_episode_steps
@@ -84,8 +86,9 @@ class Trainer:
     def _draw_sequences(self, n: int, length: int) -> np.ndarray:
         out = np.full((n, self.width), self.space.pad, dtype=np.int64)
         for i in range(n):
-            seq = sample_sequence(self.rng, self.space.propositions, length,
-                                  p_negated=self.config.p_negated)
+            seq = sample_sequence(
+                self.rng, self.space.propositions, length, p_negated=self.config.p_negated
+            )
             out[i, :length] = [self.space.index(lit) for lit in seq]
         return out
 
@@ -123,7 +126,7 @@ class Trainer:
 
     # ------------------------------------------------------------------ one vector step
     def step(self) -> None:
-        c, B = self.config, self.config.num_envs
+        B = self.config.num_envs
         actions = self.act(self.obs, self.seq, self.epsilon())
         obs, labels = self.world.step(actions)
         rows = np.arange(B)
@@ -135,7 +138,8 @@ class Trainer:
         # lines 17-18: the option's subgoal is reached -> the next option takes over
         reached = self.space.reached(self.seq[:, 0], labels)
         self.seq[reached] = np.concatenate(
-            [self.seq[reached, 1:], np.full((int(reached.sum()), 1), self.space.pad)], axis=1)
+            [self.seq[reached, 1:], np.full((int(reached.sum()), 1), self.space.pad)], axis=1
+        )
         success = reached & (self.seq[:, 0] == self.space.pad)
         done = success | (self.ep_len >= self.limit)
         self.obs = obs
@@ -158,8 +162,9 @@ class Trainer:
         self.stats.successes += success
         self.stats.recent = (self.stats.recent + [(success, n)])[-200:]
         if not success and c.use_her and self.rng.random() < c.her_ratio:
-            relabel = hindsight_sequence(self.space, labels, self.curriculum.level, self.width,
-                                         c.p_negated, self.rng)
+            relabel = hindsight_sequence(
+                self.space, labels, self.curriculum.level, self.width, c.p_negated, self.rng
+            )
             if relabel is not None:
                 seq = relabel
                 self.stats.relabelled += 1
@@ -213,16 +218,23 @@ class Trainer:
                     boot_v[hit] = agent.v_target(boot_obs[hit], future[:m][hit])
                 if len(miss):
                     own_v[miss] = agent.v_target(obs[:m][miss], seq[:m][miss])
-                target_v = v_target(torch.from_numpy(batch["mc_sub"][:m]),
-                                    torch.from_numpy(batch["boot_offset"][:m]), boot_v, has_boot,
-                                    own_v, torch.from_numpy(batch["mc_end"][:m]), c.gamma)  # eq. 2
+                target_v = v_target(
+                    torch.from_numpy(batch["mc_sub"][:m]),
+                    torch.from_numpy(batch["boot_offset"][:m]),
+                    boot_v,
+                    has_boot,
+                    own_v,
+                    torch.from_numpy(batch["mc_end"][:m]),
+                    c.gamma,
+                )  # eq. 2
             v_loss = F.smooth_l1_loss(agent.v(obs[:m], seq[:m]), target_v)  # eq. 3
             loss = loss + v_loss
             self.stats.v_loss = float(v_loss.detach())
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(
-            [p for g in self.optimizer.param_groups for p in g["params"]], c.grad_clip)
+            [p for g in self.optimizer.param_groups for p in g["params"]], c.grad_clip
+        )
         self.optimizer.step()
         self.stats.updates += 1
 
@@ -265,8 +277,9 @@ def save_trainer(trainer: Trainer, path) -> None:
 
     path = Path(path)
     tmp = path.with_suffix(path.suffix + ".tmp")
-    torch.save({"format": CHECKPOINT_FORMAT, "config": trainer.config.to_dict(),
-                "trainer": trainer}, tmp)
+    torch.save(
+        {"format": CHECKPOINT_FORMAT, "config": trainer.config.to_dict(), "trainer": trainer}, tmp
+    )
     tmp.replace(path)
 
 
@@ -277,7 +290,9 @@ def load_trainer(path, config: TrainConfig | None = None) -> Trainer:
     except FileNotFoundError:
         raise
     except Exception as err:  # truncated or foreign file
-        raise ValueError(f"{path}: not a readable fdo checkpoint ({type(err).__name__}: {err})") from None
+        raise ValueError(
+            f"{path}: not a readable fdo checkpoint ({type(err).__name__}: {err})"
+        ) from None
     if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
         raise ValueError(f"{path}: not an fdo training checkpoint (format tag missing)")
     trainer = data["trainer"]

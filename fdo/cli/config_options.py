@@ -18,9 +18,13 @@ def field_docs(cls) -> dict[str, str]:
     body = tree.body[0].body
     docs = {}
     for node, nxt in zip(body, body[1:]):
-        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) \
-                and isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant) \
-                and isinstance(nxt.value.value, str):
+        if (
+            isinstance(node, ast.AnnAssign)
+            and isinstance(node.target, ast.Name)
+            and isinstance(nxt, ast.Expr)
+            and isinstance(nxt.value, ast.Constant)
+            and isinstance(nxt.value.value, str)
+        ):
             docs[node.target.id] = " ".join(nxt.value.value.split())
     return docs
 
@@ -42,10 +46,14 @@ def config_parameters(cls, skip: set[str]) -> list[inspect.Parameter]:
         if f.name in skip:
             continue
         tp = _cli_type(hints[f.name])
-        params.append(inspect.Parameter(
-            f.name, inspect.Parameter.KEYWORD_ONLY, annotation=typing.Optional[tp],  # noqa: UP007
-            default=typer.Option(None, help=docs.get(f.name, ""), rich_help_panel="Config"),
-        ))
+        params.append(
+            inspect.Parameter(
+                f.name,
+                inspect.Parameter.KEYWORD_ONLY,
+                annotation=typing.Optional[tp],  # noqa: UP045 (tp is a runtime value)
+                default=typer.Option(None, help=docs.get(f.name, ""), rich_help_panel="Config"),
+            )
+        )
     return params
 
 

@@ -22,7 +22,13 @@ def demo(
     from fdo.agents import load_agent
     from fdo.envs import make_batch, resolve_env_id
     from fdo.evaluate import summarize
-    from fdo.evaluate.zero_shot import EpisodeRecord, draw_episode, episode_seed, run_episodes, task_sampler
+    from fdo.evaluate.zero_shot import (
+        EpisodeRecord,
+        draw_episode,
+        episode_seed,
+        run_episodes,
+        task_sampler,
+    )
     from fdo.viz import draw_path
 
     try:
@@ -35,8 +41,9 @@ def demo(
     seeds = [episode_seed(seed, i) for i in range(episodes)]
     drawn = [draw_episode(env_id, s, sample) for s in seeds]
     frames, cells = [], []
-    steps, success, history = run_episodes(agent, env_id, [d[0] for d in drawn], [d[1] for d in drawn],
-                                           frames=frames, cells=cells)
+    steps, success, history = run_episodes(
+        agent, env_id, [d[0] for d in drawn], [d[1] for d in drawn], frames=frames, cells=cells
+    )
     table = Table(title=f"{agent.config.method} agent on {env_id}: unseen {tasks} tasks")
     for col in ("task", "solved", "agent steps", "optimal steps"):
         table.add_column(col)
@@ -44,8 +51,16 @@ def demo(
     c = agent.config
     for s, (_, formula, opt), n, ok in zip(seeds, drawn, steps, success):
         table.add_row(str(formula), "yes" if ok else "no", str(int(n)), str(opt))
-        records.append(EpisodeRecord(str(formula), s, bool(ok), int(n), opt,
-                                     -c.step_cost * int(n) + (c.reward_final if ok else 0.0)))
+        records.append(
+            EpisodeRecord(
+                str(formula),
+                s,
+                bool(ok),
+                int(n),
+                opt,
+                -c.step_cost * int(n) + (c.reward_final if ok else 0.0),
+            )
+        )
     console = Console()
     console.print(table)
     summary = summarize(records)

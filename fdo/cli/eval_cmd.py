@@ -12,11 +12,15 @@ from rich.table import Table
 
 def eval(
     checkpoint: Path = typer.Option(..., help="agent.pt or checkpoint.pt"),
-    tasks: str = typer.Option("dnf", help="'dnf', 'recursive', or a formula such as \"a ; (b | c)\""),
+    tasks: str = typer.Option(
+        "dnf", help="'dnf', 'recursive', or a formula such as \"a ; (b | c)\""
+    ),
     episodes: int = typer.Option(100, min=1, help="episodes (each a fresh layout)"),
     seed: int = typer.Option(0, help="evaluation seed: fixes every layout and task"),
     env: str | None = typer.Option(None, help="world to evaluate in (default: the one trained on)"),
-    json_out: Path | None = typer.Option(None, "--json", help="write every episode as a JSON record"),
+    json_out: Path | None = typer.Option(
+        None, "--json", help="write every episode as a JSON record"
+    ),
     kappa: float | None = typer.Option(None, help="unsafe-action threshold (default: calibrated)"),
 ) -> None:
     """Evaluate with the MPC option planner; print success, return, steps and optimality."""
@@ -36,11 +40,17 @@ def eval(
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None
     s = summarize(records)
-    table = Table(title=f"{agent.config.method} on {env_id}: {tasks} ({episodes} episodes, seed {seed})")
+    table = Table(
+        title=f"{agent.config.method} on {env_id}: {tasks} ({episodes} episodes, seed {seed})"
+    )
     for col in ("metric", "mean", "95% CI"):
         table.add_column(col)
-    for name, (mean, ci) in [("success", s.success), ("return", s.episode_return),
-                             ("steps", s.steps), ("optimality", s.optimality)]:
+    for name, (mean, ci) in [
+        ("success", s.success),
+        ("return", s.episode_return),
+        ("steps", s.steps),
+        ("optimality", s.optimality),
+    ]:
         table.add_row(name, f"{mean:.3f}", f"±{ci:.3f}")
     Console().print(table)
     if json_out:

@@ -9,7 +9,7 @@ import typer
 
 def solve(
     checkpoint: Path = typer.Option(..., help="agent.pt or checkpoint.pt"),
-    task: str = typer.Option(..., help="formula, e.g. \"a ; (b | c)\""),
+    task: str = typer.Option(..., help='formula, e.g. "a ; (b | c)"'),
     seed: int = typer.Option(0, help="layout seed"),
     env: str | None = typer.Option(None, help="world (default: the one trained on)"),
     gif: Path | None = typer.Option(None, help="write the episode as an animated GIF"),
@@ -25,7 +25,9 @@ def solve(
     try:
         agent = load_agent(checkpoint)
         env_id = resolve_env_id(env or agent.config.env)
-        layout, formula, optimum = draw_episode(env_id, seed, task_sampler(task, agent.space.propositions))
+        layout, formula, optimum = draw_episode(
+            env_id, seed, task_sampler(task, agent.space.propositions)
+        )
     except FormulaError as err:
         typer.echo(f"error: bad task formula: {err}", err=True)
         raise typer.Exit(2) from None

@@ -19,10 +19,32 @@ from fdo.agents.train import Trainer, load_trainer, save_trainer
 from fdo.envs import resolve_env_id
 from fdo.evaluate.zero_shot import FAMILIES, evaluate, summarize
 
-PROGRESS_FIELDS = ["env_steps", "seconds", "steps_per_s", "updates", "level", "epsilon",
-                   "train_success", "level_success", "q_loss", "v_loss", "episodes", "relabelled"]
-EVAL_FIELDS = ["env_steps", "family", "episodes", "success", "success_ci", "return",
-               "return_ci", "steps", "optimality", "optimality_ci"]
+PROGRESS_FIELDS = [
+    "env_steps",
+    "seconds",
+    "steps_per_s",
+    "updates",
+    "level",
+    "epsilon",
+    "train_success",
+    "level_success",
+    "q_loss",
+    "v_loss",
+    "episodes",
+    "relabelled",
+]
+EVAL_FIELDS = [
+    "env_steps",
+    "family",
+    "episodes",
+    "success",
+    "success_ci",
+    "return",
+    "return_ci",
+    "steps",
+    "optimality",
+    "optimality_ci",
+]
 
 
 def _append(path: Path, fields: list[str], row: dict) -> None:
@@ -37,14 +59,26 @@ def _append(path: Path, fields: list[str], row: dict) -> None:
 def evaluate_trainer(trainer: Trainer, episodes: int) -> dict[str, dict]:
     out = {}
     for family in FAMILIES:
-        s = summarize(evaluate(trainer.agent, resolve_env_id(trainer.config.env), family,
-                               episodes, trainer.config.eval_seed))
+        s = summarize(
+            evaluate(
+                trainer.agent,
+                resolve_env_id(trainer.config.env),
+                family,
+                episodes,
+                trainer.config.eval_seed,
+            )
+        )
         out[family] = s
     return out
 
 
-def train(config: TrainConfig, out_dir: Path, resume: bool = False, progress: bool = True,
-          log_every: int | None = None) -> Trainer:
+def train(
+    config: TrainConfig,
+    out_dir: Path,
+    resume: bool = False,
+    progress: bool = True,
+    log_every: int | None = None,
+) -> Trainer:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     ckpt = out_dir / "checkpoint.pt"
@@ -82,11 +116,16 @@ def train(config: TrainConfig, out_dir: Path, resume: bool = False, progress: bo
                     _append(out_dir / "evals.csv", EVAL_FIELDS, _eval_row(st.env_steps, family, s))
                     if writer:
                         writer.add_scalar(f"eval/{family}/success", s.success[0], st.env_steps)
-                        writer.add_scalar(f"eval/{family}/optimality", s.optimality[0], st.env_steps)
-                        writer.add_scalar(f"eval/{family}/return", s.episode_return[0], st.env_steps)
+                        writer.add_scalar(
+                            f"eval/{family}/optimality", s.optimality[0], st.env_steps
+                        )
+                        writer.add_scalar(
+                            f"eval/{family}/return", s.episode_return[0], st.env_steps
+                        )
             if st.env_steps >= next_ckpt:
                 next_ckpt += c.checkpoint_every
                 save_trainer(trainer, ckpt)
+                torch.save(trainer.agent.export(), out_dir / "agent.pt")
     finally:
         if bar:
             bar.close()
@@ -103,19 +142,34 @@ def _progress_row(trainer: Trainer, t0: float, s0: int) -> dict:
     recent = st.recent[-200:]
     dt = max(1e-9, time.time() - t0)
     return dict(
-        env_steps=st.env_steps, seconds=round(dt, 1), steps_per_s=round((st.env_steps - s0) / dt),
-        updates=st.updates, level=trainer.curriculum.level, epsilon=round(trainer.epsilon(), 4),
+        env_steps=st.env_steps,
+        seconds=round(dt, 1),
+        steps_per_s=round((st.env_steps - s0) / dt),
+        updates=st.updates,
+        level=trainer.curriculum.level,
+        epsilon=round(trainer.epsilon(), 4),
         train_success=round(sum(s for s, _ in recent) / max(1, len(recent)), 4),
-        level_success=round(trainer.curriculum.success_rate, 4), q_loss=round(st.q_loss, 6),
-        v_loss=round(st.v_loss, 6), episodes=st.episodes, relabelled=st.relabelled,
+        level_success=round(trainer.curriculum.success_rate, 4),
+        q_loss=round(st.q_loss, 6),
+        v_loss=round(st.v_loss, 6),
+        episodes=st.episodes,
+        relabelled=st.relabelled,
     )
 
 
 def _eval_row(steps: int, family: str, s) -> dict:
-    return dict(env_steps=steps, family=family, episodes=s.episodes, success=round(s.success[0], 4),
-                success_ci=round(s.success[1], 4), **{"return": round(s.episode_return[0], 4)},
-                return_ci=round(s.episode_return[1], 4), steps=round(s.steps[0], 2),
-                optimality=round(s.optimality[0], 4), optimality_ci=round(s.optimality[1], 4))
+    return dict(
+        env_steps=steps,
+        family=family,
+        episodes=s.episodes,
+        success=round(s.success[0], 4),
+        success_ci=round(s.success[1], 4),
+        **{"return": round(s.episode_return[0], 4)},
+        return_ci=round(s.episode_return[1], 4),
+        steps=round(s.steps[0], 2),
+        optimality=round(s.optimality[0], 4),
+        optimality_ci=round(s.optimality[1], 4),
+    )
 
 
 def _tensorboard(out_dir: Path):
@@ -130,15 +184,21 @@ class _Bar:
     def __init__(self, total: int, done: int):
         from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-        self.progress = Progress(TextColumn("[bold]train"), BarColumn(),
-                                 TextColumn("{task.completed:,}/{task.total:,} steps"),
-                                 TextColumn("{task.fields[info]}"), TimeRemainingColumn())
+        self.progress = Progress(
+            TextColumn("[bold]train"),
+            BarColumn(),
+            TextColumn("{task.completed:,}/{task.total:,} steps"),
+            TextColumn("{task.fields[info]}"),
+            TimeRemainingColumn(),
+        )
         self.progress.start()
         self.task = self.progress.add_task("train", total=total, completed=done, info="")
 
     def update(self, steps: int, row: dict) -> None:
-        info = (f"{row['steps_per_s']:,} steps/s  level {row['level']}  "
-                f"success {row['train_success']:.2f}")
+        info = (
+            f"{row['steps_per_s']:,} steps/s  level {row['level']}  "
+            f"success {row['train_success']:.2f}"
+        )
         self.progress.update(self.task, completed=steps, info=info)
 
     def close(self) -> None:

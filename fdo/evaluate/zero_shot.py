@@ -74,7 +74,9 @@ def summarize(records: list[EpisodeRecord]) -> Summary:
     )
 
 
-def task_sampler(tasks: str, propositions: tuple[str, ...]) -> Callable[[np.random.Generator], Formula]:
+def task_sampler(
+    tasks: str, propositions: tuple[str, ...]
+) -> Callable[[np.random.Generator], Formula]:
     """'dnf', 'recursive' or a formula in the text syntax (parsed now, so errors surface early)."""
     if tasks == "dnf":
         return lambda rng: sample_dnf(rng, propositions)
@@ -98,12 +100,20 @@ def draw_episode(env_id: str, episode_seed_: int, sample: Callable, max_tries: i
         result = optimal_steps(world.tabular(0), formula, world.max_episode_steps)
         if result.steps is not None and formula != TRUE:
             return world.get_layout(0), formula, result.steps
-    raise RuntimeError(f"no solvable layout for the task after {max_tries} draws (seed {episode_seed_})")
+    raise RuntimeError(
+        f"no solvable layout for the task after {max_tries} draws (seed {episode_seed_})"
+    )
 
 
-def run_episodes(agent: Agent, env_id: str, layouts: list, formulas: list[Formula],
-                 planner: OptionPlanner | None = None, frames: list | None = None,
-                 cells: list | None = None):
+def run_episodes(
+    agent: Agent,
+    env_id: str,
+    layouts: list,
+    formulas: list[Formula],
+    planner: OptionPlanner | None = None,
+    frames: list | None = None,
+    cells: list | None = None,
+):
     """Run one episode per (layout, formula) in a batch; returns (steps, success, plans).
 
     ``frames`` / ``cells``, if given, collect episode 0's pictures and agent cells."""
@@ -133,8 +143,15 @@ def run_episodes(agent: Agent, env_id: str, layouts: list, formulas: list[Formul
     return steps, success, planner.history
 
 
-def evaluate(agent: Agent, env_id: str, tasks: str = "dnf", episodes: int = 100, seed: int = 0,
-             batch: int = 100, kappa: float | None = None) -> list[EpisodeRecord]:
+def evaluate(
+    agent: Agent,
+    env_id: str,
+    tasks: str = "dnf",
+    episodes: int = 100,
+    seed: int = 0,
+    batch: int = 100,
+    kappa: float | None = None,
+) -> list[EpisodeRecord]:
     sample = task_sampler(tasks, agent.space.propositions)
     c = agent.config
     records: list[EpisodeRecord] = []
@@ -144,8 +161,9 @@ def evaluate(agent: Agent, env_id: str, tasks: str = "dnf", episodes: int = 100,
         drawn = [draw_episode(env_id, s, sample) for s in seeds]
         layouts = [d[0] for d in drawn]
         formulas = [d[1] for d in drawn]
-        steps, success, _ = run_episodes(agent, env_id, layouts, formulas,
-                                         OptionPlanner(agent, kappa=kappa))
+        steps, success, _ = run_episodes(
+            agent, env_id, layouts, formulas, OptionPlanner(agent, kappa=kappa)
+        )
         for s, (_, formula, opt), n, ok in zip(seeds, drawn, steps, success):
             ret = -c.step_cost * int(n) + (c.reward_final if ok else 0.0)
             records.append(EpisodeRecord(str(formula), s, bool(ok), int(n), int(opt), float(ret)))

@@ -25,13 +25,24 @@ class OptionCritic(nn.Module):
     xi is ignored.
     """
 
-    def __init__(self, obs_shape, n_subgoals: int, n_actions: int, encoder: str = "gcn",
-                 use_future: bool = True, hidden=(64, 64), gcn_steps: int = 8, dim: int = 32):
+    def __init__(
+        self,
+        obs_shape,
+        n_subgoals: int,
+        n_actions: int,
+        encoder: str = "gcn",
+        use_future: bool = True,
+        hidden=(64, 64),
+        gcn_steps: int = 8,
+        dim: int = 32,
+    ):
         super().__init__()
         self.n_subgoals = n_subgoals
         self.perception = perception_for(obs_shape)
         self.use_future = use_future
-        self.encoder = make_sequence_encoder(encoder, n_subgoals, dim, gcn_steps) if use_future else None
+        self.encoder = (
+            make_sequence_encoder(encoder, n_subgoals, dim, gcn_steps) if use_future else None
+        )
         width = self.perception.out_dim + n_subgoals + (self.encoder.out_dim if use_future else 0)
         self.head = _mlp(width, tuple(hidden), n_actions)
 
@@ -45,8 +56,15 @@ class OptionCritic(nn.Module):
 class SequenceValue(nn.Module):
     """V(s; xi): the critic's architecture without the subgoal input (A.9). V(s; empty) = 0."""
 
-    def __init__(self, obs_shape, n_subgoals: int, encoder: str = "gcn", hidden=(64, 64),
-                 gcn_steps: int = 8, dim: int = 32):
+    def __init__(
+        self,
+        obs_shape,
+        n_subgoals: int,
+        encoder: str = "gcn",
+        hidden=(64, 64),
+        gcn_steps: int = 8,
+        dim: int = 32,
+    ):
         super().__init__()
         self.pad = n_subgoals
         self.perception = perception_for(obs_shape)

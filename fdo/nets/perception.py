@@ -1,4 +1,4 @@
-"""Perception module for image observations (paper A.9): 3 conv layers, 16/32/64 channels, stride 1."""
+"""Perception for image observations (paper A.9): 3 conv layers, 16/32/64 channels, stride 1."""
 
 from __future__ import annotations
 

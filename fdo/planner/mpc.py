@@ -67,8 +67,10 @@ class OptionPlanner:
             seqs = [tuple(s) for s in decompose(self.formulas[b]) if s]
             owners += [b] * len(seqs)
             cands += seqs
-            self.unsafe[b] = [self.space.index(Literal(q)) for q in
-                              sorted(unsafe_symbols(self.formulas[b], self.space.propositions))]
+            self.unsafe[b] = [
+                self.space.index(Literal(q))
+                for q in sorted(unsafe_symbols(self.formulas[b], self.space.propositions))
+            ]
         if not cands:
             return
         owners_arr = np.array(owners)

@@ -11,7 +11,7 @@ def _segment(img: np.ndarray, a: tuple[float, float], b: tuple[float, float], wi
     n = int(max(abs(b[0] - a[0]), abs(b[1] - a[1]))) + 1
     for t in np.linspace(0.0, 1.0, n):
         r, c = int(a[0] + t * (b[0] - a[0])), int(a[1] + t * (b[1] - a[1]))
-        img[max(0, r - width): r + width + 1, max(0, c - width): c + width + 1] = _PATH
+        img[max(0, r - width) : r + width + 1, max(0, c - width) : c + width + 1] = _PATH
 
 
 def draw_path(frame: np.ndarray, cells: list[tuple[int, int]], grid: tuple[int, int]) -> np.ndarray:
@@ -28,10 +28,13 @@ def draw_path(frame: np.ndarray, cells: list[tuple[int, int]], grid: tuple[int, 
         if abs(dr) <= 1 and abs(dc) <= 1:
             _segment(img, a, b, width)
         else:  # wrapped: leave through one edge, come back through the other
-            step = (-np.sign(dr) * px if abs(dr) > 1 else 0, -np.sign(dc) * px if abs(dc) > 1 else 0)
+            step = (
+                -np.sign(dr) * px if abs(dr) > 1 else 0,
+                -np.sign(dc) * px if abs(dc) > 1 else 0,
+            )
             _segment(img, a, (a[0] + step[0] / 2, a[1] + step[1] / 2), width)
             _segment(img, (b[0] - step[0] / 2, b[1] - step[1] / 2), b, width)
-    for (r, c) in cells[:1]:  # mark the start with a ring
+    for r, c in cells[:1]:  # mark the start with a ring
         y, x = int((r + 0.5) * px), int((c + 0.5) * px)
-        img[y - 2 * width: y + 2 * width + 1, x - 2 * width: x + 2 * width + 1] = _PATH
+        img[y - 2 * width : y + 2 * width + 1, x - 2 * width : x + 2 * width + 1] = _PATH
     return img.astype(np.uint8)

@@ -21,7 +21,9 @@ def test_relabelled_sequence_is_satisfied_and_switches_at_first_reach():
         assert beta.sum() == length, "every relabelled subgoal is reached in order"
         rows = episode_rows(SPACE, labels, np.zeros(len(labels), dtype=int), seq, 0.99, 0.01, 1.0)
         assert rows.success
-        assert rows.rewards[-1] > 0.9 and (rows.rewards[:-1] < 0).all(), "R_F when xi'[-1] is reached"
+        assert rows.rewards[-1] > 0.9 and (rows.rewards[:-1] < 0).all(), (
+            "R_F when xi'[-1] is reached"
+        )
 
 
 def test_relabelling_a_known_trajectory():
@@ -35,4 +37,6 @@ def test_relabelling_a_known_trajectory():
 
 
 def test_no_event_means_nothing_to_relabel():
-    assert hindsight_sequence(SPACE, np.array([-1, -1]), 3, 3, 0.2, np.random.default_rng(0)) is None
+    assert (
+        hindsight_sequence(SPACE, np.array([-1, -1]), 3, 3, 0.2, np.random.default_rng(0)) is None
+    )

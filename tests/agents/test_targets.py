@@ -77,7 +77,18 @@ def test_targets_agree_with_discounted_return_when_values_are_exact(gamma):
     # On a successful single-subgoal episode, V's TD target with V(s_T; empty) = 0 is the return.
     seq = np.array([B, PAD, PAD, PAD])
     r = episode_rows(SPACE, np.array([-1, -1, B]), np.zeros(3, dtype=int), seq, gamma, COST, RF)
-    out = v_target(torch.tensor(r.mc_sub), torch.tensor(r.boot_offset), torch.zeros(3),
-                   torch.tensor(r.has_boot), torch.zeros(3), torch.tensor(r.mc_end), gamma)
-    expected = [-COST - gamma * COST + gamma**2 * (RF - COST), -COST + gamma * (RF - COST), RF - COST]
+    out = v_target(
+        torch.tensor(r.mc_sub),
+        torch.tensor(r.boot_offset),
+        torch.zeros(3),
+        torch.tensor(r.has_boot),
+        torch.zeros(3),
+        torch.tensor(r.mc_end),
+        gamma,
+    )
+    expected = [
+        -COST - gamma * COST + gamma**2 * (RF - COST),
+        -COST + gamma * (RF - COST),
+        RF - COST,
+    ]
     np.testing.assert_allclose(out.numpy(), expected, rtol=1e-5)

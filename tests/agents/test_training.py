@@ -9,9 +9,21 @@ from fdo.agents.train import Trainer, load_trainer, save_trainer
 
 
 def tiny(**kw) -> TrainConfig:
-    base = dict(total_steps=4000, num_envs=8, learning_starts=500, buffer_size=5000, batch_size=32,
-                v_batch_size=16, q_update_every=8, v_update_every=8, target_update_every=200,
-                eps_fraction=0.5, n_candidates=2, gcn_steps=2, max_level=2)
+    base = dict(
+        total_steps=4000,
+        num_envs=8,
+        learning_starts=500,
+        buffer_size=5000,
+        batch_size=32,
+        v_batch_size=16,
+        q_update_every=8,
+        v_update_every=8,
+        target_update_every=200,
+        eps_fraction=0.5,
+        n_candidates=2,
+        gcn_steps=2,
+        max_level=2,
+    )
     base.update(kw)
     return preset("letter", **base)
 
@@ -52,10 +64,21 @@ def test_tiny_training_beats_a_random_policy(monkeypatch):
     from fdo.envs import make_batch
 
     torch.set_num_threads(1)
-    monkeypatch.setattr(train_module, "make_world",
-                        lambda c, n: make_batch("fdo/Letter-v0", n, **SMALL))
-    trainer = Trainer(tiny(max_level=1, gcn_steps=1, q_update_every=2, v_update_every=2, lr=1e-3,
-                           eps_fraction=0.25, target_update_every=100, total_steps=4000))
+    monkeypatch.setattr(
+        train_module, "make_world", lambda c, n: make_batch("fdo/Letter-v0", n, **SMALL)
+    )
+    trainer = Trainer(
+        tiny(
+            max_level=1,
+            gcn_steps=1,
+            q_update_every=2,
+            v_update_every=2,
+            lr=1e-3,
+            eps_fraction=0.25,
+            target_update_every=100,
+            total_steps=4000,
+        )
+    )
     run(trainer, 4000)
     episodes, horizon = 200, 6  # the farthest cell of a 7x7 torus is 6 moves away
     goals = np.random.default_rng(0).integers(0, 2, size=episodes)
@@ -64,8 +87,9 @@ def test_tiny_training_beats_a_random_policy(monkeypatch):
     world = make_batch("fdo/Letter-v0", episodes, **SMALL)
     world.reset(seed=123)
     with torch.no_grad():
-        learned = reach_rate(world, lambda o: trainer.agent.q_values(o, seq).argmax(1).numpy(),
-                             goals, horizon)
+        learned = reach_rate(
+            world, lambda o: trainer.agent.q_values(o, seq).argmax(1).numpy(), goals, horizon
+        )
     world.reset(seed=123)
     rng = np.random.default_rng(1)
     rand = reach_rate(world, lambda o: rng.integers(0, 4, size=len(o)), goals, horizon)
@@ -81,7 +105,9 @@ def test_seeded_runs_are_identical():
         assert torch.equal(pa, pb)
     c = Trainer(tiny(seed=4))
     run(c, 1500)
-    assert any(not torch.equal(pa, pc) for pa, pc in zip(a.agent.parameters(), c.agent.parameters()))
+    assert any(
+        not torch.equal(pa, pc) for pa, pc in zip(a.agent.parameters(), c.agent.parameters())
+    )
 
 
 def test_resume_gives_the_same_result_as_an_uninterrupted_run(tmp_path):
@@ -140,8 +166,9 @@ def test_corrupt_checkpoints_fail_clearly(tmp_path):
         load_agent(tmp_path / "missing.pt")
 
 
-@pytest.mark.parametrize("kw", [dict(method="option"), dict(use_value=False), dict(use_her=False),
-                                dict(encoder="gru")])
+@pytest.mark.parametrize(
+    "kw", [dict(method="option"), dict(use_value=False), dict(use_her=False), dict(encoder="gru")]
+)
 def test_baseline_and_ablations_train(kw):
     t = Trainer(tiny(**kw))
     run(t, 1200)

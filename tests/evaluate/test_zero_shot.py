@@ -45,8 +45,22 @@ def test_records_are_scored_against_the_oracle(checkpoint):
 
 def test_eval_command_writes_every_episode(checkpoint, tmp_path):
     out = tmp_path / "eval.json"
-    res = runner.invoke(app, ["eval", "--checkpoint", str(checkpoint), "--tasks", "a ; (b | c)",
-                              "--episodes", "4", "--seed", "2", "--json", str(out)])
+    res = runner.invoke(
+        app,
+        [
+            "eval",
+            "--checkpoint",
+            str(checkpoint),
+            "--tasks",
+            "a ; (b | c)",
+            "--episodes",
+            "4",
+            "--seed",
+            "2",
+            "--json",
+            str(out),
+        ],
+    )
     assert res.exit_code == 0, res.output
     assert "optimality" in res.output
     data = json.loads(out.read_text())
@@ -67,21 +81,55 @@ def test_eval_command_rejects_bad_input(checkpoint, tmp_path):
 
 def test_solve_and_demo_draw_the_episode(checkpoint, tmp_path):
     gif = tmp_path / "solve.gif"
-    res = runner.invoke(app, ["solve", "--checkpoint", str(checkpoint), "--task", "a ; b",
-                              "--seed", "3", "--gif", str(gif)])
+    res = runner.invoke(
+        app,
+        [
+            "solve",
+            "--checkpoint",
+            str(checkpoint),
+            "--task",
+            "a ; b",
+            "--seed",
+            "3",
+            "--gif",
+            str(gif),
+        ],
+    )
     assert res.exit_code == 0, res.output
     assert "plan a -> b" in res.output and gif.stat().st_size > 0
-    res = runner.invoke(app, ["demo", "--checkpoint", str(checkpoint), "--episodes", "2",
-                              "--out", str(tmp_path / "demo")])
+    res = runner.invoke(
+        app,
+        [
+            "demo",
+            "--checkpoint",
+            str(checkpoint),
+            "--episodes",
+            "2",
+            "--out",
+            str(tmp_path / "demo"),
+        ],
+    )
     assert res.exit_code == 0, res.output
     assert (tmp_path / "demo" / "episode.png").stat().st_size > 0
     assert "optimal steps" in res.output
 
 
 def test_training_run_writes_its_files_and_resumes(tmp_path):
-    cfg = preset("letter", total_steps=1200, num_envs=8, learning_starts=400, buffer_size=4000,
-                 batch_size=32, v_batch_size=16, q_update_every=16, v_update_every=16,
-                 gcn_steps=1, eval_every=600, eval_episodes=4, checkpoint_every=600)
+    cfg = preset(
+        "letter",
+        total_steps=1200,
+        num_envs=8,
+        learning_starts=400,
+        buffer_size=4000,
+        batch_size=32,
+        v_batch_size=16,
+        q_update_every=16,
+        v_update_every=16,
+        gcn_steps=1,
+        eval_every=600,
+        eval_episodes=4,
+        checkpoint_every=600,
+    )
     train(cfg, tmp_path / "run", progress=False)
     files = {p.name for p in (tmp_path / "run").iterdir()}
     assert {"config.json", "progress.csv", "evals.csv", "checkpoint.pt", "agent.pt"} <= files
@@ -98,8 +146,9 @@ def test_training_run_writes_its_files_and_resumes(tmp_path):
 def test_train_command_validates_config(tmp_path):
     res = runner.invoke(app, ["train", "--env", "letter", "--gamma", "2", "--out", str(tmp_path)])
     assert res.exit_code != 0 and "gamma" in res.output
-    res = runner.invoke(app, ["train", "--env", "nowhere", "--out", str(tmp_path / "x"),
-                              "--total-steps", "10"])
+    res = runner.invoke(
+        app, ["train", "--env", "nowhere", "--out", str(tmp_path / "x"), "--total-steps", "10"]
+    )
     assert res.exit_code != 0
 
 

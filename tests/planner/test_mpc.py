@@ -30,8 +30,9 @@ class StubAgent(Agent):
         return torch.tensor(out, dtype=torch.float32)
 
     def q_values(self, obs, sequences, target=False):
-        return torch.tensor(np.stack([self.q_fn(int(row[0])) for row in np.asarray(sequences)]),
-                            dtype=torch.float32)
+        return torch.tensor(
+            np.stack([self.q_fn(int(row[0])) for row in np.asarray(sequences)]), dtype=torch.float32
+        )
 
 
 def obs(n=1):
@@ -39,8 +40,14 @@ def obs(n=1):
 
 
 def test_planner_picks_the_sequence_with_the_highest_value():
-    agent = StubAgent(values={("a", "b", "d"): 0.2, ("a", "b", "e"): 0.9, ("a", "c", "d"): 0.5,
-                              ("a", "c", "e"): 0.1})
+    agent = StubAgent(
+        values={
+            ("a", "b", "d"): 0.2,
+            ("a", "b", "e"): 0.9,
+            ("a", "c", "d"): 0.5,
+            ("a", "c", "e"): 0.1,
+        }
+    )
     planner = OptionPlanner(agent)
     planner.reset([parse("a ; (b | c) ; (d | e)")])
     planner.act(obs())

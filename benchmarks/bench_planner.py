@@ -1,0 +1,105 @@
+"""Zero-shot results of a checkpoint, the myopia scenario, and the unsafe-mask calibration.
+
+    .venv/bin/python benchmarks/bench_planner.py --checkpoint checkpoints/letter.pt --episodes 500
+
+1. ``fdo eval`` on unseen DNF and Recursive tasks (fixed seed), success / return / optimality.
+2. The paper's Figure 2 (Letter) or Figure 1 (Room) scenario, letters mapped onto a, b, c:
+   agent steps against the optimum and the myopic path.
+3. kappa: on random layouts, how well ``Q_q(s, a; empty) >= kappa`` predicts that action a
+   enters letter q (precision and recall against the world's own transition table).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from fdo.agents import load_agent
+from fdo.envs import make_batch, resolve_env_id
+from fdo.envs.scenarios import SCENARIOS
+from fdo.evaluate import evaluate, summarize
+from fdo.evaluate.zero_shot import run_episodes
+from fdo.logic import parse
+from fdo.planner import OptionPlanner
+
+
+def zero_shot(agent, env_id: str, episodes: int, seed: int, out: Path | None) -> None:
+    for family in ("dnf", "recursive"):
+        t = time.perf_counter()
+        records = evaluate(agent, env_id, family, episodes, seed)
+        s = summarize(records)
+        print(
+            f"{family:9s} n={s.episodes} success {s.success[0]:.3f}±{s.success[1]:.3f}  "
+            f"return {s.episode_return[0]:.3f}±{s.episode_return[1]:.3f}  "
+            f"optimality {s.optimality[0]:.3f}±{s.optimality[1]:.3f}  "
+            f"steps {s.steps[0]:.1f}  ({time.perf_counter() - t:.0f} s)"
+        )
+        if out:
+            out.mkdir(parents=True, exist_ok=True)
+            (out / f"{family}.json").write_text(json.dumps([r.to_json() for r in records]))
+
+
+def scenario(agent, env_id: str) -> None:
+    name = "figure1" if "Room" in env_id else "figure2"
+    sc = SCENARIOS[name]
+    letters = agent.space.propositions
+    mapping = dict(zip(sc.world_kwargs["propositions"], letters))
+    task = sc.task
+    for old, new in sorted(mapping.items(), key=lambda kv: -len(kv[0])):
+        task = task.replace(old, new)
+    steps, success, history = run_episodes(agent, env_id, [sc.layout], [parse(task)])
+    plans = " | ".join(" -> ".join(map(str, p.sequence)) for p in history[0])
+    print(
+        f"{name} ({task}): {'solved' if success[0] else 'FAILED'} in {int(steps[0])} steps; "
+        f"optimal {sc.optimal_steps}, myopic {sc.myopic_steps}; plans {plans}"
+    )
+
+
+@torch.no_grad()
+def kappa_accuracy(agent, env_id: str, layouts: int = 30, seed: int = 7) -> None:
+    kappa = OptionPlanner(agent).kappa
+    world = make_batch(env_id, layouts)
+    world.reset(seed=seed)
+    tp = fp = fn = 0
+    for b in range(layouts):
+        model = world.tabular(b)
+        states = np.unique(model.next_state[model.start])  # a few reachable states
+        frontier = set(states.tolist())
+        for _ in range(8):
+            frontier |= set(model.next_state[list(frontier)].ravel().tolist())
+        states = np.array(sorted(s for s in frontier if model.label[s] < 0))
+        obs = model.observe(states)
+        for q in range(agent.space.k):
+            seq = np.full((len(states), 2), agent.space.pad)
+            seq[:, 0] = q
+            pred = agent.q_values(obs, seq).numpy() >= kappa
+            truth = model.label[model.next_state[states]] == q
+            tp += int((pred & truth).sum())
+            fp += int((pred & ~truth).sum())
+            fn += int((~pred & truth).sum())
+    print(
+        f"kappa {kappa:.4f}: precision {tp / max(1, tp + fp):.3f}, "
+        f"recall {tp / max(1, tp + fn):.3f} "
+        f"({tp + fn} unsafe (state, action) pairs on {layouts} layouts)"
+    )
+
+
+if __name__ == "__main__":
+    p = argparse.ArgumentParser()
+    p.add_argument("--checkpoint", type=Path, required=True)
+    p.add_argument("--episodes", type=int, default=500)
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--json-dir", type=Path, default=None)
+    a = p.parse_args()
+    torch.set_num_threads(2)
+    agent = load_agent(a.checkpoint)
+    env_id = resolve_env_id(agent.config.env)
+    print(f"{a.checkpoint}: {agent.config.method} on {env_id}")
+    zero_shot(agent, env_id, a.episodes, a.seed, a.json_dir)
+    scenario(agent, env_id)
+    kappa_accuracy(agent, env_id)
