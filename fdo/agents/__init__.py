@@ -1,10 +1,13 @@
-"""Option training (paper Algorithm 1): config, agent, replay, HER, curriculum, trainer."""
+"""Option training (paper Algorithm 1): config, agent, replay, HER, curriculum, trainer; and the
+formula-conditioned baselines of A.4 (``formula_agent``, ``ltl_dqn``)."""
 
 from fdo.agents.agent import Agent
-from fdo.agents.config import PRESETS, TrainConfig, preset
+from fdo.agents.config import FORMULA_METHODS, PRESETS, TrainConfig, preset
+from fdo.agents.formula_agent import FORMAT as FORMULA_AGENT_FORMAT
+from fdo.agents.formula_agent import FormulaAgent
 
 
-def load_agent(path) -> Agent:
+def load_agent(path) -> Agent | FormulaAgent:
     """An agent from ``agent.pt`` (weights only) or a resumable ``checkpoint.pt``."""
     import torch
 
@@ -20,12 +23,21 @@ def load_agent(path) -> Agent:
         ) from None
     if isinstance(data, dict) and data.get("format") == CHECKPOINT_FORMAT:
         return data["trainer"].agent
+    formula = isinstance(data, dict) and data.get("format") == FORMULA_AGENT_FORMAT
     try:
-        return Agent.from_export(data)
+        return (FormulaAgent if formula else Agent).from_export(data)
     except (KeyError, TypeError) as err:
         raise ValueError(f"{path}: corrupt fdo checkpoint ({err})") from None
     except ValueError as err:
         raise ValueError(f"{path}: {err}") from None
 
 
-__all__ = ["PRESETS", "Agent", "TrainConfig", "load_agent", "preset"]
+__all__ = [
+    "FORMULA_METHODS",
+    "PRESETS",
+    "Agent",
+    "FormulaAgent",
+    "TrainConfig",
+    "load_agent",
+    "preset",
+]

@@ -1,10 +1,13 @@
-"""Replay buffer of whole episodes (Algorithm 1, line 30), stored once per frame.
+"""Replay buffers of whole episodes (Algorithm 1, line 30), stored once per frame.
 
 Episodes are written contiguously into one ring: an episode of n transitions takes n + 1 rows,
 row ``i`` holding frame ``s_i``; the last row holds only the final frame and is never sampled.
 So ``s_{t+1}`` is row ``i + 1`` and the state that reaches the current subgoal is row
 ``i + boot_offset``: observations are kept once, not twice (half the memory of (s, s') pairs).
 Rows of an episode are overwritten oldest first, so a live row only points at live rows.
+
+`EpisodeReplay` holds the option agents' rows; `FormulaReplay` the formula-conditioned
+baselines' (``fdo.agents.ltl_dqn``). Both share the ring (`FrameRing`).
 """
 
 from __future__ import annotations
@@ -14,10 +17,45 @@ import numpy as np
 from fdo.agents.episode import Rows
 
 
-class EpisodeReplay:
-    def __init__(self, capacity: int, obs_shape: tuple[int, ...], seq_len: int, pad: int):
+class FrameRing:
+    """The ring of frames: where an episode's rows go, and which rows may be sampled."""
+
+    def __init__(self, capacity: int, obs_shape: tuple[int, ...]):
         self.capacity = capacity
         self.frames = np.zeros((capacity, *obs_shape), dtype=np.uint8)
+        self.valid = np.zeros(capacity, dtype=bool)
+        self.pos = 0
+        self.size = 0
+        self.transitions = 0  # transitions ever stored
+
+    def _claim(self, frames: np.ndarray, n: int) -> np.ndarray:
+        """Store the frames s_0 .. s_n of an episode of n transitions; its n transition rows."""
+        if n + 1 > self.capacity:
+            raise ValueError(f"episode of {n} steps does not fit a buffer of {self.capacity}")
+        idx = (self.pos + np.arange(n + 1)) % self.capacity
+        self.frames[idx] = frames[: n + 1]
+        self.valid[idx[:n]] = True
+        self.valid[idx[n]] = False
+        self.pos = int((self.pos + n + 1) % self.capacity)
+        self.size = min(self.capacity, self.size + n + 1)
+        self.transitions += n
+        return idx
+
+    def _sample_rows(self, batch: int, rng: np.random.Generator) -> np.ndarray:
+        idx = rng.integers(0, self.size, size=batch)
+        bad = ~self.valid[idx]
+        while bad.any():  # the end-of-episode rows are a small fraction: redraw them
+            idx[bad] = rng.integers(0, self.size, size=int(bad.sum()))
+            bad = ~self.valid[idx]
+        return idx
+
+    def __len__(self) -> int:
+        return int(self.valid[: self.size].sum())
+
+
+class EpisodeReplay(FrameRing):
+    def __init__(self, capacity: int, obs_shape: tuple[int, ...], seq_len: int, pad: int):
+        super().__init__(capacity, obs_shape)
         self.actions = np.zeros(capacity, dtype=np.int64)
         self.rewards = np.zeros(capacity, dtype=np.float32)
         self.sequences = np.full((capacity, seq_len), pad, dtype=np.int64)
@@ -26,21 +64,13 @@ class EpisodeReplay:
         self.has_boot = np.zeros(capacity, dtype=bool)
         self.mc_sub = np.zeros(capacity, dtype=np.float32)
         self.mc_end = np.zeros(capacity, dtype=np.float32)
-        self.valid = np.zeros(capacity, dtype=bool)
-        self.pos = 0
-        self.size = 0
-        self.transitions = 0  # transitions ever stored
 
     def add(self, frames: np.ndarray, rows: Rows) -> None:
         """Store an episode: ``frames`` are s_0 .. s_n, ``rows`` its n transitions."""
         n = len(rows.actions)
         if n == 0:
             return
-        if n + 1 > self.capacity:
-            raise ValueError(f"episode of {n} steps does not fit a buffer of {self.capacity}")
-        idx = (self.pos + np.arange(n + 1)) % self.capacity
-        self.frames[idx] = frames[: n + 1]
-        t = idx[:n]
+        t = self._claim(frames, n)[:n]
         self.actions[t] = rows.actions
         self.rewards[t] = rows.rewards
         self.sequences[t] = rows.sequences
@@ -49,18 +79,9 @@ class EpisodeReplay:
         self.has_boot[t] = rows.has_boot
         self.mc_sub[t] = rows.mc_sub
         self.mc_end[t] = rows.mc_end
-        self.valid[t] = True
-        self.valid[idx[n]] = False
-        self.pos = int((self.pos + n + 1) % self.capacity)
-        self.size = min(self.capacity, self.size + n + 1)
-        self.transitions += n
 
     def sample(self, batch: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
-        idx = rng.integers(0, self.size, size=batch)
-        bad = ~self.valid[idx]
-        while bad.any():  # the end-of-episode rows are a small fraction: redraw them
-            idx[bad] = rng.integers(0, self.size, size=int(bad.sum()))
-            bad = ~self.valid[idx]
+        idx = self._sample_rows(batch, rng)
         nxt = (idx + 1) % self.capacity
         boot = (idx + self.boot_offset[idx]) % self.capacity
         return dict(
@@ -77,5 +98,46 @@ class EpisodeReplay:
             mc_end=self.mc_end[idx],
         )
 
-    def __len__(self) -> int:
-        return int(self.valid[: self.size].sum())
+
+class FormulaReplay(FrameRing):
+    """Episodes of the formula-conditioned baselines. Each row also holds the formula the
+    Q-network was conditioned on at its frame, so the next state's formula is the next row's."""
+
+    def __init__(self, capacity: int, obs_shape: tuple[int, ...]):
+        super().__init__(capacity, obs_shape)
+        self.formulas = np.empty(capacity, dtype=object)
+        self.actions = np.zeros(capacity, dtype=np.int64)
+        self.rewards = np.zeros(capacity, dtype=np.float32)
+        self.terminal = np.zeros(capacity, dtype=bool)
+
+    def add(
+        self,
+        frames: np.ndarray,
+        formulas: list,
+        actions: np.ndarray,
+        rewards: np.ndarray,
+        terminal: np.ndarray,
+    ) -> None:
+        """An episode: frames and formulas of s_0 .. s_n, and its n actions, rewards, and whether
+        each step ended the task (true or false; the time limit does not)."""
+        n = len(actions)
+        if n == 0:
+            return
+        idx = self._claim(frames, n)
+        self.formulas[idx] = formulas[: n + 1]
+        self.actions[idx[:n]] = actions
+        self.rewards[idx[:n]] = rewards
+        self.terminal[idx[:n]] = terminal
+
+    def sample(self, batch: int, rng: np.random.Generator) -> dict:
+        idx = self._sample_rows(batch, rng)
+        nxt = (idx + 1) % self.capacity
+        return dict(
+            obs=self.frames[idx],
+            next_obs=self.frames[nxt],
+            formulas=list(self.formulas[idx]),
+            next_formulas=list(self.formulas[nxt]),
+            actions=self.actions[idx],
+            rewards=self.rewards[idx],
+            terminal=self.terminal[idx],
+        )

@@ -12,7 +12,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-Method = Literal["fdo", "option"]
+Method = Literal["fdo", "option", "gcn-ltl", "gru-ltl"]
+FORMULA_METHODS = ("gcn-ltl", "gru-ltl")
+"""The formula-conditioned DQN baselines of A.4 (``fdo.agents.ltl_dqn``), which have no options."""
 Encoder = Literal["gcn", "gru"]
 
 
@@ -23,7 +25,9 @@ class TrainConfig:
     """World preset (letter, letterworld, room, letter10, ...) or a registered id."""
     method: Method = "fdo"
     """'fdo': future-dependent options with V (the paper's method). 'option': the myopic Option
-    baseline of A.4 (options ignore the future, no multi-step value function)."""
+    baseline of A.4 (options ignore the future, no multi-step value function). 'gcn-ltl' /
+    'gru-ltl': the A.4 baselines, a DQN Q(s, a; task) on the progressed task through an R-GCN /
+    on the unprogressed task through a GRU (no options, HER, V or curriculum)."""
     encoder: Encoder = "gcn"
     """Sequence encoder for xi: the chain GCN (paper) or a bidirectional GRU (A.5 ablation)."""
     use_her: bool = True
@@ -133,13 +137,19 @@ class TrainConfig:
                 "invalid training config: "
                 + ", ".join(f"{name}={getattr(self, name)!r}" for name in bad)
             )
-        if self.method == "option" and self.use_value:
-            # The Option baseline has no multi-step value (A.4); make the flag say so.
-            object.__setattr__(self, "use_value", False)
-        if self.method not in ("fdo", "option"):
-            raise ValueError(f"unknown method {self.method!r}: use 'fdo' or 'option'")
+        if self.method not in ("fdo", "option", *FORMULA_METHODS):
+            raise ValueError(
+                f"unknown method {self.method!r}: use 'fdo', 'option', 'gcn-ltl' or 'gru-ltl'"
+            )
         if self.encoder not in ("gcn", "gru"):
             raise ValueError(f"unknown encoder {self.encoder!r}: use 'gcn' or 'gru'")
+        # Make the flags say what the baselines do (A.4): the Option baseline has no multi-step
+        # value; the formula baselines have no V and no HER, and their method fixes the encoder.
+        if self.method in ("option", *FORMULA_METHODS):
+            self.use_value = False
+        if self.method in FORMULA_METHODS:
+            self.use_her = False
+            self.encoder = "gcn" if self.method == "gcn-ltl" else "gru"
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -184,4 +194,4 @@ def preset(name: str, **overrides) -> TrainConfig:
     return TrainConfig(**values)
 
 
-__all__ = ["PRESETS", "TrainConfig", "preset"]
+__all__ = ["FORMULA_METHODS", "PRESETS", "TrainConfig", "preset"]

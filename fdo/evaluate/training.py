@@ -14,7 +14,8 @@ from pathlib import Path
 
 import torch
 
-from fdo.agents.config import TrainConfig
+from fdo.agents.config import FORMULA_METHODS, TrainConfig
+from fdo.agents.ltl_dqn import FormulaTrainer
 from fdo.agents.train import Trainer, load_trainer, save_trainer
 from fdo.envs import resolve_env_id
 from fdo.evaluate.zero_shot import FAMILIES, evaluate, summarize
@@ -56,7 +57,20 @@ def _append(path: Path, fields: list[str], row: dict) -> None:
         w.writerow(row)
 
 
-def evaluate_trainer(trainer: Trainer, episodes: int) -> dict[str, dict]:
+def _truncate(path: Path, env_steps: int) -> None:
+    if not path.exists():
+        return
+    lines = path.read_text().splitlines(keepends=True)
+    keep = lines[:1] + [ln for ln in lines[1:] if int(ln.split(",", 1)[0]) <= env_steps]
+    path.write_text("".join(keep))
+
+
+def make_trainer(config: TrainConfig) -> Trainer | FormulaTrainer:
+    """Algorithm 1 for the option methods; the formula-conditioned DQN for GCN-LTL / GRU-LTL."""
+    return FormulaTrainer(config) if config.method in FORMULA_METHODS else Trainer(config)
+
+
+def evaluate_trainer(trainer: Trainer | FormulaTrainer, episodes: int) -> dict[str, dict]:
     out = {}
     for family in FAMILIES:
         s = summarize(
@@ -78,16 +92,18 @@ def train(
     resume: bool = False,
     progress: bool = True,
     log_every: int | None = None,
-) -> Trainer:
+) -> Trainer | FormulaTrainer:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     ckpt = out_dir / "checkpoint.pt"
     if resume and ckpt.exists():
         trainer = load_trainer(ckpt, config)
+        for name in ("progress.csv", "evals.csv"):  # drop what was logged after the checkpoint
+            _truncate(out_dir / name, trainer.stats.env_steps)
     else:
         if (out_dir / "progress.csv").exists() and not resume:
             raise FileExistsError(f"{out_dir} already holds a run; pass --resume or another --out")
-        trainer = Trainer(config)
+        trainer = make_trainer(config)
         config.save(out_dir / "config.json")
     torch.set_num_threads(config.threads or torch.get_num_threads())
     writer = _tensorboard(out_dir)
@@ -137,7 +153,7 @@ def train(
     return trainer
 
 
-def _progress_row(trainer: Trainer, t0: float, s0: int) -> dict:
+def _progress_row(trainer: Trainer | FormulaTrainer, t0: float, s0: int) -> dict:
     st = trainer.stats
     recent = st.recent[-200:]
     dt = max(1e-9, time.time() - t0)

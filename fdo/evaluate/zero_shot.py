@@ -1,5 +1,6 @@
 """Zero-shot evaluation: unseen DNF / Recursive tasks (A.3) on fresh layouts, run by the MPC
-option planner, each episode scored against the exact optimum (``fdo.envs.oracle``).
+option planner (or, for the GCN-LTL / GRU-LTL baselines, their greedy formula-conditioned
+policy), each episode scored against the exact optimum (``fdo.envs.oracle``).
 
 Every episode has its own seed, from which both its layout and (for sampled families) its task
 are drawn, so any single episode can be replayed with ``fdo solve --seed``. A drawn (layout,
@@ -16,6 +17,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from fdo.agents.agent import Agent
+from fdo.agents.formula_agent import FormulaAgent, FormulaPolicy
 from fdo.envs import make_batch
 from fdo.envs.oracle import optimal_steps
 from fdo.logic import TRUE, Formula, parse, sample_dnf, sample_recursive
@@ -105,12 +107,24 @@ def draw_episode(env_id: str, episode_seed_: int, sample: Callable, max_tries: i
     )
 
 
+def make_policy(agent: Agent | FormulaAgent, kappa: float | None = None):
+    """How an agent executes tasks: the MPC option planner (Algorithm 2) for option agents,
+    greedy Q(s, a; task) for the formula-conditioned baselines."""
+    if isinstance(agent, FormulaAgent):
+        return FormulaPolicy(agent)
+    return OptionPlanner(agent, kappa=kappa)
+
+
+def propositions_of(agent: Agent | FormulaAgent) -> tuple[str, ...]:
+    return agent.propositions if isinstance(agent, FormulaAgent) else agent.space.propositions
+
+
 def run_episodes(
-    agent: Agent,
+    agent: Agent | FormulaAgent,
     env_id: str,
     layouts: list,
     formulas: list[Formula],
-    planner: OptionPlanner | None = None,
+    planner: OptionPlanner | FormulaPolicy | None = None,
     frames: list | None = None,
     cells: list | None = None,
 ):
@@ -119,7 +133,7 @@ def run_episodes(
     ``frames`` / ``cells``, if given, collect episode 0's pictures and agent cells."""
     world = make_batch(env_id, len(layouts))
     obs = world.reset(layouts=layouts)
-    planner = planner or OptionPlanner(agent)
+    planner = planner or make_policy(agent)
     planner.reset(formulas)
     n = len(layouts)
     steps = np.zeros(n, dtype=np.int64)
@@ -144,7 +158,7 @@ def run_episodes(
 
 
 def evaluate(
-    agent: Agent,
+    agent: Agent | FormulaAgent,
     env_id: str,
     tasks: str = "dnf",
     episodes: int = 100,
@@ -152,7 +166,7 @@ def evaluate(
     batch: int = 100,
     kappa: float | None = None,
 ) -> list[EpisodeRecord]:
-    sample = task_sampler(tasks, agent.space.propositions)
+    sample = task_sampler(tasks, propositions_of(agent))
     c = agent.config
     records: list[EpisodeRecord] = []
     for start in range(0, episodes, batch):
@@ -162,7 +176,7 @@ def evaluate(
         layouts = [d[0] for d in drawn]
         formulas = [d[1] for d in drawn]
         steps, success, _ = run_episodes(
-            agent, env_id, layouts, formulas, OptionPlanner(agent, kappa=kappa)
+            agent, env_id, layouts, formulas, make_policy(agent, kappa)
         )
         for s, (_, formula, opt), n, ok in zip(seeds, drawn, steps, success):
             ret = -c.step_cost * int(n) + (c.reward_final if ok else 0.0)

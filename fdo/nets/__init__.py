@@ -1,15 +1,20 @@
-"""Networks of the agent (paper A.9, Figure 12): perception, subgoal-sequence encoders, critics."""
+"""Networks (paper A.9, Figure 12): perception, subgoal-sequence and formula encoders, critics."""
 
-from fdo.nets.critics import OptionCritic, SequenceValue
+from fdo.nets.critics import FormulaCritic, OptionCritic, SequenceValue
+from fdo.nets.formula import GRUFormulaEncoder, RGCNFormulaEncoder, make_formula_encoder
 from fdo.nets.perception import CNN, perception_for
 from fdo.nets.sequence import ChainGCN, SequenceGRU, make_sequence_encoder
 
 __all__ = [
     "CNN",
     "ChainGCN",
+    "FormulaCritic",
+    "GRUFormulaEncoder",
     "OptionCritic",
+    "RGCNFormulaEncoder",
     "SequenceGRU",
     "SequenceValue",
+    "make_formula_encoder",
     "make_sequence_encoder",
     "perception_for",
 ]

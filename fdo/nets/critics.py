@@ -1,10 +1,12 @@
-"""Critics (paper A.9, Figure 12): option critic Q_g(s, a; xi) and multi-step value V(s; xi)."""
+"""Critics (paper A.9, Figure 12): option critic Q_g(s, a; xi), multi-step value V(s; xi), and the
+formula-conditioned Q(s, a; phi) of the GCN-LTL / GRU-LTL baselines (A.4)."""
 
 from __future__ import annotations
 
 import torch
 from torch import nn
 
+from fdo.nets.formula import make_formula_encoder
 from fdo.nets.perception import perception_for
 from fdo.nets.sequence import make_sequence_encoder
 
@@ -74,3 +76,26 @@ class SequenceValue(nn.Module):
     def forward(self, obs: torch.Tensor, seq: torch.Tensor) -> torch.Tensor:
         v = self.head(torch.cat([self.perception(obs), self.encoder(seq)], dim=1)).squeeze(1)
         return v * (seq[:, 0] != self.pad).float()
+
+
+class FormulaCritic(nn.Module):
+    """Q(s, a; phi) of the formula-conditioned baselines (A.4, A.9): CNN(s) ++ enc(phi) -> MLP
+    [64, 64, |A|], with an R-GCN ("gcn", GCN-LTL) or GRU ("gru", GRU-LTL) formula encoder."""
+
+    def __init__(
+        self,
+        obs_shape,
+        n_actions: int,
+        propositions,
+        encoder: str = "gcn",
+        hidden=(64, 64),
+        gcn_steps: int = 8,
+        dim: int = 32,
+    ):
+        super().__init__()
+        self.perception = perception_for(obs_shape)
+        self.encoder = make_formula_encoder(encoder, propositions, dim, gcn_steps)
+        self.head = _mlp(self.perception.out_dim + self.encoder.out_dim, tuple(hidden), n_actions)
+
+    def forward(self, obs: torch.Tensor, formulas) -> torch.Tensor:
+        return self.head(torch.cat([self.perception(obs), self.encoder(formulas)], dim=1))

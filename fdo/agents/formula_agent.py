@@ -1,0 +1,125 @@
+"""The formula-conditioned agents of the GCN-LTL and GRU-LTL baselines (A.4): one Q(s, a; phi)
+and its lagged copy, and the greedy policy that executes a task with it.
+
+GCN-LTL (after LTL2Action) conditions on the task *progressed* through everything seen so far;
+GRU-LTL (after Kuo et al. 2020) on the task *as given*, which never changes during an episode,
+so it can only tell how far it got from the observation. `FormulaAgent.condition` is that one
+difference; training (``fdo.agents.ltl_dqn``) and execution (`FormulaPolicy`) both use it.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+
+from fdo.agents.config import FORMULA_METHODS, TrainConfig
+from fdo.logic import FALSE, TRUE, Formula, progress
+from fdo.nets import FormulaCritic
+
+FORMAT = "fdo-formula-agent-v1"
+
+
+class FormulaAgent(torch.nn.Module):
+    def __init__(
+        self,
+        config: TrainConfig,
+        obs_shape: tuple[int, ...],
+        n_actions: int,
+        propositions: tuple[str, ...],
+    ):
+        super().__init__()
+        if config.method not in FORMULA_METHODS:
+            raise ValueError(f"FormulaAgent is for {FORMULA_METHODS}, not {config.method!r}")
+        self.config = config
+        self.obs_shape = tuple(obs_shape)
+        self.n_actions = n_actions
+        self.propositions = tuple(propositions)
+        self.progresses = config.method == "gcn-ltl"
+        self.q = FormulaCritic(
+            obs_shape,
+            n_actions,
+            self.propositions,
+            config.encoder,
+            hidden=config.hidden,
+            gcn_steps=config.gcn_steps,
+        )
+        self.q_target = copy.deepcopy(self.q).requires_grad_(False)
+        self.v = None  # no multi-step value (A.4)
+
+    def condition(self, task: Formula, progressed: Formula) -> Formula:
+        """What Q is conditioned on: the progressed task (GCN-LTL) or the original (GRU-LTL)."""
+        return progressed if self.progresses else task
+
+    def sync_targets(self) -> None:
+        self.q_target.load_state_dict(self.q.state_dict())
+
+    def q_values(self, obs, formulas: Sequence[Formula], target: bool = False) -> torch.Tensor:
+        net = self.q_target if target else self.q
+        return net(torch.as_tensor(np.asarray(obs)), list(formulas))
+
+    # ------------------------------------------------------------------ persistence
+    def export(self) -> dict:
+        return {
+            "format": FORMAT,
+            "config": self.config.to_dict(),
+            "obs_shape": list(self.obs_shape),
+            "n_actions": self.n_actions,
+            "propositions": list(self.propositions),
+            "state_dict": self.state_dict(),
+        }
+
+    @classmethod
+    def from_export(cls, data: dict) -> FormulaAgent:
+        if not isinstance(data, dict) or data.get("format") != FORMAT:
+            raise ValueError(f"not an fdo formula-agent checkpoint (missing format tag {FORMAT!r})")
+        agent = cls(
+            TrainConfig.from_dict(data["config"]),
+            tuple(data["obs_shape"]),
+            int(data["n_actions"]),
+            tuple(data["propositions"]),
+        )
+        try:
+            agent.load_state_dict(data["state_dict"])
+        except RuntimeError as err:
+            raise ValueError(f"checkpoint weights do not match its config: {err}") from None
+        return agent
+
+
+class FormulaPolicy:
+    """Greedy task execution, argmax_a Q(s, a; phi), for a batch of episodes.
+
+    The same interface as the option planner (``reset``, ``act``, ``observe``, ``done``,
+    ``formulas``, ``history``), so ``fdo.evaluate`` runs either. ``formulas`` holds each task
+    progressed on every step's label, which decides success for both baselines.
+    """
+
+    def __init__(self, agent: FormulaAgent):
+        self.agent = agent
+
+    def reset(self, formulas: list[Formula]) -> None:
+        self.tasks = list(formulas)
+        self.formulas = list(formulas)
+        self.history: list[list] = [[] for _ in formulas]  # no plans to show
+
+    @property
+    def done(self) -> np.ndarray:
+        return np.array([f in (TRUE, FALSE) for f in self.formulas])
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        actions = np.zeros(len(obs), dtype=np.int64)
+        live = np.flatnonzero(~self.done)
+        if len(live):
+            phi = [self.agent.condition(self.tasks[b], self.formulas[b]) for b in live]
+            actions[live] = self.agent.q_values(obs[live], phi).argmax(1).numpy()
+        return actions
+
+    def observe(self, labels: np.ndarray) -> None:
+        names = self.agent.propositions
+        for b, label in enumerate(labels):
+            if self.formulas[b] not in (TRUE, FALSE):
+                symbols = frozenset() if label < 0 else frozenset((names[label],))
+                self.formulas[b] = progress(self.formulas[b], symbols)
