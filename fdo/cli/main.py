@@ -4,7 +4,16 @@ from __future__ import annotations
 
 import typer
 
-from fdo.cli import demo_cmd, eval_cmd, show_cmd, solve_cmd, task_cmd, train_cmd
+from fdo.cli import (
+    demo_cmd,
+    eval_cmd,
+    experiment_cmd,
+    plot_cmd,
+    show_cmd,
+    solve_cmd,
+    task_cmd,
+    train_cmd,
+)
 
 app = typer.Typer(
     name="fdo",
@@ -19,6 +28,8 @@ app.command("train")(train_cmd.train)
 app.command("eval")(eval_cmd.eval)
 app.command("solve")(solve_cmd.solve)
 app.command("demo")(demo_cmd.demo)
+app.command("experiment")(experiment_cmd.experiment)
+app.command("plot")(plot_cmd.plot)
 
 if __name__ == "__main__":
     app()

@@ -1,0 +1,84 @@
+"""``fdo experiment``: run one of the paper's grids (methods x worlds x seeds), resumably."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+
+
+def _parse_set(items: list[str]) -> dict:
+    """``KEY=VALUE`` pairs; values are read as JSON where they parse (numbers, true, lists)."""
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise typer.BadParameter(f"--set expects KEY=VALUE, got {item!r}")
+        try:
+            out[key.replace("-", "_")] = json.loads(value)
+        except json.JSONDecodeError:
+            out[key.replace("-", "_")] = value
+    return out
+
+
+def _names(text: str | None) -> list[str] | None:
+    return [n.strip() for n in text.split(",") if n.strip()] if text else None
+
+
+def experiment(
+    name: str = typer.Argument(..., help="grid: fig5, fig7 or fig9"),
+    out: Path = typer.Option(..., help="output folder: OUT/<world>/<method>/seed<k>"),
+    seeds: int = typer.Option(5, min=1, help="seeds 0 .. N-1 per world and method"),
+    steps: int | None = typer.Option(None, min=1, help="env steps per run (default: preset)"),
+    workers: int | None = typer.Option(
+        None, min=1, help="parallel runs on the local backend (default: one per core)"
+    ),
+    backend: str = typer.Option("local", help="'local' (process pool) or 'ray'"),
+    address: str | None = typer.Option(None, help="Ray cluster to join (default: start one)"),
+    envs: str | None = typer.Option(None, help="only these worlds, comma-separated"),
+    methods: str | None = typer.Option(None, help="only these methods, comma-separated"),
+    set_: list[str] = typer.Option(
+        [], "--set", help="config field for every run, KEY=VALUE (repeatable)"
+    ),
+) -> None:
+    """Run a grid; finished runs are skipped, interrupted ones resume from their checkpoint."""
+    from fdo.evaluate.experiments import GRIDS, run_grid
+
+    if name not in GRIDS:
+        raise typer.BadParameter(f"unknown experiment {name!r}; known: {', '.join(GRIDS)}")
+    grid = GRIDS[name]
+    typer.echo(f"{name}: {grid.description} -> {out}")
+
+    def report(result) -> None:
+        line = f"  {result.status:8s} {result.label}"
+        if result.seconds:
+            line += f"  ({result.seconds:.0f} s)"
+        typer.echo(line)
+        if result.error:
+            typer.echo("    " + result.error.strip().replace("\n", "\n    "), err=True)
+
+    try:
+        results = run_grid(
+            grid,
+            out,
+            seeds,
+            steps,
+            workers,
+            backend,
+            address,
+            _parse_set(set_),
+            _names(envs),
+            _names(methods),
+            on_result=report,
+        )
+    except (RuntimeError, ValueError, TypeError) as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(2) from None
+    failed = [r for r in results if r.status == "failed"]
+    typer.echo(
+        f"{len(results)} runs: {len(results) - len(failed)} done or skipped, {len(failed)} failed"
+        + ("" if failed else f"; plot with: fdo plot {out}")
+    )
+    if failed:
+        raise typer.Exit(1)

@@ -1,0 +1,24 @@
+"""``fdo plot``: learning curves and a results table of an experiment folder."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+
+def plot(
+    run_dir: Path = typer.Argument(..., help="folder of an experiment (OUT of fdo experiment)"),
+    out: Path | None = typer.Option(None, help="where to write (default: RUN_DIR)"),
+) -> None:
+    """Mean ± standard error over seeds against env steps, per world, task family and metric
+    (PNG and SVG), and results.md with the final success, return and optimality (95% CI)."""
+    from fdo.viz.curves import plot_grid
+
+    try:
+        written = plot_grid(run_dir, out)
+    except FileNotFoundError as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(2) from None
+    for path in written:
+        typer.echo(f"wrote {path}")

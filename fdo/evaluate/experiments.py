@@ -1,0 +1,268 @@
+"""The paper's experiment grids (methods x worlds x seeds) and the machinery that runs them.
+
+A grid is a set of *variants* (a label and the config fields it changes) crossed with worlds and
+seeds. Every run is an independent process-level job with its own seed, writing a normal
+training run directory (``fdo.evaluate.training``) at ``OUT/<world>/<variant>/seed<k>``:
+
+* a finished run (``done.json``, written after ``train`` returns) is skipped;
+* an interrupted one resumes from its ``checkpoint.pt`` (``train(..., resume=True)``);
+* one that died before its first checkpoint starts over (its partial logs are removed, since a
+  fresh start would append to them).
+
+Backends: ``local`` runs jobs in a ``ProcessPoolExecutor`` (spawned processes: no forked torch
+state); ``ray`` submits each as a ``ray.remote(num_cpus=1)`` task, on a local instance or, with
+``address``, on a running cluster (the output folder must then be on a shared filesystem).
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import shutil
+import time
+import traceback
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from fdo.agents.config import PRESETS, TrainConfig, preset
+
+
+@dataclass(frozen=True)
+class Grid:
+    name: str
+    description: str
+    envs: tuple[str, ...]
+    variants: dict[str, dict] = field(default_factory=dict)
+    """Variant label -> the config fields it sets (on top of the world's preset)."""
+
+
+GRIDS: dict[str, Grid] = {
+    g.name: g
+    for g in (
+        Grid(
+            "fig5",
+            "Figure 5: FDO against the Option, GCN-LTL and GRU-LTL baselines (A.4)",
+            ("letter", "room"),
+            {
+                "fdo": {},
+                "option": {"method": "option"},
+                "gcn-ltl": {"method": "gcn-ltl"},
+                "gru-ltl": {"method": "gru-ltl"},
+            },
+        ),
+        Grid(
+            "fig7",
+            "Figure 7: ablations of FDO (no HER, no multi-step value V, GRU sequence encoder)",
+            ("letter", "room"),
+            {
+                "fdo": {},
+                "no-her": {"use_her": False},
+                "no-value": {"use_value": False},
+                "gru": {"encoder": "gru"},
+            },
+        ),
+        Grid(
+            "fig9",
+            "Figure 9 (A.6): long horizons, FDO against GCN-LTL on 10x10, 15x15 and 20x20 maps",
+            ("letter10", "letter15", "letter20"),
+            {"fdo": {}, "gcn-ltl": {"method": "gcn-ltl"}},
+        ),
+    )
+}
+
+
+@dataclass(frozen=True)
+class Job:
+    """One training run of a grid: its config (as a dict, to cross process boundaries)."""
+
+    env: str
+    variant: str
+    seed: int
+    config: dict
+    out: str
+
+    @property
+    def label(self) -> str:
+        return f"{self.env}/{self.variant}/seed{self.seed}"
+
+
+@dataclass(frozen=True)
+class JobResult:
+    label: str
+    out: str
+    status: str  # "finished", "skipped" or "failed"
+    seconds: float = 0.0
+    error: str = ""
+
+
+def grid_jobs(
+    grid: Grid,
+    out: Path,
+    seeds: int = 5,
+    steps: int | None = None,
+    overrides: dict | None = None,
+    envs: list[str] | None = None,
+    variants: list[str] | None = None,
+    threads: int = 1,
+) -> list[Job]:
+    """The runs of ``grid``: each world x variant x seed 0 .. seeds-1, optionally restricted to
+    some ``envs`` / ``variants``; ``steps`` and ``overrides`` apply to every run."""
+    for what, chosen, known in (("world", envs, grid.envs), ("variant", variants, grid.variants)):
+        unknown = sorted(set(chosen or ()) - set(known))
+        if unknown:
+            raise ValueError(
+                f"{grid.name} has no {what} {', '.join(unknown)}; it has {', '.join(known)}"
+            )
+    fields = {"threads": threads, **(overrides or {})}
+    if steps is not None:
+        fields["total_steps"] = steps
+    jobs = []
+    for env in grid.envs:
+        if envs and env not in envs:
+            continue
+        for name, variant in grid.variants.items():
+            if variants and name not in variants:
+                continue
+            for seed in range(seeds):
+                values = {**fields, **variant, "seed": seed}
+                config = preset(env, **values) if env in PRESETS else TrainConfig(env=env, **values)
+                run_dir = Path(out) / env / name / f"seed{seed}"
+                jobs.append(Job(env, name, seed, config.to_dict(), str(run_dir)))
+    return jobs
+
+
+def is_finished(run_dir: Path) -> bool:
+    return (Path(run_dir) / "done.json").exists()
+
+
+def run_job(job: Job) -> JobResult:
+    """Train one run to the end, resuming if it was interrupted. Never raises: a failure is a
+    result, so that one bad run does not stop the rest of the grid."""
+    from fdo.evaluate.training import train
+
+    out = Path(job.out)
+    if is_finished(out):
+        return JobResult(job.label, job.out, "skipped")
+    t0 = time.time()
+    try:
+        config = TrainConfig.from_dict(job.config)
+        if not (out / "checkpoint.pt").exists():
+            for partial in ("progress.csv", "evals.csv", "config.json", "tb"):
+                path = out / partial
+                if path.is_dir():
+                    shutil.rmtree(path)
+                elif path.exists():
+                    path.unlink()
+        trainer = train(config, out, resume=True, progress=False)
+        seconds = time.time() - t0
+        done = {"env_steps": trainer.stats.env_steps, "seconds": round(seconds, 1)}
+        (out / "done.json").write_text(json.dumps(done) + "\n")
+        return JobResult(job.label, job.out, "finished", seconds)
+    except Exception as err:  # reported with the grid's summary
+        tail = traceback.format_exc(limit=3)
+        return JobResult(job.label, job.out, "failed", time.time() - t0, f"{err!r}\n{tail}")
+
+
+def run_jobs(
+    jobs: list[Job],
+    backend: str = "local",
+    workers: int | None = None,
+    address: str | None = None,
+    on_result: Callable[[JobResult], None] | None = None,
+) -> list[JobResult]:
+    """Run ``jobs`` (finished ones are skipped without starting a process)."""
+    results = [JobResult(j.label, j.out, "skipped") for j in jobs if is_finished(Path(j.out))]
+    todo = [j for j in jobs if not is_finished(Path(j.out))]
+    for r in results:
+        if on_result:
+            on_result(r)
+    if backend == "local":
+        results += _run_local(todo, workers or os.cpu_count() or 1, on_result)
+    elif backend == "ray":
+        results += _run_ray(todo, address, on_result)
+    else:
+        raise ValueError(f"unknown backend {backend!r}: use 'local' or 'ray'")
+    return results
+
+
+def _run_local(jobs: list[Job], workers: int, on_result) -> list[JobResult]:
+    if not jobs:
+        return []
+    results = []
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=context) as pool:
+        futures = [pool.submit(run_job, job) for job in jobs]
+        for future in as_completed(futures):
+            results.append(future.result())
+            if on_result:
+                on_result(results[-1])
+    return results
+
+
+def _import_ray():
+    try:
+        import ray
+    except ImportError:
+        raise RuntimeError(
+            "the ray backend needs Ray: pip install 'fdo[ray]' (or 'ray>=2.9'), "
+            "or use --backend local"
+        ) from None
+    return ray
+
+
+def _run_ray(jobs: list[Job], address: str | None, on_result) -> list[JobResult]:
+    ray = _import_ray()
+    if not jobs:
+        return []
+    started = not ray.is_initialized()
+    if started:
+        ray.init(address=address, include_dashboard=False)
+    try:
+        remote = ray.remote(num_cpus=1)(run_job)
+        pending = {remote.remote(job): job for job in jobs}
+        results = []
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            job = pending.pop(ready[0])
+            try:
+                result = ray.get(ready[0])
+            except Exception as err:  # the worker itself died (run_job never raises)
+                result = JobResult(job.label, job.out, "failed", error=repr(err))
+            results.append(result)
+            if on_result:
+                on_result(result)
+        return results
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def run_grid(
+    grid: Grid | str,
+    out: Path,
+    seeds: int = 5,
+    steps: int | None = None,
+    workers: int | None = None,
+    backend: str = "local",
+    address: str | None = None,
+    overrides: dict | None = None,
+    envs: list[str] | None = None,
+    variants: list[str] | None = None,
+    on_result: Callable[[JobResult], None] | None = None,
+) -> list[JobResult]:
+    """Run a named grid (``GRIDS``) or a custom one. On the local backend each job gets
+    ``cores // workers`` torch threads; on Ray, one (it reserves one CPU per task)."""
+    if isinstance(grid, str):
+        if grid not in GRIDS:
+            raise ValueError(f"unknown experiment {grid!r}; known: {', '.join(GRIDS)}")
+        grid = GRIDS[grid]
+    if backend == "ray":
+        _import_ray()  # fail before any work
+        threads = 1
+    else:
+        threads = max(1, (os.cpu_count() or 1) // (workers or os.cpu_count() or 1))
+    jobs = grid_jobs(grid, out, seeds, steps, overrides, envs, variants, threads)
+    return run_jobs(jobs, backend, workers, address, on_result)

@@ -1,0 +1,175 @@
+"""Learning curves of an experiment grid, as in the paper's Figures 5, 7 and 9.
+
+Reads ``RUN_DIR/<world>/<variant>/seed<k>/evals.csv`` (``fdo.evaluate.training``), and for every
+metric draws one figure, a panel per (task family, world), a line per variant: the mean over
+seeds against env steps, shaded by one standard error. ``results.md`` tabulates each variant's
+final evaluation: mean over seeds with a 95% Student-t confidence interval.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+METRICS = ("success", "return", "optimality")
+FAMILY_NAMES = {"dnf": "DNF", "recursive": "Rec."}
+
+# Student t quantiles t_{0.975, df} for df = 1..30; beyond, a first-order expansion around z.
+_T975 = (
+    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+    2.201, 2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
+    2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+)  # fmt: skip
+
+
+def t975(df: int) -> float:
+    if df <= len(_T975):
+        return _T975[df - 1]
+    z = 1.959964
+    return z + (z**3 + z) / (4 * df)
+
+
+@dataclass
+class Curve:
+    """One metric of one (world, family, variant) over seeds."""
+
+    steps: np.ndarray  # env steps evaluated by at least one seed
+    mean: np.ndarray
+    se: np.ndarray  # standard error over seeds (0 where only one seed has the point)
+    seeds: np.ndarray  # seeds contributing to each point
+
+
+def read_evals(path: Path) -> dict[tuple[str, int], dict[str, float]]:
+    """(family, env_steps) -> metrics. A resumed run may have evaluated a step twice (after its
+    last checkpoint, then again after the resume); the later row wins."""
+    rows: dict[tuple[str, int], dict[str, float]] = {}
+    with Path(path).open(newline="") as fh:
+        for row in csv.DictReader(fh):
+            rows[(row["family"], int(row["env_steps"]))] = {m: float(row[m]) for m in METRICS}
+    return rows
+
+
+def load_grid(run_dir: Path) -> dict[tuple[str, str], dict[int, dict]]:
+    """(world, variant) -> seed -> that run's evaluations."""
+    runs: dict[tuple[str, str], dict[int, dict]] = defaultdict(dict)
+    for path in sorted(Path(run_dir).glob("*/*/seed*/evals.csv")):
+        seed_dir = path.parent
+        seed = int(seed_dir.name.removeprefix("seed"))
+        runs[(seed_dir.parent.parent.name, seed_dir.parent.name)][seed] = read_evals(path)
+    if not runs:
+        raise FileNotFoundError(f"no <world>/<variant>/seed<k>/evals.csv under {run_dir}")
+    return dict(runs)
+
+
+def curve(per_seed: dict[int, dict], family: str, metric: str) -> Curve:
+    points: dict[int, list[float]] = defaultdict(list)
+    for evals in per_seed.values():
+        for (fam, step), values in evals.items():
+            if fam == family:
+                points[step].append(values[metric])
+    steps = np.array(sorted(points), dtype=np.int64)
+    vals = [np.array(points[s]) for s in steps]
+    mean = np.array([v.mean() for v in vals])
+    se = np.array([v.std(ddof=1) / math.sqrt(len(v)) if len(v) > 1 else 0.0 for v in vals])
+    return Curve(steps, mean, se, np.array([len(v) for v in vals]))
+
+
+def _families(runs) -> list[str]:
+    found = {fam for per_seed in runs.values() for ev in per_seed.values() for fam, _ in ev}
+    return sorted(found, key=lambda f: (f not in FAMILY_NAMES, f))
+
+
+def _ordered(keys) -> list[str]:
+    """Worlds or variants in a stable order, FDO first."""
+    return sorted(set(keys), key=lambda k: (k != "fdo", k))
+
+
+def plot_grid(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
+    """One PNG and one SVG per metric, and ``results.md``; returns the files written."""
+    from matplotlib.figure import Figure  # no pyplot: no global state, the Agg canvas
+
+    runs = load_grid(run_dir)
+    out_dir = Path(out_dir or run_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    worlds = _ordered(w for w, _ in runs)
+    variants = _ordered(v for _, v in runs)
+    families = _families(runs)
+    colours = {v: f"C{i}" for i, v in enumerate(variants)}
+    written = []
+    for metric in METRICS:
+        fig = Figure(figsize=(4 * len(worlds), 3 * len(families)), layout="constrained")
+        axes = fig.subplots(len(families), len(worlds), squeeze=False)
+        for row, family in enumerate(families):
+            for col, world in enumerate(worlds):
+                ax = axes[row][col]
+                for variant in variants:
+                    if (world, variant) not in runs:
+                        continue
+                    c = curve(runs[(world, variant)], family, metric)
+                    ax.plot(c.steps, c.mean, color=colours[variant], label=variant)
+                    ax.fill_between(
+                        c.steps, c.mean - c.se, c.mean + c.se, color=colours[variant], alpha=0.2
+                    )
+                ax.set_title(f"{world}: {FAMILY_NAMES.get(family, family)}")
+                ax.set_xlabel("environment steps")
+                ax.set_ylabel(metric)
+                ax.grid(alpha=0.3)
+        handles, labels = axes[0][0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncols=len(variants))
+        for ext in ("png", "svg"):
+            path = out_dir / f"{metric}.{ext}"
+            fig.savefig(path, dpi=120)
+            written.append(path)
+    path = out_dir / "results.md"
+    path.write_text(results_table(runs))
+    written.append(path)
+    return written
+
+
+def _final(per_seed: dict[int, dict], family: str) -> tuple[dict[str, np.ndarray], set[int]]:
+    """Each seed's last evaluation of ``family``, and the steps these were taken at."""
+    finals, at = [], set()
+    for evals in per_seed.values():
+        steps = [s for fam, s in evals if fam == family]
+        if steps:
+            finals.append(evals[(family, max(steps))])
+            at.add(max(steps))
+    return {m: np.array([f[m] for f in finals]) for m in METRICS}, at
+
+
+def _cell(x: np.ndarray) -> str:
+    if len(x) == 0:
+        return "–"
+    if len(x) == 1:
+        return f"{x[0]:.3f}"
+    half = t975(len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x))
+    return f"{x.mean():.3f} ± {half:.3f}"
+
+
+def results_table(runs) -> str:
+    lines = [
+        "# Final zero-shot results",
+        "",
+        "Each run's last evaluation; mean over seeds ± the half-width of a 95% Student-t "
+        "confidence interval (none with one seed).",
+        "",
+        "| world | tasks | method | seeds | final steps | success | return | optimality |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for world in _ordered(w for w, _ in runs):
+        for family in _families(runs):
+            for variant in _ordered(v for w, v in runs if w == world):
+                per_seed = runs[(world, variant)]
+                final, steps = _final(per_seed, family)
+                cells = " | ".join(_cell(final[m]) for m in METRICS)
+                shown = ", ".join(f"{s:,}" for s in sorted(steps))
+                lines.append(
+                    f"| {world} | {FAMILY_NAMES.get(family, family)} | {variant} | "
+                    f"{len(final['success'])} | {shown} | {cells} |"
+                )
+    return "\n".join(lines) + "\n"
