@@ -75,10 +75,11 @@ def experiment(
     except (RuntimeError, ValueError, TypeError) as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None
-    failed = [r for r in results if r.status == "failed"]
+    count = {s: sum(r.status == s for r in results) for s in ("finished", "skipped", "failed")}
     typer.echo(
-        f"{len(results)} runs: {len(results) - len(failed)} done or skipped, {len(failed)} failed"
-        + ("" if failed else f"; plot with: fdo plot {out}")
+        f"{len(results)} runs: "
+        + ", ".join(f"{n} {s}" for s, n in count.items())
+        + ("" if count["failed"] else f"; plot with: fdo plot {out}")
     )
-    if failed:
+    if count["failed"]:
         raise typer.Exit(1)

@@ -1,0 +1,183 @@
+"""Experiment grids: definitions, the local and Ray backends, skip/resume, and fdo plot."""
+
+import csv
+import json
+import sys
+
+import numpy as np
+import pytest
+import torch
+from typer.testing import CliRunner
+
+from fdo.agents.train import save_trainer
+from fdo.cli.main import app
+from fdo.evaluate.experiments import GRIDS, Job, grid_jobs, run_grid, run_job
+from fdo.evaluate.training import EVAL_FIELDS, make_trainer
+from fdo.viz.curves import curve, load_grid, plot_grid, t975
+
+runner = CliRunner()
+
+TINY = dict(
+    num_envs=8,
+    learning_starts=200,
+    buffer_size=3000,
+    batch_size=32,
+    v_batch_size=16,
+    q_update_every=16,
+    v_update_every=16,
+    gcn_steps=1,
+    n_candidates=2,
+    max_level=2,
+    eval_every=200,
+    eval_episodes=2,
+)
+
+
+def test_grids_are_the_papers_figures(tmp_path):
+    fig5 = grid_jobs(GRIDS["fig5"], tmp_path, seeds=2, steps=1000)
+    assert len(fig5) == 2 * 4 * 2
+    assert {(j.env, j.config["method"]) for j in fig5} == {
+        (env, m) for env in ("letter", "room") for m in ("fdo", "option", "gcn-ltl", "gru-ltl")
+    }
+    room = next(j for j in fig5 if j.env == "room" and j.variant == "gcn-ltl" and j.seed == 1)
+    assert room.out == str(tmp_path / "room" / "gcn-ltl" / "seed1")
+    assert room.config["seed"] == 1 and room.config["total_steps"] == 1000
+    assert room.config["lr"] == 2e-4, "the world's preset (Table 2) applies to baselines too"
+    fig7 = {j.variant: j.config for j in grid_jobs(GRIDS["fig7"], tmp_path, 1, envs=["letter"])}
+    assert fig7["no-her"]["use_her"] is False and fig7["no-value"]["use_value"] is False
+    assert fig7["gru"]["encoder"] == "gru" and fig7["fdo"]["method"] == "fdo"
+    assert fig7["fdo"]["total_steps"] == 2_000_000, "no --steps: the preset's budget"
+    fig9 = grid_jobs(GRIDS["fig9"], tmp_path, seeds=1)
+    assert sorted({(j.config["env"], j.variant) for j in fig9}) == [
+        (env, m) for env in ("letter10", "letter15", "letter20") for m in ("fdo", "gcn-ltl")
+    ]
+    with pytest.raises(ValueError, match="no world mars"):
+        grid_jobs(GRIDS["fig5"], tmp_path, envs=["mars"])
+    with pytest.raises(ValueError, match="unknown experiment"):
+        run_grid("fig99", tmp_path)
+
+
+def test_two_run_grid_runs_in_the_local_pool_then_skips_and_plots(tmp_path):
+    out = tmp_path / "grid"
+    args = ["experiment", "fig5", "--out", str(out), "--seeds", "2", "--steps", "400"]
+    args += ["--workers", "2", "--envs", "letter", "--methods", "gcn-ltl"]
+    for key, value in TINY.items():
+        args += ["--set", f"{key}={value}"]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    assert res.output.count("  finished ") == 2 and "2 runs: 2 finished" in res.output
+    for seed in (0, 1):
+        run = out / "letter" / "gcn-ltl" / f"seed{seed}"
+        assert json.loads((run / "done.json").read_text())["env_steps"] >= 400
+        assert json.loads((run / "config.json").read_text())["seed"] == seed
+        assert (run / "agent.pt").exists()
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0 and "2 runs: 0 finished, 2 skipped" in res.output, res.output
+
+    res = runner.invoke(app, ["plot", str(out)])
+    assert res.exit_code == 0, res.output
+    for metric in ("success", "return", "optimality"):
+        for ext in ("png", "svg"):
+            assert (out / f"{metric}.{ext}").stat().st_size > 1000
+    table = (out / "results.md").read_text()
+    assert "| letter | DNF | gcn-ltl | 2 | 400 |" in table
+    assert "| letter | Rec. | gcn-ltl | 2 | 400 |" in table and "±" in table
+
+
+def _job(tmp_path, **config) -> Job:
+    jobs = grid_jobs(GRIDS["fig5"], tmp_path, 1, 400, {**TINY, **config}, ["letter"], ["fdo"])
+    return jobs[0]
+
+
+def test_an_interrupted_run_resumes_from_its_checkpoint(tmp_path):
+    from fdo.agents import TrainConfig
+
+    job = _job(tmp_path)
+    out = tmp_path / "letter" / "fdo" / "seed0"
+    out.mkdir(parents=True)
+    trainer = make_trainer(TrainConfig.from_dict(job.config))
+    while trainer.stats.env_steps < 200:
+        trainer.step()
+    trainer.stats.relabelled += 1000  # a mark only the saved trainer carries
+    save_trainer(trainer, out / "checkpoint.pt")
+    (out / "progress.csv").write_text("env_steps\n200\n")
+    result = run_job(job)
+    assert result.status == "finished", result.error
+    resumed = torch.load(out / "checkpoint.pt", weights_only=False)["trainer"]
+    assert resumed.stats.env_steps >= 400 and resumed.stats.relabelled >= 1000
+    assert (out / "progress.csv").read_text().startswith("env_steps\n200\n")
+
+
+def test_a_run_that_died_before_its_first_checkpoint_starts_over(tmp_path):
+    job = _job(tmp_path)
+    out = tmp_path / "letter" / "fdo" / "seed0"
+    out.mkdir(parents=True)
+    (out / "evals.csv").write_text(",".join(EVAL_FIELDS) + "\n" + ",".join(["7"] * 10) + "\n")
+    assert run_job(job).status == "finished"
+    steps = [row["env_steps"] for row in csv.DictReader((out / "evals.csv").open())]
+    assert steps == ["200", "200", "400", "400"], "the stale row is gone, nothing appended twice"
+
+
+def test_failures_are_reported_per_run(tmp_path):
+    job = _job(tmp_path, env="nowhere")
+    result = run_job(job)
+    assert result.status == "failed" and "unknown environment" in result.error
+    assert not (tmp_path / "letter" / "fdo" / "seed0" / "done.json").exists()
+
+
+def test_ray_backend_without_ray_says_how_to_get_it(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # makes `import ray` fail
+    with pytest.raises(RuntimeError, match=r"fdo\[ray\]"):
+        run_grid("fig5", tmp_path, seeds=1, backend="ray")
+    res = runner.invoke(app, ["experiment", "fig5", "--out", str(tmp_path), "--backend", "ray"])
+    assert res.exit_code == 2 and "fdo[ray]" in res.output
+
+
+def test_two_run_grid_runs_on_a_local_ray_instance(tmp_path):
+    ray = pytest.importorskip("ray")
+    ray.init(num_cpus=1, include_dashboard=False)
+    try:
+        results = run_grid(
+            "fig5", tmp_path, 2, 400, backend="ray", overrides=TINY, envs=["letter"],
+            variants=["gru-ltl"],
+        )  # fmt: skip
+    finally:
+        ray.shutdown()
+    assert sorted(r.status for r in results) == ["finished", "finished"], results
+    assert (tmp_path / "letter" / "gru-ltl" / "seed1" / "done.json").exists()
+
+
+def _write_evals(path, rows):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=EVAL_FIELDS, restval=0)
+        w.writeheader()
+        for steps, family, success in rows:
+            w.writerow(dict(env_steps=steps, family=family, success=success, optimality=success))
+
+
+def test_curves_average_over_seeds_and_the_table_has_t_intervals(tmp_path):
+    base = tmp_path / "letter" / "fdo"
+    _write_evals(base / "seed0" / "evals.csv", [(100, "dnf", 0.2), (200, "dnf", 0.4)])
+    # seed 1 was resumed: step 200 evaluated twice, the later row counts
+    _write_evals(
+        base / "seed1" / "evals.csv", [(100, "dnf", 0.4), (200, "dnf", 0.0), (200, "dnf", 0.8)]
+    )
+    _write_evals(tmp_path / "letter" / "option" / "seed0" / "evals.csv", [(200, "dnf", 0.5)])
+    runs = load_grid(tmp_path)
+    c = curve(runs[("letter", "fdo")], "dnf", "success")
+    assert c.steps.tolist() == [100, 200] and c.seeds.tolist() == [2, 2]
+    np.testing.assert_allclose(c.mean, [0.3, 0.6])
+    np.testing.assert_allclose(c.se, [0.1, 0.2])  # sd / sqrt(2)
+    written = plot_grid(tmp_path, tmp_path / "plots")
+    assert {p.name for p in written} >= {"success.png", "return.svg", "results.md"}
+    table = (tmp_path / "plots" / "results.md").read_text()
+    half = t975(1) * 0.2  # t_{0.975, 1} * se
+    assert f"| letter | DNF | fdo | 2 | 200 | 0.600 ± {half:.3f} |" in table
+    assert "| letter | DNF | option | 1 | 200 | 0.500 |" in table
+    assert t975(4) == pytest.approx(2.776) and t975(1000) == pytest.approx(1.962, abs=1e-3)
+
+
+def test_plot_of_an_empty_folder_fails_clearly(tmp_path):
+    res = runner.invoke(app, ["plot", str(tmp_path)])
+    assert res.exit_code == 2 and "evals.csv" in res.output
