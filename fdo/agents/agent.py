@@ -14,6 +14,9 @@ from fdo.nets import OptionCritic, SequenceValue
 
 
 class Agent(torch.nn.Module):
+    kappa: float | None = None
+    """Unsafe-action threshold fitted to this critic (``fdo.planner.safety.calibrate_kappa``)."""
+
     def __init__(
         self,
         config: TrainConfig,
@@ -95,6 +98,7 @@ class Agent(torch.nn.Module):
             "n_actions": self.n_actions,
             "propositions": list(self.space.propositions),
             "state_dict": self.state_dict(),
+            "kappa": self.kappa,
         }
 
     @classmethod
@@ -111,4 +115,5 @@ class Agent(torch.nn.Module):
             agent.load_state_dict(data["state_dict"])
         except RuntimeError as err:
             raise ValueError(f"checkpoint weights do not match its config: {err}") from None
+        agent.kappa = data.get("kappa")
         return agent

@@ -65,9 +65,9 @@ class Trainer:
         # learning rate and Adam settings in Table 2), which halves the per-update overhead.
         self.optimizer = torch.optim.Adam(params, lr=c.lr, eps=c.adam_eps, betas=c.adam_betas)
         # Sequences are stored one column wider than the longest, so xi[1:] is never empty.
-        self.width = c.max_level + 1
+        width = c.max_level + 1
         self.buffer = EpisodeReplay(
-            c.buffer_size, self.world.observation_shape, self.width, self.space.pad
+            c.buffer_size, self.world.observation_shape, width, self.space.pad
         )
         self.curriculum = Curriculum(c.max_level, c.level_threshold, c.level_window)
         self.stats = Stats()
@@ -77,10 +77,15 @@ class Trainer:
         self.ep_actions = np.zeros((B, self.limit), dtype=np.int64)
         self.ep_labels = np.full((B, self.limit), -1, dtype=np.int64)
         self.ep_len = np.zeros(B, dtype=np.int64)
-        self.ep_seq = np.full((B, self.width), self.space.pad, dtype=np.int64)  # xi of the episode
+        self.ep_seq = np.full((B, width), self.space.pad, dtype=np.int64)  # xi of the episode
         self.seq = self.ep_seq.copy()  # what remains of it
         self.obs = self.world.reset(seed=c.seed)
         self._start_episodes(np.ones(B, dtype=bool))
+
+    @property
+    def width(self) -> int:
+        """Columns of a stored subgoal sequence."""
+        return self.ep_seq.shape[1]
 
     # ------------------------------------------------------------------ Algorithm 1, lines 9-10
     def _draw_sequences(self, n: int, length: int) -> np.ndarray:
@@ -265,9 +270,14 @@ class Trainer:
 CHECKPOINT_FORMAT = "fdo-trainer-v1"
 
 
+RUNTIME_FIELDS = {"threads"}  # how a run executes, not what it computes: may change on resume
+
+
 def config_diff(a: TrainConfig, b: TrainConfig) -> list[str]:
     da, db = a.to_dict(), b.to_dict()
-    return [f"{k}: {da[k]!r} != {db[k]!r}" for k in da if da[k] != db[k]]
+    return [
+        f"{k}: {da[k]!r} != {db[k]!r}" for k in da if da[k] != db[k] and k not in RUNTIME_FIELDS
+    ]
 
 
 def save_trainer(trainer: Trainer, path) -> None:
@@ -300,4 +310,6 @@ def load_trainer(path, config: TrainConfig | None = None) -> Trainer:
         diff = config_diff(trainer.config, config)
         if diff:
             raise ValueError(f"{path} was written by another config: " + "; ".join(diff))
+        for name in RUNTIME_FIELDS:
+            setattr(trainer.config, name, getattr(config, name))
     return trainer

@@ -19,6 +19,7 @@ from fdo.agents.ltl_dqn import FormulaTrainer
 from fdo.agents.train import Trainer, load_trainer, save_trainer
 from fdo.envs import resolve_env_id
 from fdo.evaluate.zero_shot import FAMILIES, evaluate, summarize
+from fdo.planner.safety import calibrate_kappa
 
 PROGRESS_FIELDS = [
     "env_steps",
@@ -70,7 +71,15 @@ def make_trainer(config: TrainConfig) -> Trainer | FormulaTrainer:
     return FormulaTrainer(config) if config.method in FORMULA_METHODS else Trainer(config)
 
 
+def calibrate(trainer: Trainer | FormulaTrainer) -> None:
+    """Fit the planner's unsafe-action threshold to the current critic (options only)."""
+    if isinstance(trainer, Trainer):
+        env_id = resolve_env_id(trainer.config.env)
+        trainer.agent.kappa = calibrate_kappa(trainer.agent, env_id)[0]
+
+
 def evaluate_trainer(trainer: Trainer | FormulaTrainer, episodes: int) -> dict[str, dict]:
+    calibrate(trainer)
     out = {}
     for family in FAMILIES:
         s = summarize(

@@ -20,7 +20,7 @@ from fdo.agents.agent import Agent
 from fdo.agents.formula_agent import FormulaAgent, FormulaPolicy
 from fdo.envs import make_batch
 from fdo.envs.oracle import optimal_steps
-from fdo.logic import TRUE, Formula, parse, sample_dnf, sample_recursive
+from fdo.logic import FALSE, TRUE, Formula, parse, sample_dnf, sample_recursive
 from fdo.planner import OptionPlanner
 
 FAMILIES = ("dnf", "recursive")
@@ -35,6 +35,7 @@ class EpisodeRecord:
     optimal_steps: int
     # 'return' is a keyword; records are written with the key "return" (to_json)
     episode_return: float
+    outcome: str = ""  # "success", "falsified" (an unsafe event) or "timeout"
 
     @property
     def optimality(self) -> float:
@@ -175,10 +176,12 @@ def evaluate(
         drawn = [draw_episode(env_id, s, sample) for s in seeds]
         layouts = [d[0] for d in drawn]
         formulas = [d[1] for d in drawn]
-        steps, success, _ = run_episodes(
-            agent, env_id, layouts, formulas, make_policy(agent, kappa)
-        )
-        for s, (_, formula, opt), n, ok in zip(seeds, drawn, steps, success):
+        policy = make_policy(agent, kappa)
+        steps, success, _ = run_episodes(agent, env_id, layouts, formulas, policy)
+        for i, (s, (_, formula, opt), n, ok) in enumerate(zip(seeds, drawn, steps, success)):
             ret = -c.step_cost * int(n) + (c.reward_final if ok else 0.0)
-            records.append(EpisodeRecord(str(formula), s, bool(ok), int(n), int(opt), float(ret)))
+            outcome = "success" if ok else "falsified" if policy.formulas[i] == FALSE else "timeout"
+            records.append(
+                EpisodeRecord(str(formula), s, bool(ok), int(n), int(opt), float(ret), outcome)
+            )
     return records

@@ -21,8 +21,8 @@ import numpy as np
 import torch
 
 from fdo.agents.agent import Agent
-from fdo.logic import FALSE, TRUE, Formula, Literal, decompose, progress, unsafe_symbols
-from fdo.planner.safety import default_kappa, safe_actions
+from fdo.logic import FALSE, TRUE, Formula, Literal, decompose, progress
+from fdo.planner.safety import avoided_symbols, default_kappa, safe_actions
 
 
 @dataclass
@@ -35,13 +35,36 @@ class Plan:
     value: float
 
 
+def undominated(seqs: list[tuple[Literal, ...]]) -> list[tuple[Literal, ...]]:
+    """Drop every sequence that has another candidate as a proper suffix.
+
+    Exact progression keeps "do it again" branches: after ``e`` completes ``(!c U (d | e)) ; X``
+    the formula is ``X | ((!c U (d | e)) ; X)``, whose sequences are ``X``'s and ``[e] + X``'s.
+    Reaching ``[e] + xi`` in order also reaches ``xi`` in order, so the longer one is never the
+    better plan; without this filter a value that prefers the nearby ``e`` (the myopic baseline,
+    or any V with small errors) re-enters ``e`` forever. Algorithm 2 avoids the same trap by
+    popping reached subgoals from a fixed set of sequences; the formula stays exact here.
+    """
+    present = set(seqs)
+    return [s for s in seqs if not any(s[j:] in present for j in range(1, len(s)))]
+
+
 class OptionPlanner:
-    def __init__(self, agent: Agent, kappa: float | None = None, avoid_unsafe: bool = True):
+    def __init__(
+        self,
+        agent: Agent,
+        kappa: float | None = None,
+        avoid_unsafe: bool = True,
+        avoid_setbacks: bool = True,
+    ):
         self.agent = agent
         self.space = agent.space
         c = agent.config
-        self.kappa = default_kappa(c.gamma, c.step_cost, c.reward_final) if kappa is None else kappa
+        if kappa is None:  # fitted to this critic at the end of training, else the analytic one
+            kappa = agent.kappa or default_kappa(c.gamma, c.step_cost, c.reward_final)
+        self.kappa = kappa
         self.avoid_unsafe = avoid_unsafe
+        self.avoid_setbacks = avoid_setbacks
 
     def reset(self, formulas: list[Formula]) -> None:
         self.formulas = list(formulas)
@@ -64,12 +87,14 @@ class OptionPlanner:
     def _replan(self, obs: np.ndarray, envs: np.ndarray) -> None:
         owners, cands = [], []
         for b in envs:
-            seqs = [tuple(s) for s in decompose(self.formulas[b]) if s]
+            seqs = undominated([tuple(s) for s in decompose(self.formulas[b]) if s])
             owners += [b] * len(seqs)
             cands += seqs
             self.unsafe[b] = [
                 self.space.index(Literal(q))
-                for q in sorted(unsafe_symbols(self.formulas[b], self.space.propositions))
+                for q in sorted(
+                    avoided_symbols(self.formulas[b], self.space.propositions, self.avoid_setbacks)
+                )
             ]
         if not cands:
             return

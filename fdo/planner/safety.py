@@ -5,13 +5,44 @@ Calibration of kappa. With -c per step, R_F on reaching q and discount gamma, an
 the option "reach q" is worth R_F - c for an action that enters q at once, and
 -c + gamma (R_F - c) for one that needs two steps. kappa is the midpoint of the two, so an action
 is masked iff the critic believes it steps onto q right away: the tightest mask that still forbids
-every violation. (Letter, 7x7: 0.99 vs 0.9701, kappa = 0.980.) `mask_accuracy` measures how well a
-trained critic separates the two on real layouts; benchmarks/bench_planner.py reports it.
+every violation (Letter, 7x7: 0.99 vs 0.9701, kappa = 0.980). A learned critic blurs that gap, so
+`calibrate_kappa` fits kappa to the trained critic on random layouts (best F1 at predicting "this
+action enters q"); training stores the fitted value with the agent, and the planner uses it.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
+import torch
+
+from fdo.logic import FALSE, Formula, depth, progress, unsafe_symbols
+
+
+def avoided_symbols(
+    formula: Formula, propositions: Iterable[str], setbacks: bool = True
+) -> set[str]:
+    """The symbols the low level must not step on.
+
+    The paper's unsafe set (Algorithm 2, line 12) is ``{q : prog({q}, phi) = false}``. Exact
+    progression often keeps a fallback branch, so a violation does not falsify the task but
+    *sets it back*: in ``(!e U a) | (d ; (!e U a))`` (after reaching ``d``) entering ``e`` leaves
+    ``d ; (!e U a)``, the task is never falsified, and an agent that walks through ``e`` loops
+    between ``d`` and ``e`` forever. With ``setbacks`` (default), a symbol after which the
+    shortest accepting sequence gets longer is avoided as well; ``setbacks=False`` is the paper's
+    set exactly.
+    """
+    unsafe = unsafe_symbols(formula, propositions)
+    if not setbacks:
+        return set(unsafe)
+    now = depth(formula)
+    setback = set()
+    for q in propositions:
+        after = progress(formula, frozenset((q,)))
+        if q not in unsafe and after != FALSE and depth(after) > now:
+            setback.add(q)
+    return set(unsafe) | setback
 
 
 def default_kappa(gamma: float, step_cost: float, reward_final: float) -> float:
@@ -30,3 +61,45 @@ def safe_actions(unsafe_q: np.ndarray, kappa: float) -> tuple[np.ndarray, np.nda
         return np.ones(unsafe_q.shape[1], dtype=bool), np.zeros(unsafe_q.shape[1])
     danger = unsafe_q.max(0)
     return danger < kappa, danger
+
+
+@torch.no_grad()
+def calibrate_kappa(
+    agent, env_id: str, layouts: int = 40, seed: int = 7
+) -> tuple[float, float, float]:
+    """Empirical kappa: the threshold at which ``Q_q(s, a; empty) >= kappa`` best predicts
+    "action a enters q" (highest F1) on random layouts, judged against the world's own
+    transition table. Returns (kappa, precision, recall).
+
+    The analytic midpoint (`default_kappa`) assumes an exact critic; a learned one blurs the
+    one-step / two-step gap by a few hundredths (measured: benchmarks/bench_planner.py), so the
+    threshold is fitted to the critic it serves and stored with the agent.
+    """
+    from fdo.envs import make_batch
+
+    world = make_batch(env_id, layouts)
+    world.reset(seed=seed)
+    values, truth = [], []
+    for b in range(layouts):
+        model = world.tabular(b)
+        states = np.flatnonzero(model.label < 0)
+        obs = model.observe(states)
+        for q in range(agent.space.k):
+            seq = np.full((len(states), 2), agent.space.pad)
+            seq[:, 0] = q
+            values.append(agent.q_values(obs, seq).numpy())
+            truth.append(model.label[model.next_state[states]] == q)
+    v, t = np.concatenate(values).ravel(), np.concatenate(truth).ravel()
+    best = (
+        default_kappa(agent.config.gamma, agent.config.step_cost, agent.config.reward_final),
+        0.0,
+        0.0,
+        -1.0,
+    )
+    for k in np.quantile(v[t], np.linspace(0.0, 1.0, 101)):
+        pred = v >= k
+        tp, fp, fn = (pred & t).sum(), (pred & ~t).sum(), (~pred & t).sum()
+        f1 = 2 * tp / max(1, 2 * tp + fp + fn)
+        if f1 > best[3]:
+            best = (float(k), tp / max(1, tp + fp), tp / max(1, tp + fn), f1)
+    return best[0], float(best[1]), float(best[2])
