@@ -26,6 +26,7 @@ def demo(
         EpisodeRecord,
         draw_episode,
         episode_seed,
+        propositions_of,
         run_episodes,
         task_sampler,
     )
@@ -37,7 +38,7 @@ def demo(
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None
     env_id = resolve_env_id(agent.config.env)
-    sample = task_sampler(tasks, agent.space.propositions)
+    sample = task_sampler(tasks, propositions_of(agent))
     seeds = [episode_seed(seed, i) for i in range(episodes)]
     drawn = [draw_episode(env_id, s, sample) for s in seeds]
     frames, cells = [], []

@@ -19,14 +19,14 @@ def solve(
 
     from fdo.agents import load_agent
     from fdo.envs import make_batch, resolve_env_id
-    from fdo.evaluate.zero_shot import draw_episode, run_episodes, task_sampler
+    from fdo.evaluate.zero_shot import draw_episode, propositions_of, run_episodes, task_sampler
     from fdo.logic import FormulaError
 
     try:
         agent = load_agent(checkpoint)
         env_id = resolve_env_id(env or agent.config.env)
         layout, formula, optimum = draw_episode(
-            env_id, seed, task_sampler(task, agent.space.propositions)
+            env_id, seed, task_sampler(task, propositions_of(agent))
         )
     except FormulaError as err:
         typer.echo(f"error: bad task formula: {err}", err=True)

@@ -141,3 +141,8 @@ def test_train_and_eval_commands_run_a_baseline(tmp_path):
     )
     assert res.exit_code == 0, res.output
     assert "gru-ltl on fdo/Letter-v0" in res.output and "optimality" in res.output
+    res = runner.invoke(
+        app, ["solve", "--checkpoint", str(out / "agent.pt"), "--task", "a ; b", "--seed", "3"]
+    )
+    assert res.exit_code == 0, res.output
+    assert "solved in" in res.output or "FAILED in" in res.output
