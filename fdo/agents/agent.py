@@ -9,13 +9,20 @@ import numpy as np
 import torch
 
 from fdo.agents.config import TrainConfig
+from fdo.agents.export import Exportable
 from fdo.agents.subgoals import SubgoalSpace
 from fdo.nets import OptionCritic, SequenceValue
 
 
-class Agent(torch.nn.Module):
+class Agent(Exportable, torch.nn.Module):
+    FORMAT = "fdo-agent-v1"
+    EXTRA = ("kappa",)
     kappa: float | None = None
     """Unsafe-action threshold fitted to this critic (``fdo.planner.safety.calibrate_kappa``)."""
+
+    @property
+    def propositions(self) -> tuple[str, ...]:
+        return self.space.propositions
 
     def __init__(
         self,
@@ -88,32 +95,3 @@ class Agent(torch.nn.Module):
             rest = (seq[:, 1:] != self.space.pad).sum(1)
             value = value * self.config.gamma ** rest.float()
         return torch.where(empty, torch.zeros_like(value), value)
-
-    # ------------------------------------------------------------------ persistence
-    def export(self) -> dict:
-        return {
-            "format": "fdo-agent-v1",
-            "config": self.config.to_dict(),
-            "obs_shape": list(self.obs_shape),
-            "n_actions": self.n_actions,
-            "propositions": list(self.space.propositions),
-            "state_dict": self.state_dict(),
-            "kappa": self.kappa,
-        }
-
-    @classmethod
-    def from_export(cls, data: dict) -> Agent:
-        if not isinstance(data, dict) or data.get("format") != "fdo-agent-v1":
-            raise ValueError("not an fdo agent checkpoint (missing format tag 'fdo-agent-v1')")
-        agent = cls(
-            TrainConfig.from_dict(data["config"]),
-            tuple(data["obs_shape"]),
-            int(data["n_actions"]),
-            tuple(data["propositions"]),
-        )
-        try:
-            agent.load_state_dict(data["state_dict"])
-        except RuntimeError as err:
-            raise ValueError(f"checkpoint weights do not match its config: {err}") from None
-        agent.kappa = data.get("kappa")
-        return agent

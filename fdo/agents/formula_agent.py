@@ -16,13 +16,16 @@ import numpy as np
 import torch
 
 from fdo.agents.config import FORMULA_METHODS, TrainConfig
+from fdo.agents.export import Exportable
 from fdo.logic import FALSE, TRUE, Formula, progress
 from fdo.nets import FormulaCritic
 
 FORMAT = "fdo-formula-agent-v1"
 
 
-class FormulaAgent(torch.nn.Module):
+class FormulaAgent(Exportable, torch.nn.Module):
+    FORMAT = FORMAT
+
     def __init__(
         self,
         config: TrainConfig,
@@ -59,33 +62,6 @@ class FormulaAgent(torch.nn.Module):
     def q_values(self, obs, formulas: Sequence[Formula], target: bool = False) -> torch.Tensor:
         net = self.q_target if target else self.q
         return net(torch.as_tensor(np.asarray(obs)), list(formulas))
-
-    # ------------------------------------------------------------------ persistence
-    def export(self) -> dict:
-        return {
-            "format": FORMAT,
-            "config": self.config.to_dict(),
-            "obs_shape": list(self.obs_shape),
-            "n_actions": self.n_actions,
-            "propositions": list(self.propositions),
-            "state_dict": self.state_dict(),
-        }
-
-    @classmethod
-    def from_export(cls, data: dict) -> FormulaAgent:
-        if not isinstance(data, dict) or data.get("format") != FORMAT:
-            raise ValueError(f"not an fdo formula-agent checkpoint (missing format tag {FORMAT!r})")
-        agent = cls(
-            TrainConfig.from_dict(data["config"]),
-            tuple(data["obs_shape"]),
-            int(data["n_actions"]),
-            tuple(data["propositions"]),
-        )
-        try:
-            agent.load_state_dict(data["state_dict"])
-        except RuntimeError as err:
-            raise ValueError(f"checkpoint weights do not match its config: {err}") from None
-        return agent
 
 
 class FormulaPolicy:

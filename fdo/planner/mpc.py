@@ -56,8 +56,14 @@ class OptionPlanner:
         kappa: float | None = None,
         avoid_unsafe: bool = True,
         avoid_setbacks: bool = True,
+        replan_every_step: bool = False,
+        break_loops: bool = True,
+        seed: int = 0,
     ):
         self.agent = agent
+        self.replan_every_step = replan_every_step
+        self.break_loops = break_loops
+        self.rng = np.random.default_rng(seed)
         self.space = agent.space
         c = agent.config
         if kappa is None:  # fitted to this critic at the end of training, else the analytic one
@@ -72,6 +78,7 @@ class OptionPlanner:
         self.unsafe: list[list[int]] = [[] for _ in formulas]
         self.history: list[list[Plan]] = [[] for _ in formulas]
         self.needs_plan = np.ones(len(formulas), dtype=bool)
+        self.visited: list[set] = [set() for _ in formulas]
         self.t = 0
 
     @property
@@ -134,8 +141,26 @@ class OptionPlanner:
                         q[i] = np.where(allowed, q[i], -np.inf)
                     else:
                         q[i] = -danger
+        if self.break_loops:
+            self._break_loops(obs, envs, q)
         actions[envs] = q.argmax(1)
         return actions
+
+    def _break_loops(self, obs: np.ndarray, envs: list[int], q: np.ndarray) -> None:
+        """A greedy policy in a deterministic world that comes back to the same observation with
+        the same task left is in a cycle it will never leave (an imprecise critic can make two
+        cells point at each other). Then, and only then, act at random among the allowed
+        actions, as the usual small evaluation epsilon of DQN would, but without ever stepping
+        on an avoided symbol. Episodes that do not cycle are unaffected."""
+        for i, b in enumerate(envs):
+            key = (obs[b].tobytes(), self.formulas[b])
+            if key in self.visited[b]:
+                allowed = np.flatnonzero(np.isfinite(q[i]))
+                if len(allowed) > 1:
+                    q[i] = -np.inf
+                    q[i, self.rng.choice(allowed)] = 0.0
+            else:
+                self.visited[b].add(key)
 
     # ------------------------------------------------------------------ line 11
     def observe(self, labels: np.ndarray) -> None:
@@ -146,6 +171,6 @@ class OptionPlanner:
                 continue
             symbols = frozenset() if label < 0 else frozenset((self.space.propositions[label],))
             g = progress(f, symbols)
-            if g != f:
+            if g != f or self.replan_every_step:
                 self.formulas[b] = g
                 self.needs_plan[b] = True
