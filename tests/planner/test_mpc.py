@@ -105,3 +105,48 @@ def test_batched_planning_is_per_episode():
     assert [str(x) for x in planner.plans[0]] == ["b"]  # disjunctive literals are split
     assert [str(x) for x in planner.plans[1]] == ["a"]
     assert planner.plans[2] is None and planner.done[2]
+
+
+def test_redo_branches_are_dropped():
+    from fdo.logic import Literal
+    from fdo.planner.mpc import undominated
+
+    a, b, c, e = Literal("a"), Literal("b"), Literal("c"), Literal("e")
+    assert undominated([(b, a), (e, b, a), (c,)]) == [(b, a), (c,)]
+    assert undominated([(b, a), (a,)]) == [(a,)]
+    f = progress_formula("(!c U (d | e)) ; (!e U b) ; a", ["d"])
+    planner = OptionPlanner(StubAgent(values={("e", "b", "a"): 0.9, ("b", "a"): 0.1}))
+    planner.reset([f])
+    planner.act(obs())
+    assert [str(x) for x in planner.plans[0]] == ["b", "a"], "never re-do a reached subgoal"
+
+
+def progress_formula(text, steps):
+    from fdo.logic import progress
+
+    f = parse(text)
+    for s in steps:
+        f = progress(f, frozenset([s]))
+    return f
+
+
+def test_setback_symbols_are_avoided():
+    from fdo.planner.safety import avoided_symbols
+
+    f = progress_formula("(!c U (a | b)) ; d ; (!e U (a | c))", ["a", "d"])
+    assert "e" not in avoided_symbols(f, PROPS, setbacks=False), "the paper's set misses it"
+    assert "e" in avoided_symbols(f, PROPS), "entering e would send the task back to d"
+    assert avoided_symbols(parse("!d U e"), PROPS) == {"d"}
+
+
+def test_cycles_are_broken_only_on_a_repeat():
+    planner = OptionPlanner(StubAgent(values={("a",): 1.0}), seed=0)
+    planner.reset([parse("a")])
+    o = obs()
+    first = planner.act(o)[0]
+    assert first == 1  # the greedy action of the stub critic
+    seen = {int(planner.act(o)[0]) for _ in range(40)}  # the same observation again and again
+    assert len(seen) > 1, "a repeated (observation, task) pair must not repeat the same action"
+    planner = OptionPlanner(StubAgent(values={("a",): 1.0}), break_loops=False)
+    planner.reset([parse("a")])
+    assert {int(planner.act(o)[0]) for _ in range(10)} == {1}
