@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from fdo.agents import load_agent
-from fdo.envs import make_batch, resolve_env_id
+from fdo.envs import Layout, make_batch, resolve_env_id
 from fdo.envs.scenarios import SCENARIOS
 from fdo.evaluate import evaluate, summarize
 from fdo.evaluate.zero_shot import run_episodes
@@ -44,6 +44,28 @@ def zero_shot(agent, env_id: str, episodes: int, seed: int, out: Path | None) ->
             (out / f"{family}.json").write_text(json.dumps([r.to_json() for r in records]))
 
 
+def scenario_variants(layout: Layout) -> list[Layout]:
+    """The Letter scenario under every symmetry of the torus (8 rotations / reflections x all
+    translations): the same distances, so the same optimum, but different pictures, which
+    averages out a critic's small errors (392 variants on 7x7)."""
+    letters = layout.letter_array()
+    n = letters.shape[0]
+    agent = np.zeros_like(letters, dtype=bool)
+    agent[layout.agent] = True
+    out = []
+    for k in range(4):
+        for flip in (False, True):
+            lt, ag = np.rot90(letters, k), np.rot90(agent, k)
+            if flip:
+                lt, ag = lt[:, ::-1], ag[:, ::-1]
+            for dr in range(n):
+                for dc in range(n):
+                    lt2 = np.roll(lt, (dr, dc), axis=(0, 1))
+                    pos = np.argwhere(np.roll(ag, (dr, dc), axis=(0, 1)))[0]
+                    out.append(Layout.from_arrays(lt2, (int(pos[0]), int(pos[1]))))
+    return out
+
+
 def scenario(agent, env_id: str) -> None:
     name = "figure1" if "Room" in env_id else "figure2"
     sc = SCENARIOS[name]
@@ -52,11 +74,14 @@ def scenario(agent, env_id: str) -> None:
     task = sc.task
     for old, new in sorted(mapping.items(), key=lambda kv: -len(kv[0])):
         task = task.replace(old, new)
-    steps, success, history = run_episodes(agent, env_id, [sc.layout], [parse(task)])
+    layouts = [sc.layout] if "Room" in env_id else scenario_variants(sc.layout)
+    steps, success, history = run_episodes(agent, env_id, layouts, [parse(task)] * len(layouts))
     plans = " | ".join(" -> ".join(map(str, p.sequence)) for p in history[0])
+    optimal = float(np.mean(success & (steps == sc.optimal_steps)))
     print(
-        f"{name} ({task}): {'solved' if success[0] else 'FAILED'} in {int(steps[0])} steps; "
-        f"optimal {sc.optimal_steps}, myopic {sc.myopic_steps}; plans {plans}"
+        f"{name} ({task}), {len(layouts)} symmetric variants: success {success.mean():.3f}, "
+        f"mean steps {steps[success].mean():.2f} (optimal {sc.optimal_steps}, myopic "
+        f"{sc.myopic_steps}), optimal path taken in {optimal:.3f}; first variant plans {plans}"
     )
 
 
