@@ -21,11 +21,13 @@ import torch
 
 from fdo.agents import load_agent
 from fdo.envs import Layout, make_batch, resolve_env_id
+from fdo.envs.oracle import myopic_steps, optimal_steps
 from fdo.envs.scenarios import SCENARIOS
 from fdo.evaluate import evaluate, summarize
 from fdo.evaluate.zero_shot import run_episodes
 from fdo.logic import parse
 from fdo.planner import OptionPlanner
+from fdo.planner.safety import calibrate_kappa
 
 
 def zero_shot(agent, env_id: str, episodes: int, seed: int, out: Path | None) -> None:
@@ -85,6 +87,37 @@ def scenario(agent, env_id: str) -> None:
     )
 
 
+def myopic_traps(agent, env_id: str, episodes: int = 300, seed: int = 11) -> None:
+    """In-distribution myopia test: random layouts and tasks ``x ; y ; z`` (distinct letters) on
+    which reaching each subgoal by its own shortest path (the myopic plan) is strictly longer
+    than the optimum. Reports the agent's mean steps against both, and how often it does better
+    than the myopic plan."""
+    rng = np.random.default_rng(seed)
+    world = make_batch(env_id, 1)
+    layouts, tasks, opt, myo = [], [], [], []
+    while len(layouts) < episodes:
+        world.reset(seed=int(rng.integers(2**31 - 1)))
+        letters = rng.choice(agent.space.propositions, size=3, replace=False)
+        model = world.tabular(0)
+        o = optimal_steps(model, " ; ".join(letters), world.max_episode_steps).steps
+        m = myopic_steps(model, list(letters), world.max_episode_steps)
+        if o is not None and m is not None and m > o:
+            layouts.append(world.get_layout(0))
+            tasks.append(parse(" ; ".join(letters)))
+            opt.append(o)
+            myo.append(m)
+    steps, success, _ = run_episodes(agent, env_id, layouts, tasks)
+    opt, myo = np.array(opt), np.array(myo)
+    ok = success
+    print(
+        f"myopic traps ({episodes} layouts where the myopic plan is longer): success "
+        f"{ok.mean():.3f}; mean steps {steps[ok].mean():.2f} vs optimal {opt[ok].mean():.2f} and "
+        f"myopic {myo[ok].mean():.2f}; "
+        f"beat the myopic plan in {(ok & (steps < myo)).mean():.3f}, "
+        f"optimal in {(ok & (steps == opt)).mean():.3f}"
+    )
+
+
 @torch.no_grad()
 def kappa_accuracy(agent, env_id: str, layouts: int = 30, seed: int = 7) -> None:
     kappa = OptionPlanner(agent).kappa
@@ -124,7 +157,12 @@ if __name__ == "__main__":
     torch.set_num_threads(2)
     agent = load_agent(a.checkpoint)
     env_id = resolve_env_id(agent.config.env)
+    if getattr(agent, "kappa", 0.0) is None:  # trained before kappa was stored: fit it now
+        agent.kappa = calibrate_kappa(agent, env_id)[0]
+    print(f"kappa in use: {getattr(agent, 'kappa', None)}")
     print(f"{a.checkpoint}: {agent.config.method} on {env_id}")
     zero_shot(agent, env_id, a.episodes, a.seed, a.json_dir)
     scenario(agent, env_id)
+    if "Room" not in env_id:
+        myopic_traps(agent, env_id)
     kappa_accuracy(agent, env_id)

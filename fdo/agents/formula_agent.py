@@ -75,8 +75,8 @@ class FormulaPolicy:
     def __init__(self, agent: FormulaAgent):
         self.agent = agent
 
-    def reset(self, formulas: list[Formula]) -> None:
-        self.tasks = list(formulas)
+    def reset(self, formulas: list[Formula], seeds: list[int] | None = None) -> None:
+        self.tasks = list(formulas)  # a greedy policy draws nothing: seeds are not needed
         self.formulas = list(formulas)
         self.history: list[list] = [[] for _ in formulas]  # no plans to show
 

@@ -12,7 +12,7 @@ from rich.table import Table
 def demo(
     checkpoint: Path = typer.Option(Path("checkpoints/letter.pt"), help="agent to run"),
     episodes: int = typer.Option(8, min=1, help="unseen tasks, each on a fresh layout"),
-    tasks: str = typer.Option("dnf", help="'dnf', 'recursive' or a formula"),
+    tasks: str = typer.Option("recursive", help="'dnf', 'recursive' or a formula"),
     seed: int = typer.Option(2024, help="seed of the layouts and tasks"),
     out: Path = typer.Option(Path("demo"), help="folder for the picture and animation"),
 ) -> None:
@@ -43,7 +43,13 @@ def demo(
     drawn = [draw_episode(env_id, s, sample) for s in seeds]
     frames, cells = [], []
     steps, success, history = run_episodes(
-        agent, env_id, [d[0] for d in drawn], [d[1] for d in drawn], frames=frames, cells=cells
+        agent,
+        env_id,
+        [d[0] for d in drawn],
+        [d[1] for d in drawn],
+        frames=frames,
+        cells=cells,
+        seeds=seeds,
     )
     table = Table(title=f"{agent.config.method} agent on {env_id}: unseen {tasks} tasks")
     for col in ("task", "solved", "agent steps", "optimal steps"):

@@ -38,7 +38,9 @@ def solve(
     world.reset(layouts=[layout])
     typer.echo(world.render_ansi(0))
     frames: list = []
-    steps, success, history = run_episodes(agent, env_id, [layout], [formula], frames=frames)
+    steps, success, history = run_episodes(
+        agent, env_id, [layout], [formula], frames=frames, seeds=[seed]
+    )
     for plan in history[0]:
         seq = " -> ".join(str(lit) for lit in plan.sequence)
         typer.echo(f"step {plan.step:3d}  task {plan.formula}  plan {seq}  V={plan.value:.3f}")

@@ -128,14 +128,16 @@ def run_episodes(
     planner: OptionPlanner | FormulaPolicy | None = None,
     frames: list | None = None,
     cells: list | None = None,
+    seeds: list[int] | None = None,
 ):
     """Run one episode per (layout, formula) in a batch; returns (steps, success, plans).
 
-    ``frames`` / ``cells``, if given, collect episode 0's pictures and agent cells."""
+    ``frames`` / ``cells``, if given, collect episode 0's pictures and agent cells; ``seeds``
+    are the episodes' own seeds, for the policy's random draws."""
     world = make_batch(env_id, len(layouts))
     obs = world.reset(layouts=layouts)
     planner = planner or make_policy(agent)
-    planner.reset(formulas)
+    planner.reset(formulas, seeds)
     n = len(layouts)
     steps = np.zeros(n, dtype=np.int64)
     if frames is not None:
@@ -177,7 +179,7 @@ def evaluate(
         layouts = [d[0] for d in drawn]
         formulas = [d[1] for d in drawn]
         policy = make_policy(agent, kappa)
-        steps, success, _ = run_episodes(agent, env_id, layouts, formulas, policy)
+        steps, success, _ = run_episodes(agent, env_id, layouts, formulas, policy, seeds=seeds)
         for i, (s, (_, formula, opt), n, ok) in enumerate(zip(seeds, drawn, steps, success)):
             ret = -c.step_cost * int(n) + (c.reward_final if ok else 0.0)
             outcome = "success" if ok else "falsified" if policy.formulas[i] == FALSE else "timeout"

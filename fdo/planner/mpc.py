@@ -63,7 +63,7 @@ class OptionPlanner:
         self.agent = agent
         self.replan_every_step = replan_every_step
         self.break_loops = break_loops
-        self.rng = np.random.default_rng(seed)
+        self.seed = seed
         self.space = agent.space
         c = agent.config
         if kappa is None:  # fitted to this critic at the end of training, else the analytic one
@@ -72,8 +72,12 @@ class OptionPlanner:
         self.avoid_unsafe = avoid_unsafe
         self.avoid_setbacks = avoid_setbacks
 
-    def reset(self, formulas: list[Formula]) -> None:
+    def reset(self, formulas: list[Formula], seeds: list[int] | None = None) -> None:
+        """Start one episode per formula; ``seeds`` (one per episode) make the cycle-breaking
+        draws of an episode independent of the batch it runs in."""
         self.formulas = list(formulas)
+        seeds = range(len(formulas)) if seeds is None else seeds
+        self.rngs = [np.random.default_rng([self.seed, int(s)]) for s in seeds]
         self.plans: list[tuple[Literal, ...] | None] = [None] * len(formulas)
         self.unsafe: list[list[int]] = [[] for _ in formulas]
         self.history: list[list[Plan]] = [[] for _ in formulas]
@@ -158,7 +162,7 @@ class OptionPlanner:
                 allowed = np.flatnonzero(np.isfinite(q[i]))
                 if len(allowed) > 1:
                     q[i] = -np.inf
-                    q[i, self.rng.choice(allowed)] = 0.0
+                    q[i, self.rngs[b].choice(allowed)] = 0.0
             else:
                 self.visited[b].add(key)
 
