@@ -184,6 +184,8 @@ PRESETS: dict[str, dict] = {
         lr=2e-4,
     ),
 }
+# Room seen from the agent (fdo/RoomEgo-v0): the Room values of Table 2, another observation.
+PRESETS["room-ego"] = {**PRESETS["room"], "env": "room-ego"}
 
 
 def preset(name: str, **overrides) -> TrainConfig:

@@ -62,6 +62,11 @@ def _add_room() -> None:
         BatchedRoomWorld, "fdo.envs.room:RoomEnv", dict(size=9, m=8), 100
     )
     PRESETS["room"] = "fdo/Room-v0"
+    # The same world seen from the agent (centred canvas, off-map = wall), as Letter is seen.
+    ENV_SPECS["fdo/RoomEgo-v0"] = EnvSpec(
+        BatchedRoomWorld, "fdo.envs.room:RoomEnv", dict(size=9, m=8, egocentric=True), 100
+    )
+    PRESETS["room-ego"] = "fdo/RoomEgo-v0"
 
 
 _add_room()

@@ -130,6 +130,7 @@ class BatchedRoomWorld(BatchedGridWorld):
         k: int | None = None,
         propositions: Sequence[str] | None = None,
         max_episode_steps: int = 100,
+        egocentric: bool = False,
     ) -> None:
         if propositions is None:
             k = 5 if k is None else k
@@ -148,8 +149,10 @@ class BatchedRoomWorld(BatchedGridWorld):
                 f"agent and two keys) for size={size}, k={k}; got m={m}"
             )
         self.size, self.m, self.k = size, m, k
+        self.egocentric = egocentric
+        side = 2 * size - 1 if egocentric else size
         super().__init__(
-            num_envs, propositions, size, size, size * size * 4, (k + 8, size, size),
+            num_envs, propositions, size, size, size * size * 4, (k + 8, side, side),
             max_episode_steps,
         )  # fmt: skip
         cells = np.arange(self.num_states) // 4
@@ -192,7 +195,7 @@ class BatchedRoomWorld(BatchedGridWorld):
 
     def _install(self, b: int, layout: Layout) -> None:
         k = self.k
-        base = np.zeros(self.observation_shape, dtype=np.uint8)
+        base = np.zeros((k + 8, self.size, self.size), dtype=np.uint8)
         base[0] = layout.wall_array()
         base[1 : 1 + k] = layout.letter_array()[None] == np.arange(k)[:, None, None]
         for i in (GREEN, YELLOW):
@@ -212,7 +215,21 @@ class BatchedRoomWorld(BatchedGridWorld):
         obs = self._static[b * 4 + s % 4]
         pos = self._positions[s]
         obs[np.arange(len(states)), self.k + 5, pos[:, 0], pos[:, 1]] = 1
-        return obs
+        return self._recentre(obs, pos) if self.egocentric else obs
+
+    def _recentre(self, obs: np.ndarray, pos: np.ndarray) -> np.ndarray:
+        """The map shifted so the agent sits at the centre of a (2n-1)^2 canvas; cells off the
+        map read as wall. One gather for the whole batch."""
+        n = self.size
+        offs = np.arange(2 * n - 1) - (n - 1)
+        rows = pos[:, :1] + offs  # (N, 2n-1) source row of each canvas row
+        cols = pos[:, 1:] + offs
+        inside = ((rows >= 0) & (rows < n))[:, :, None] & ((cols >= 0) & (cols < n))[:, None, :]
+        idx = np.arange(len(obs))[:, None, None]
+        out = obs[idx, :, rows.clip(0, n - 1)[:, :, None], cols.clip(0, n - 1)[:, None, :]]
+        out = np.moveaxis(out, 3, 1) * inside[:, None]  # (N, C, 2n-1, 2n-1)
+        out[:, 0] |= ~inside
+        return out.astype(np.uint8)
 
     def _agent_view(self, b: int) -> tuple[Cell, tuple[bool, bool]]:
         s = int(self._state[b] - self._offset[b])

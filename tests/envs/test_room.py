@@ -110,3 +110,27 @@ def test_bad_sizes_name_the_parameter():
     for bad in [(2, 6), (0, 0), (3, 1), (2, 4)]:  # letter, wall, key, lock
         with pytest.raises(ValueError, match="empty cell"):
             world.reset(layouts=[dataclasses.replace(layout, agent=bad)])
+
+
+def test_egocentric_view_is_the_map_centred_on_the_agent():
+    from fdo.envs import make_batch
+
+    ego, plain = make_batch("fdo/RoomEgo-v0", 4), make_batch("fdo/Room-v0", 4)
+    o, p = ego.reset(seed=2), plain.reset(seed=2)
+    assert o.shape[1:] == (13, 17, 17) and ego.observation_shape == (13, 17, 17)
+    agent = list(ego.channels).index("agent")
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        actions = rng.integers(0, 4, size=4)
+        (o, lo), (p, lp) = ego.step(actions), plain.step(actions)
+        np.testing.assert_array_equal(lo, lp)  # the same world, another picture
+        assert (o[:, agent, 8, 8] == 1).all()
+        for b in range(4):
+            r, c = ego.agent_cell(b)
+            window = o[b, :, 8 - r : 17 - r, 8 - c : 17 - c]
+            np.testing.assert_array_equal(window, p[b])
+            outside = np.ones((17, 17), dtype=bool)
+            outside[8 - r : 17 - r, 8 - c : 17 - c] = False
+            assert (o[b, 0][outside] == 1).all() and (o[b, 1:][:, outside] == 0).all()
+    model = ego.tabular(0)
+    np.testing.assert_array_equal(model.observe([model.start])[0], ego.observe()[0])
