@@ -122,7 +122,7 @@ def train(
     next_log = (st.env_steps // log_every + 1) * log_every
     next_eval = (st.env_steps // c.eval_every + 1) * c.eval_every
     next_ckpt = (st.env_steps // c.checkpoint_every + 1) * c.checkpoint_every
-    bar = _progress_bar(progress, c.total_steps, st.env_steps)
+    bar = _Bar(c.total_steps, st.env_steps) if progress else None
     try:
         while st.env_steps < c.total_steps:
             trainer.step()
@@ -228,7 +228,3 @@ class _Bar:
 
     def close(self) -> None:
         self.progress.stop()
-
-
-def _progress_bar(enabled: bool, total: int, done: int):
-    return _Bar(total, done) if enabled else None

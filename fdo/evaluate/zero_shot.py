@@ -56,9 +56,6 @@ class Summary:
     steps: tuple[float, float]
     optimality: tuple[float, float]
 
-    def row(self) -> dict:
-        return {k: v for k, v in asdict(self).items()}
-
 
 def _mean_ci(x: np.ndarray) -> tuple[float, float]:
     if len(x) == 0:

@@ -20,10 +20,10 @@ class ChainGCN(nn.Module):
     R-GCN), so the order of the subgoals is visible:
     ``h_i <- relu(W_self h_i + W_next h_{i+1} + W_prev h_{i-1} + b)``.
     On a chain of length L that is one (L*dim x L*dim) block-tridiagonal matrix per round, built
-    once per forward pass; a round is then a single addmm. On this CPU that is several times
-    faster than gather/scatter message passing or conv1d (profiled), for the short sequences
-    (L <= 5 in training) the agent sees. The read-out is the first node: the subgoal to reach
-    next, in the context of the ones after it.
+    once per forward pass; a round is then a single addmm (measured on the shared 2-core machine,
+    forward + backward at batch 256, L = 4: three separate Linear layers per round 15 ms, conv1d
+    7 ms, this 5.7 ms; the cost is per-op overhead, so fewer ops per round is what counts).
+    The read-out is the first node: the subgoal to reach next, in the context of the ones after it.
     """
 
     def __init__(self, n_subgoals: int, dim: int = 32, steps: int = 8):
