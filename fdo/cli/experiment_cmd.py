@@ -32,7 +32,9 @@ def experiment(
     seeds: int = typer.Option(5, min=1, help="seeds 0 .. N-1 per world and method"),
     steps: int | None = typer.Option(None, min=1, help="env steps per run (default: preset)"),
     workers: int | None = typer.Option(
-        None, min=1, help="parallel runs on the local backend (default: one per core)"
+        None,
+        min=1,
+        help="parallel runs (default: one per core); on Ray, the CPUs of the local instance",
     ),
     backend: str = typer.Option("local", help="'local' (process pool) or 'ray'"),
     address: str | None = typer.Option(None, help="Ray cluster to join (default: start one)"),

@@ -10,21 +10,25 @@ training run directory (``fdo.evaluate.training``) at ``OUT/<world>/<variant>/se
   fresh start would append to them).
 
 Backends: ``local`` runs jobs in a ``ProcessPoolExecutor`` (spawned processes: no forked torch
-state); ``ray`` submits each as a ``ray.remote(num_cpus=1)`` task, on a local instance or, with
-``address``, on a running cluster (the output folder must then be on a shared filesystem).
+state); ``ray`` submits each as a ``ray.remote(num_cpus=1)`` task with one torch thread, on a
+local instance that it starts and stops (``workers`` CPUs, default all) or, with ``address`` (or
+``$RAY_ADDRESS``), on a running cluster (``fdo`` must then be installed on every node and the
+output folder must be on a shared filesystem).
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import multiprocessing
 import os
 import shutil
+import tempfile
 import time
 import traceback
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from fdo.agents.config import PRESETS, TrainConfig, preset
@@ -182,7 +186,7 @@ def run_jobs(
     if backend == "local":
         results += _run_local(todo, workers or os.cpu_count() or 1, on_result)
     elif backend == "ray":
-        results += _run_ray(todo, address, on_result)
+        results += _run_ray(todo, address, workers, on_result)
     else:
         raise ValueError(f"unknown backend {backend!r}: use 'local' or 'ray'")
     return results
@@ -213,13 +217,54 @@ def _import_ray():
     return ray
 
 
-def _run_ray(jobs: list[Job], address: str | None, on_result) -> list[JobResult]:
+RAY_OBJECT_STORE_BYTES = 128 * 2**20
+"""A small object store for a local instance: tasks pass only a Job and a JobResult through it,
+and Ray's default (30% of RAM, in /dev/shm) fails or warns on small machines and in containers."""
+
+
+def _shm_bytes() -> int:
+    try:
+        stat = os.statvfs("/dev/shm")
+    except OSError:
+        return 0
+    return stat.f_bavail * stat.f_frsize
+
+
+def _ray_init(ray, address: str | None, workers: int | None) -> None:
+    """Join ``address`` (else ``$RAY_ADDRESS``), or start a quiet local instance of ``workers``
+    CPUs (default: all of this machine's)."""
+    address = address or os.environ.get("RAY_ADDRESS") or "local"
+    if address != "local":
+        ray.init(address=address, logging_level=logging.WARNING)
+        return
+    options = {}
+    if _shm_bytes() < RAY_OBJECT_STORE_BYTES:  # keep the object store off a full /dev/shm
+        options["_plasma_directory"] = tempfile.gettempdir()
+    ray.init(
+        address="local",
+        num_cpus=workers,
+        object_store_memory=RAY_OBJECT_STORE_BYTES,
+        include_dashboard=False,
+        logging_level=logging.WARNING,
+        **options,
+    )
+
+
+def _run_ray(
+    jobs: list[Job], address: str | None, workers: int | None, on_result
+) -> list[JobResult]:
     ray = _import_ray()
     if not jobs:
         return []
+    # One torch thread per task (each reserves one CPU), and absolute run folders: a worker on
+    # another node does not share the driver's working directory.
+    jobs = [
+        replace(job, out=str(Path(job.out).absolute()), config={**job.config, "threads": 1})
+        for job in jobs
+    ]
     started = not ray.is_initialized()
     if started:
-        ray.init(address=address, include_dashboard=False)
+        _ray_init(ray, address, workers)
     try:
         remote = ray.remote(num_cpus=1)(run_job)
         pending = {remote.remote(job): job for job in jobs}
@@ -254,7 +299,8 @@ def run_grid(
     on_result: Callable[[JobResult], None] | None = None,
 ) -> list[JobResult]:
     """Run a named grid (``GRIDS``) or a custom one. On the local backend each job gets
-    ``cores // workers`` torch threads; on Ray, one (it reserves one CPU per task)."""
+    ``cores // workers`` torch threads; on Ray, one (it reserves one CPU per task), and
+    ``workers`` is the CPU count of the local instance it starts (ignored with ``address``)."""
     if isinstance(grid, str):
         if grid not in GRIDS:
             raise ValueError(f"unknown experiment {grid!r}; known: {', '.join(GRIDS)}")

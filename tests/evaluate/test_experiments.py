@@ -133,18 +133,39 @@ def test_ray_backend_without_ray_says_how_to_get_it(tmp_path, monkeypatch):
     assert res.exit_code == 2 and "fdo[ray]" in res.output
 
 
-def test_two_run_grid_runs_on_a_local_ray_instance(tmp_path):
+def test_two_run_grid_runs_on_a_local_ray_instance_then_skips_and_plots(tmp_path, monkeypatch):
     ray = pytest.importorskip("ray")
-    ray.init(num_cpus=1, include_dashboard=False)
-    try:
-        results = run_grid(
-            "fig5", tmp_path, 2, 400, backend="ray", overrides=TINY, envs=["letter"],
-            variants=["gru-ltl"],
-        )  # fmt: skip
+    monkeypatch.chdir(tmp_path)  # a relative --out: the runs are written where the driver means
+    args = ["experiment", "fig5", "--out", "grid", "--seeds", "2", "--steps", "400"]
+    args += ["--backend", "ray", "--workers", "2", "--envs", "letter", "--methods", "gru-ltl"]
+    for key, value in TINY.items():
+        args += ["--set", f"{key}={value}"]
+    try:  # the command starts a local Ray instance of 2 CPUs and stops it
+        res = runner.invoke(app, args)
+        assert res.exit_code == 0, res.output
+        assert not ray.is_initialized(), "the instance it started is shut down"
+        assert res.output.count("  finished ") == 2 and "2 runs: 2 finished" in res.output
+        out = tmp_path / "grid"
+        for seed in (0, 1):
+            run = out / "letter" / "gru-ltl" / f"seed{seed}"
+            assert json.loads((run / "done.json").read_text())["env_steps"] >= 400
+            config = json.loads((run / "config.json").read_text())
+            assert config["seed"] == seed and config["threads"] == 1, "one torch thread per task"
+            assert (run / "evals.csv").exists() and (run / "progress.csv").exists()
+            assert (run / "agent.pt").exists()
+        res = runner.invoke(app, args)
+        assert res.exit_code == 0 and "2 runs: 0 finished, 2 skipped" in res.output, res.output
     finally:
-        ray.shutdown()
-    assert sorted(r.status for r in results) == ["finished", "finished"], results
-    assert (tmp_path / "letter" / "gru-ltl" / "seed1" / "done.json").exists()
+        if ray.is_initialized():
+            ray.shutdown()
+
+    res = runner.invoke(app, ["plot", "grid"])
+    assert res.exit_code == 0, res.output
+    for metric in ("success", "return", "optimality"):
+        for ext in ("png", "svg"):
+            assert (out / f"{metric}.{ext}").stat().st_size > 1000
+    table = (out / "results.md").read_text()
+    assert "| letter | DNF | gru-ltl | 2 | 400 |" in table
 
 
 def _write_evals(path, rows):
