@@ -1,4 +1,5 @@
-"""``fdo experiment``: run one of the paper's grids (methods x worlds x seeds), resumably."""
+"""``fdo experiment``: run one of the paper's grids (methods x worlds x seeds), resumably; or
+draw Figure 10 (``fig10``: option value heat maps) from a trained checkpoint."""
 
 from __future__ import annotations
 
@@ -27,8 +28,10 @@ def _names(text: str | None) -> list[str] | None:
 
 
 def experiment(
-    name: str = typer.Argument(..., help="grid: fig5, fig7 or fig9"),
-    out: Path = typer.Option(..., help="output folder: OUT/<world>/<method>/seed<k>"),
+    name: str = typer.Argument(..., help="grid: fig5, fig7 or fig9; or fig10 (heat maps)"),
+    out: Path | None = typer.Option(
+        None, help="output folder: OUT/<world>/<method>/seed<k> (fig10: default runs/fig10)"
+    ),
     seeds: int = typer.Option(5, min=1, help="seeds 0 .. N-1 per world and method"),
     steps: int | None = typer.Option(None, min=1, help="env steps per run (default: preset)"),
     workers: int | None = typer.Option(
@@ -43,12 +46,22 @@ def experiment(
     set_: list[str] = typer.Option(
         [], "--set", help="config field for every run, KEY=VALUE (repeatable)"
     ),
+    checkpoint: Path | None = typer.Option(None, help="fig10: the trained agent to draw"),
+    seed: int = typer.Option(0, help="fig10: seed of the layout draw"),
 ) -> None:
-    """Run a grid; finished runs are skipped, interrupted ones resume from their checkpoint."""
+    """Run a grid; finished runs are skipped, interrupted ones resume from their checkpoint.
+    ``fig10`` instead draws heat maps of one option's value under different futures from
+    ``--checkpoint`` (fig10.png, fig10.svg, fig10.json in OUT)."""
+    if name == "fig10":
+        _fig10(checkpoint, out or Path("runs/fig10"), seed)
+        return
     from fdo.evaluate.experiments import GRIDS, run_grid
 
     if name not in GRIDS:
-        raise typer.BadParameter(f"unknown experiment {name!r}; known: {', '.join(GRIDS)}")
+        known = ", ".join([*GRIDS, "fig10"])
+        raise typer.BadParameter(f"unknown experiment {name!r}; known: {known}")
+    if out is None:
+        raise typer.BadParameter("--out is required for a training grid")
     grid = GRIDS[name]
     typer.echo(f"{name}: {grid.description} -> {out}")
 
@@ -85,3 +98,19 @@ def experiment(
     )
     if count["failed"]:
         raise typer.Exit(1)
+
+
+def _fig10(checkpoint: Path | None, out: Path, seed: int) -> None:
+    if checkpoint is None:
+        raise typer.BadParameter("fig10 draws a trained agent: give --checkpoint PATH")
+    from fdo.agents import load_agent
+    from fdo.viz.heatmap import figure10
+
+    try:
+        agent = load_agent(checkpoint)
+        written = figure10(agent, out, seed=seed, checkpoint=str(checkpoint))
+    except (FileNotFoundError, ValueError) as err:
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(2) from None
+    for path in written:
+        typer.echo(f"wrote {path}")
