@@ -94,6 +94,14 @@ class TrainConfig:
     worlds are deterministic with four actions (little over-estimation to correct)."""
     grad_clip: float = 10.0
     """Gradient-norm clip for both critics (DQN practice; not in the paper)."""
+    clip_targets: bool = True
+    """Clip the Q and V targets (eq. 4, eq. 2) to the returns an option can have,
+    [-step_cost / (1 - gamma), reward_final - step_cost], as HER does (Andrychowicz et al.
+    2017). Not in the paper. Without it, bootstrapping from the lagged critics drifts above
+    R_F early in training, and eq. 2's max (which keeps V(s; xi) when xi[0] is never reached)
+    only ratchets up; then *not* reaching the subgoal looks better than reaching it and small
+    runs collapse to a policy that walks past the letter (measured: 3 of 6 seeds of the tiny
+    training test)."""
     gcn_steps: int = 8
     """Message-passing rounds of the chain GCN (A.9: T = 8)."""
     hidden: tuple[int, ...] = (64, 64)

@@ -43,3 +43,23 @@ class SubgoalSpace:
         """Vectorised "literal reached" (semantics.md) for subgoal indices and labels (-1 none)."""
         positive = goals < self.k
         return np.where(positive, labels == goals, (labels >= 0) & (labels != goals - self.k))
+
+    def sample(
+        self, rng: np.random.Generator, n: int, length: int, width: int, p_negated: float
+    ) -> np.ndarray:
+        """``n`` random training sequences of ``length`` subgoals, padded to ``width``: the
+        distribution of ``fdo.logic.sample_sequence`` (each subgoal negated with ``p_negated``,
+        its letter uniform among those that do not repeat the previous literal), drawn for all
+        ``n`` at once."""
+        out = np.full((n, width), self.pad, dtype=np.int64)
+        prev_name = np.full(n, -1)
+        prev_neg = np.zeros(n, dtype=bool)
+        for t in range(length):
+            negated = rng.random(n) < p_negated
+            clash = (prev_name >= 0) & (prev_neg == negated)  # same polarity: avoid that letter
+            name = rng.integers(0, self.k - clash.astype(np.int64))
+            name = np.where(clash & (name >= prev_name), name + 1, name)
+            out[:, t] = name + self.k * negated
+            prev_name, prev_neg = name, negated
+        return out
+

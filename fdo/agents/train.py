@@ -26,7 +26,6 @@ from fdo.agents.curriculum import Curriculum
 from fdo.agents.episode import episode_rows, hindsight_sequence
 from fdo.agents.targets import q_target, v_target
 from fdo.envs import make_batch, resolve_env_id
-from fdo.logic import sample_sequence
 
 
 @dataclass
@@ -63,7 +62,9 @@ class Trainer:
             params += list(self.agent.v.parameters())
         # One optimiser over both critics: their losses are summed and stepped together (same
         # learning rate and Adam settings in Table 2), which halves the per-update overhead.
-        self.optimizer = torch.optim.Adam(params, lr=c.lr, eps=c.adam_eps, betas=c.adam_betas)
+        self.optimizer = torch.optim.Adam(
+            params, lr=c.lr, eps=c.adam_eps, betas=c.adam_betas, fused=True
+        )
         # Sequences are stored one column wider than the longest, so xi[1:] is never empty.
         width = c.max_level + 1
         self.buffer = EpisodeReplay(
@@ -89,13 +90,7 @@ class Trainer:
 
     # ------------------------------------------------------------------ Algorithm 1, lines 9-10
     def _draw_sequences(self, n: int, length: int) -> np.ndarray:
-        out = np.full((n, self.width), self.space.pad, dtype=np.int64)
-        for i in range(n):
-            seq = sample_sequence(
-                self.rng, self.space.propositions, length, p_negated=self.config.p_negated
-            )
-            out[i, :length] = [self.space.index(lit) for lit in seq]
-        return out
+        return self.space.sample(self.rng, n, length, self.width, self.config.p_negated)
 
     @torch.no_grad()
     def _start_episodes(self, mask: np.ndarray) -> None:
@@ -196,42 +191,38 @@ class Trainer:
         goal, future = seq[:, 0], seq[:, 1:]
         rewards = torch.from_numpy(batch["rewards"])
         beta = torch.from_numpy(batch["beta"])
+        with torch.no_grad():
+            next_v = None
+            if with_q and c.method == "option":
+                # Myopic options (A.4): each is paid R_F for its own subgoal and ends there.
+                rewards = beta * c.reward_final - c.step_cost
+                next_v = torch.zeros_like(rewards)
+            elif with_q and agent.v is None:  # No-value ablation: the next option's estimate
+                next_v = self._continuation_value(batch, future, beta)
+            if with_v or (with_q and next_v is None):  # every V^- of eq. 2 and eq. 4 at once
+                boot_v, own_v, cont_v = self._value_targets(batch, obs, seq, future, beta, with_q)
+                next_v = cont_v if next_v is None else next_v
         loss = torch.zeros(())
         if with_q:
-            next_obs = torch.from_numpy(batch["next_obs"])
             with torch.no_grad():
-                next_q = self._next_option_value(next_obs, goal, future)
-                if c.method == "option":
-                    # Myopic options (A.4): each is paid R_F for its own subgoal and ends there.
-                    rewards = beta * c.reward_final - c.step_cost
-                    next_v = torch.zeros_like(rewards)
-                else:
-                    next_v = self._continuation_value(next_obs, future, beta)
-                target = q_target(rewards, beta, next_v, next_q, c.gamma)  # eq. 4
+                next_q = self._next_option_value(batch, goal, future)
+                target = self._clip(q_target(rewards, beta, next_v, next_q, c.gamma))  # eq. 4
             q = agent.q(obs, goal, future).gather(1, torch.from_numpy(batch["actions"])[:, None])
             q_loss = F.smooth_l1_loss(q.squeeze(1), target)  # eq. 5
             loss = loss + q_loss
             self.stats.q_loss = float(q_loss.detach())
         if with_v:
             m = c.v_batch_size
-            boot_obs = torch.from_numpy(batch["boot_obs"][:m])
-            has_boot = torch.from_numpy(batch["has_boot"][:m])
-            with torch.no_grad():  # each row needs only one of the two bootstraps of eq. 2
-                boot_v, own_v = torch.zeros(m), torch.zeros(m)
-                hit, miss = torch.nonzero(has_boot).squeeze(1), torch.nonzero(~has_boot).squeeze(1)
-                if len(hit):
-                    boot_v[hit] = agent.v_target(boot_obs[hit], future[:m][hit])
-                if len(miss):
-                    own_v[miss] = agent.v_target(obs[:m][miss], seq[:m][miss])
-                target_v = v_target(
-                    torch.from_numpy(batch["mc_sub"][:m]),
-                    torch.from_numpy(batch["boot_offset"][:m]),
-                    boot_v,
-                    has_boot,
-                    own_v,
-                    torch.from_numpy(batch["mc_end"][:m]),
-                    c.gamma,
-                )  # eq. 2
+            target_v = v_target(
+                torch.from_numpy(batch["mc_sub"][:m]),
+                torch.from_numpy(batch["boot_offset"][:m]),
+                boot_v,
+                torch.from_numpy(batch["has_boot"][:m]),
+                own_v,
+                torch.from_numpy(batch["mc_end"][:m]),
+                c.gamma,
+            )  # eq. 2
+            target_v = self._clip(target_v)
             v_loss = F.smooth_l1_loss(agent.v(obs[:m], seq[:m]), target_v)  # eq. 3
             loss = loss + v_loss
             self.stats.v_loss = float(v_loss.detach())
@@ -243,26 +234,58 @@ class Trainer:
         self.optimizer.step()
         self.stats.updates += 1
 
-    def _next_option_value(self, next_obs, goal, future) -> torch.Tensor:
+    def _clip(self, target: torch.Tensor) -> torch.Tensor:
+        """Keep a target within the returns an option can have (``clip_targets``)."""
+        c = self.config
+        if not c.clip_targets:
+            return target
+        return target.clamp(-c.step_cost / (1 - c.gamma), c.reward_final - c.step_cost)
+
+    def _next_option_value(self, batch, goal, future) -> torch.Tensor:
         """max_a' Q_g^-(s', a'; xi), double-DQN style if configured."""
+        next_obs = torch.from_numpy(batch["next_obs"])
         q_next = self.agent.q_target(next_obs, goal, future)
         if self.config.double_q:
             best = self.agent.q(next_obs, goal, future).argmax(1, keepdim=True)
             return q_next.gather(1, best).squeeze(1)
         return q_next.max(1).values
 
-    def _continuation_value(self, next_obs, future, beta) -> torch.Tensor:
-        """The value of what follows a reached subgoal: V^-(s'; future) in eq. 4, or, in the
-        No-value ablation, the next option's own estimate max_a Q^-_{future[0]}(s', a; future[1:]).
-        Only rows whose subgoal was reached (beta = 1) need it."""
+    def _value_targets(self, batch, obs, seq, future, beta, with_q: bool):
+        """Every V^- an update needs, in one forward pass of the lagged value net: eq. 2's
+        bootstrap for each V row (V^-(s_t'; xi[1:]) where the subgoal was reached within the
+        episode, else V^-(s_t; xi)) and, for each Q row whose subgoal was reached, eq. 4's
+        V^-(s'; future). Rows that need no value stay out of the pass (they get 0)."""
+        m, pad = self.config.v_batch_size, self.space.pad
+        wide = torch.cat([future, torch.full((len(future), 1), pad)], dim=1)  # seq's width
+        has_boot = torch.from_numpy(batch["has_boot"][:m])
+        hit, miss = torch.nonzero(has_boot).squeeze(1), torch.nonzero(~has_boot).squeeze(1)
+        cont = torch.zeros(0, dtype=torch.long)
+        if with_q:
+            cont = torch.nonzero((beta > 0) & (future[:, 0] != pad)).squeeze(1)
+        parts = [
+            (torch.from_numpy(batch["boot_obs"][:m])[hit], wide[:m][hit]),
+            (obs[:m][miss], seq[:m][miss]),
+            (torch.from_numpy(batch["next_obs"])[cont], wide[cont]),
+        ]
+        sizes = [len(o) for o, _ in parts]
+        values = torch.zeros(0)
+        if sum(sizes):
+            values = self.agent.v_target(
+                torch.cat([o for o, _ in parts]), torch.cat([q for _, q in parts])
+            )
+        got_boot, got_own, got_cont = torch.split(values, sizes)
+        boot_v, own_v, cont_v = torch.zeros(m), torch.zeros(m), torch.zeros(len(beta))
+        boot_v[hit], own_v[miss], cont_v[cont] = got_boot, got_own, got_cont
+        return boot_v, own_v, cont_v
+
+    def _continuation_value(self, batch, future, beta) -> torch.Tensor:
+        """The No-value ablation's stand-in for V^-(s'; future) in eq. 4: the next option's own
+        estimate max_a Q^-_{future[0]}(s', a; future[1:]), for the rows whose subgoal was reached."""
         out = torch.zeros(len(beta))
         rows = torch.nonzero((beta > 0) & (future[:, 0] != self.space.pad)).squeeze(1)
-        if len(rows) == 0:
-            return out
-        if self.agent.v is not None:
-            out[rows] = self.agent.v_target(next_obs[rows], future[rows])
-        else:
-            out[rows] = self.agent.sequence_value(next_obs[rows], future[rows], target=True)
+        if len(rows):
+            next_obs = torch.from_numpy(batch["next_obs"])[rows]
+            out[rows] = self.agent.sequence_value(next_obs, future[rows], target=True)
         return out
 
 

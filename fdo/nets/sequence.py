@@ -50,8 +50,9 @@ class ChainGCN(nn.Module):
         bias = self.bias.repeat(1, length)  # (steps, L*d)
         mask = (seq != self.pad).float().repeat_interleave(d, dim=1)  # (n, L*d)
         h = self.embed(seq).reshape(n, length * d)  # padding embeds to zero
-        for k in range(big.shape[0]):
-            h = torch.relu(torch.addmm(bias[k], h, big[k])) * mask  # padded nodes stay silent
+        # unbind, not big[k]: each indexed view's backward would zero-fill a copy of all of big
+        for w, b in zip(big.unbind(0), bias.unbind(0)):
+            h = torch.relu(torch.addmm(b, h, w)) * mask  # padded nodes stay silent
         return h[:, :d]
 
 
