@@ -45,6 +45,7 @@ class Agent(Exportable, torch.nn.Module):
             use_future=future,
             hidden=config.hidden,
             gcn_steps=config.gcn_steps,
+            bf16=config.cnn_bf16,
         )
         self.q_target = copy.deepcopy(self.q).requires_grad_(False)
         if config.use_value:
@@ -54,6 +55,7 @@ class Agent(Exportable, torch.nn.Module):
                 config.encoder,
                 hidden=config.hidden,
                 gcn_steps=config.gcn_steps,
+                bf16=config.cnn_bf16,
             )
             self.v_target = copy.deepcopy(self.v).requires_grad_(False)
         else:

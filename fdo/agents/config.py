@@ -12,6 +12,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
+from fdo.logic.sampling import family_sampler
+
 Method = Literal["fdo", "option", "gcn-ltl", "gru-ltl"]
 FORMULA_METHODS = ("gcn-ltl", "gru-ltl")
 """The formula-conditioned DQN baselines of A.4 (``fdo.agents.ltl_dqn``), which have no options."""
@@ -104,6 +106,9 @@ class TrainConfig:
     training test)."""
     gcn_steps: int = 8
     """Message-passing rounds of the chain GCN (A.9: T = 8)."""
+    cnn_bf16: bool = False
+    """Run the CNN's convolutions in bfloat16 (autocast; weights, GCN and MLP stay float32).
+    Pays off on large views (Room's agent-centred 17x17) on CPUs with AMX / AVX512-BF16."""
     hidden: tuple[int, ...] = (64, 64)
     """MLP hidden units (A.9: [64, 64, |A|])."""
     threads: int = 0
@@ -113,7 +118,10 @@ class TrainConfig:
     eval_every: int = 100_000
     """Env steps between zero-shot evaluations (learning curve points)."""
     eval_episodes: int = 50
-    """Episodes per task family (DNF and Recursive) at each evaluation."""
+    """Episodes per task family (each of eval_tasks) at each evaluation."""
+    eval_tasks: tuple[str, ...] = ("dnf", "recursive")
+    """Task families evaluated (one evals.csv row each): 'dnf' and 'recursive' (A.3), 'long:D'
+    (A.6: a DNF of 3 sequences of D distinct letters, e.g. long:6)."""
     eval_seed: int = 12345
     """Fixed seed of the evaluation layouts and tasks (disjoint from training seeds)."""
     checkpoint_every: int = 250_000
@@ -151,6 +159,7 @@ class TrainConfig:
             )
         if self.encoder not in ("gcn", "gru"):
             raise ValueError(f"unknown encoder {self.encoder!r}: use 'gcn' or 'gru'")
+        self._check_eval_tasks()
         # Make the flags say what the baselines do (A.4): the Option baseline has no multi-step
         # value; the formula baselines have no V and no HER, and their method fixes the encoder.
         if self.method in ("option", *FORMULA_METHODS):
@@ -158,6 +167,24 @@ class TrainConfig:
         if self.method in FORMULA_METHODS:
             self.use_her = False
             self.encoder = "gcn" if self.method == "gcn-ltl" else "gru"
+
+    def _check_eval_tasks(self) -> None:
+        tasks = self.eval_tasks
+        if isinstance(tasks, str):  # "long:4,long:6", as --set KEY=VALUE gives it
+            tasks = tasks.split(",")
+        tasks = tuple(t.strip() if isinstance(t, str) else t for t in tasks)
+        if not tasks:
+            raise ValueError("invalid training config: eval_tasks names no task family")
+        for task in tasks:
+            if not isinstance(task, str):
+                raise ValueError(f"invalid training config: eval_tasks entry {task!r}")
+            try:
+                family_sampler(task)
+            except ValueError as err:
+                raise ValueError(f"invalid training config: eval_tasks: {err}") from None
+        if len(set(tasks)) < len(tasks):
+            raise ValueError(f"invalid training config: eval_tasks repeats a family: {tasks}")
+        self.eval_tasks = tasks
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -169,7 +196,7 @@ class TrainConfig:
         if unknown:
             raise ValueError(f"unknown config fields: {', '.join(sorted(unknown))}")
         data = dict(data)
-        for key in ("adam_betas", "hidden"):
+        for key in ("adam_betas", "hidden", "eval_tasks"):
             if key in data and isinstance(data[key], list):
                 data[key] = tuple(data[key])
         return cls(**data)

@@ -48,6 +48,7 @@ class FormulaAgent(Exportable, torch.nn.Module):
             config.encoder,
             hidden=config.hidden,
             gcn_steps=config.gcn_steps,
+            bf16=config.cnn_bf16,
         )
         self.q_target = copy.deepcopy(self.q).requires_grad_(False)
         self.v = None  # no multi-step value (A.4)

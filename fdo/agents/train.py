@@ -280,7 +280,8 @@ class Trainer:
 
     def _continuation_value(self, batch, future, beta) -> torch.Tensor:
         """The No-value ablation's stand-in for V^-(s'; future) in eq. 4: the next option's own
-        estimate max_a Q^-_{future[0]}(s', a; future[1:]), for the rows whose subgoal was reached."""
+        estimate max_a Q^-_{future[0]}(s', a; future[1:]), on the rows whose subgoal was
+        reached."""
         out = torch.zeros(len(beta))
         rows = torch.nonzero((beta > 0) & (future[:, 0] != self.space.pad)).squeeze(1)
         if len(rows):

@@ -37,10 +37,11 @@ class OptionCritic(nn.Module):
         hidden=(64, 64),
         gcn_steps: int = 8,
         dim: int = 32,
+        bf16: bool = False,
     ):
         super().__init__()
         self.n_subgoals = n_subgoals
-        self.perception = perception_for(obs_shape)
+        self.perception = perception_for(obs_shape, bf16)
         self.use_future = use_future
         self.encoder = (
             make_sequence_encoder(encoder, n_subgoals, dim, gcn_steps) if use_future else None
@@ -66,10 +67,11 @@ class SequenceValue(nn.Module):
         hidden=(64, 64),
         gcn_steps: int = 8,
         dim: int = 32,
+        bf16: bool = False,
     ):
         super().__init__()
         self.pad = n_subgoals
-        self.perception = perception_for(obs_shape)
+        self.perception = perception_for(obs_shape, bf16)
         self.encoder = make_sequence_encoder(encoder, n_subgoals, dim, gcn_steps)
         self.head = _mlp(self.perception.out_dim + self.encoder.out_dim, tuple(hidden), 1)
 
@@ -91,9 +93,10 @@ class FormulaCritic(nn.Module):
         hidden=(64, 64),
         gcn_steps: int = 8,
         dim: int = 32,
+        bf16: bool = False,
     ):
         super().__init__()
-        self.perception = perception_for(obs_shape)
+        self.perception = perception_for(obs_shape, bf16)
         self.encoder = make_formula_encoder(encoder, propositions, dim, gcn_steps)
         self.head = _mlp(self.perception.out_dim + self.encoder.out_dim, tuple(hidden), n_actions)
 
