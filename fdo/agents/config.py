@@ -120,8 +120,8 @@ class TrainConfig:
     eval_episodes: int = 50
     """Episodes per task family (each of eval_tasks) at each evaluation."""
     eval_tasks: tuple[str, ...] = ("dnf", "recursive")
-    """Task families evaluated (one evals.csv row each): 'dnf' and 'recursive' (A.3), 'long:D'
-    (A.6: a DNF of 3 sequences of D distinct letters, e.g. long:6)."""
+    """Task families evaluated, one evals.csv row each (on the command line: comma-separated):
+    'dnf' and 'recursive' (A.3), 'long:D' (A.6: a DNF of 3 sequences of D distinct letters)."""
     eval_seed: int = 12345
     """Fixed seed of the evaluation layouts and tasks (disjoint from training seeds)."""
     checkpoint_every: int = 250_000

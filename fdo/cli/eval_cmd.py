@@ -13,7 +13,9 @@ from rich.table import Table
 def eval(
     checkpoint: Path = typer.Option(..., help="agent.pt or checkpoint.pt"),
     tasks: str = typer.Option(
-        "dnf", help="'dnf', 'recursive', or a formula such as \"a ; (b | c)\""
+        "dnf",
+        help="'dnf' or 'recursive' (A.3), 'long:D' (A.6: 3 terms of D distinct letters, "
+        'e.g. long:6), or a formula such as "a ; (b | c)"',
     ),
     episodes: int = typer.Option(100, min=1, help="episodes (each a fresh layout)"),
     seed: int = typer.Option(0, help="evaluation seed: fixes every layout and task"),

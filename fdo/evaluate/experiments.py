@@ -41,7 +41,14 @@ class Grid:
     envs: tuple[str, ...]
     variants: dict[str, dict] = field(default_factory=dict)
     """Variant label -> the config fields it sets (on top of the world's preset)."""
+    config: dict = field(default_factory=dict)
+    """Config fields every run of the grid sets (on top of the world's preset); the ones given
+    to ``grid_jobs`` (``--set``), then the variant's, take precedence."""
 
+
+FIG9_TASKS = ("long:4", "long:6", "long:8")
+"""A.6's evaluation: DNF tasks of 3 terms of d letters without repetition. The paper's text
+does not give the depths d; these span what the worlds' 8 letters allow (d <= 8)."""
 
 GRIDS: dict[str, Grid] = {
     g.name: g
@@ -70,9 +77,11 @@ GRIDS: dict[str, Grid] = {
         ),
         Grid(
             "fig9",
-            "Figure 9 (A.6): long horizons, FDO against GCN-LTL on 10x10, 15x15 and 20x20 maps",
+            "Figure 9 (A.6): long horizons, FDO against GCN-LTL on 10x10, 15x15 and 20x20 maps, "
+            "evaluated on DNF tasks of 3 terms of depth 4, 6 and 8",
             ("letter10", "letter15", "letter20"),
             {"fdo": {}, "gcn-ltl": {"method": "gcn-ltl"}},
+            {"eval_tasks": FIG9_TASKS},
         ),
     )
 }
@@ -120,7 +129,7 @@ def grid_jobs(
             raise ValueError(
                 f"{grid.name} has no {what} {', '.join(unknown)}; it has {', '.join(known)}"
             )
-    fields = {"threads": threads, **(overrides or {})}
+    fields = {**grid.config, "threads": threads, **(overrides or {})}
     if steps is not None:
         fields["total_steps"] = steps
     jobs = []

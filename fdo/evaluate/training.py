@@ -18,7 +18,7 @@ from fdo.agents.config import FORMULA_METHODS, TrainConfig
 from fdo.agents.ltl_dqn import FormulaTrainer
 from fdo.agents.train import Trainer, load_trainer, save_trainer
 from fdo.envs import resolve_env_id
-from fdo.evaluate.zero_shot import FAMILIES, evaluate, summarize
+from fdo.evaluate.zero_shot import evaluate, propositions_of, summarize, task_sampler
 from fdo.planner.safety import calibrate_kappa
 
 PROGRESS_FIELDS = [
@@ -79,9 +79,10 @@ def calibrate(trainer: Trainer | FormulaTrainer) -> None:
 
 
 def evaluate_trainer(trainer: Trainer | FormulaTrainer, episodes: int) -> dict[str, dict]:
+    """One summary per family of ``config.eval_tasks``, in that order."""
     calibrate(trainer)
     out = {}
-    for family in FAMILIES:
+    for family in trainer.config.eval_tasks:
         s = summarize(
             evaluate(
                 trainer.agent,
@@ -113,6 +114,8 @@ def train(
         if (out_dir / "progress.csv").exists() and not resume:
             raise FileExistsError(f"{out_dir} already holds a run; pass --resume or another --out")
         trainer = make_trainer(config)
+        for family in config.eval_tasks:  # e.g. long:9 on 8 letters: fail now, not at 1st eval
+            task_sampler(family, propositions_of(trainer.agent))
         config.save(out_dir / "config.json")
     torch.set_num_threads(config.threads or torch.get_num_threads())
     writer = _tensorboard(out_dir)

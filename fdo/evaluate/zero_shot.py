@@ -1,6 +1,7 @@
-"""Zero-shot evaluation: unseen DNF / Recursive tasks (A.3) on fresh layouts, run by the MPC
-option planner (or, for the GCN-LTL / GRU-LTL baselines, their greedy formula-conditioned
-policy), each episode scored against the exact optimum (``fdo.envs.oracle``).
+"""Zero-shot evaluation: unseen DNF / Recursive tasks (A.3) or long-horizon DNF tasks (A.6,
+``long:D``) on fresh layouts, run by the MPC option planner (or, for the GCN-LTL / GRU-LTL
+baselines, their greedy formula-conditioned policy), each episode scored against the exact
+optimum (``fdo.envs.oracle``).
 
 Every episode has its own seed, from which both its layout and (for sampled families) its task
 are drawn, so any single episode can be replayed with ``fdo solve --seed``. A drawn (layout,
@@ -20,10 +21,11 @@ from fdo.agents.agent import Agent
 from fdo.agents.formula_agent import FormulaAgent, FormulaPolicy
 from fdo.envs import make_batch
 from fdo.envs.oracle import optimal_steps
-from fdo.logic import FALSE, TRUE, Formula, parse, sample_dnf, sample_recursive
+from fdo.logic import FALSE, TRUE, Formula, family_sampler, is_family, parse
 from fdo.planner import OptionPlanner
 
 FAMILIES = ("dnf", "recursive")
+"""The families evaluated during training by default (``TrainConfig.eval_tasks``)."""
 
 
 @dataclass
@@ -77,11 +79,14 @@ def summarize(records: list[EpisodeRecord]) -> Summary:
 def task_sampler(
     tasks: str, propositions: tuple[str, ...]
 ) -> Callable[[np.random.Generator], Formula]:
-    """'dnf', 'recursive' or a formula in the text syntax (parsed now, so errors surface early)."""
-    if tasks == "dnf":
-        return lambda rng: sample_dnf(rng, propositions)
-    if tasks == "recursive":
-        return lambda rng: sample_recursive(rng, propositions)
+    """A task family, 'dnf', 'recursive' or 'long:D' (``fdo.logic.family_sampler``), or a formula
+    in the text syntax. Checked now, so that errors surface early: a malformed family or a
+    ``long:D`` deeper than the propositions raises ``ValueError``, a bad formula
+    ``FormulaError``."""
+    if is_family(tasks):
+        draw = family_sampler(tasks)
+        draw(np.random.default_rng(0), propositions)  # raises if the vocabulary cannot carry it
+        return lambda rng: draw(rng, propositions)
     formula = parse(tasks)
     return lambda rng: formula
 

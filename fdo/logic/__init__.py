@@ -27,7 +27,15 @@ from fdo.logic.formula import (
 from fdo.logic.ltlf import to_ltlf
 from fdo.logic.parser import FormulaError, parse
 from fdo.logic.progression import implies, progress, simplify, unsafe_symbols
-from fdo.logic.sampling import P_NEGATED, sample_dnf, sample_recursive, sample_sequence
+from fdo.logic.sampling import (
+    P_NEGATED,
+    family_sampler,
+    is_family,
+    sample_dnf,
+    sample_long_horizon,
+    sample_recursive,
+    sample_sequence,
+)
 from fdo.logic.semantics import satisfies
 
 
@@ -66,12 +74,15 @@ __all__ = [
     "clear_caches",
     "decompose",
     "depth",
+    "family_sampler",
     "implies",
+    "is_family",
     "literals",
     "parse",
     "progress",
     "propositions",
     "sample_dnf",
+    "sample_long_horizon",
     "sample_recursive",
     "sample_sequence",
     "satisfies",

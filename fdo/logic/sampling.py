@@ -1,4 +1,4 @@
-"""Random tasks of Appendix A.3 and random subgoal sequences for training.
+"""Random tasks of Appendices A.3 and A.6 and random subgoal sequences for training.
 
 All randomness comes from the ``numpy.random.Generator`` passed first, and propositions are sorted
 before drawing, so a seed gives the same tasks whatever order (or set) the names come in. Every
@@ -8,7 +8,8 @@ Ranges ``(lo, hi)`` are inclusive; an ``int`` fixes the value.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import math
+from collections.abc import Callable, Iterable
 
 import numpy as np
 
@@ -112,3 +113,77 @@ def sample_recursive(
         else:
             steps.append(Reach(goal))
     return seq(*steps)
+
+
+def sample_long_horizon(
+    rng: np.random.Generator,
+    propositions: Iterable[str],
+    depth: int,
+    n_terms: int = 3,
+) -> Formula:
+    """A long-horizon task (A.6): a DNF of ``n_terms`` conjunctions of depth ``depth``.
+
+    "A DNF task consisting of 3 conjunctions with the depth of d, where every letter is randomly
+    generated without repetition": each term is a sequence of exactly ``depth`` positive letters,
+    no letter twice within a term (letters may recur across terms), and the terms are distinct,
+    so the task has exactly ``n_terms`` subgoal sequences, all of length ``depth``, and its depth
+    is ``depth``. Needs ``depth <= len(propositions)`` and at least ``n_terms`` possible terms.
+    """
+    names = _vocabulary(propositions)
+    if isinstance(depth, bool) or not isinstance(depth, int) or depth < 1:
+        raise ValueError(f"depth must be an int >= 1, got {depth!r}")
+    if isinstance(n_terms, bool) or not isinstance(n_terms, int) or n_terms < 1:
+        raise ValueError(f"n_terms must be an int >= 1, got {n_terms!r}")
+    if depth > len(names):
+        raise ValueError(
+            f"depth {depth} needs at least {depth} propositions (no letter repeats within a "
+            f"term), but there are {len(names)}: {', '.join(names)}"
+        )
+    possible = math.perm(len(names), depth)
+    if possible < n_terms:
+        raise ValueError(
+            f"only {possible} distinct terms of depth {depth} over {len(names)} propositions, "
+            f"fewer than n_terms={n_terms}"
+        )
+    terms: dict[tuple[str, ...], None] = {}
+    for _ in range(100 * n_terms):
+        if len(terms) == n_terms:
+            break
+        picked = rng.choice(len(names), size=depth, replace=False)
+        terms[tuple(names[int(i)] for i in picked)] = None
+    else:  # only when ``possible`` is barely above n_terms, and then almost never
+        raise ValueError(f"could not draw {n_terms} distinct terms of depth {depth} over {names}")
+    return choice(*(seq(*(Literal(n) for n in t)) for t in terms))
+
+
+FAMILIES = ("dnf", "recursive", "long:D")
+"""The task families a spec string can name (``family_sampler``); ``D`` is an int >= 1."""
+
+
+def is_family(spec: str) -> bool:
+    """Whether ``spec`` names a task family rather than a formula (it may still be malformed,
+    e.g. ``long:x``; ``family_sampler`` says why)."""
+    return spec in ("dnf", "recursive") or spec.startswith("long:")
+
+
+def family_sampler(spec: str) -> Callable[[np.random.Generator, Iterable[str]], Formula]:
+    """The sampler ``(rng, propositions) -> Formula`` of a task family spec.
+
+    ``dnf`` and ``recursive`` are the A.3 families with their default ranges; ``long:D`` is A.6's
+    ``sample_long_horizon`` of depth ``D`` with 3 terms. Raises ``ValueError`` on any other spec.
+    Whether the propositions suffice (``D`` of them for ``long:D``) is checked when drawing.
+    """
+    if spec == "dnf":
+        return lambda rng, props: sample_dnf(rng, props)
+    if spec == "recursive":
+        return lambda rng, props: sample_recursive(rng, props)
+    if spec.startswith("long:"):
+        text = spec.removeprefix("long:")
+        if not (text.isascii() and text.isdigit()) or int(text) < 1:
+            raise ValueError(
+                f"bad task family {spec!r}: long:D needs a depth D that is an integer >= 1, "
+                f"e.g. long:6"
+            )
+        d = int(text)
+        return lambda rng, props: sample_long_horizon(rng, props, d)
+    raise ValueError(f"unknown task family {spec!r}: use 'dnf', 'recursive' or 'long:D' (D >= 1)")

@@ -1,7 +1,7 @@
 """Learning curves of an experiment grid, as in the paper's Figures 5, 7 and 9.
 
 Reads ``RUN_DIR/<world>/<variant>/seed<k>/evals.csv`` (``fdo.evaluate.training``), and for every
-metric draws one figure, a panel per (task family, world), a line per variant: the mean over
+metric draws one figure, a panel per (task family found, world), a line per variant: the mean over
 seeds against env steps, shaded by one standard error. ``results.md`` tabulates each variant's
 final evaluation: mean over seeds with a 95% Student-t confidence interval.
 """
@@ -18,6 +18,23 @@ import numpy as np
 
 METRICS = ("success", "return", "optimality")
 FAMILY_NAMES = {"dnf": "DNF", "recursive": "Rec."}
+
+
+def family_label(family: str) -> str:
+    """How a task family is titled: ``DNF``, ``Rec.``, ``long d=6`` (A.6), else its name."""
+    if family.startswith("long:"):
+        return f"long d={family.removeprefix('long:')}"
+    return FAMILY_NAMES.get(family, family)
+
+
+def _family_order(family: str) -> tuple:
+    """DNF, Rec., then the other families by name, long:D by increasing D."""
+    known = list(FAMILY_NAMES)
+    if family in known:
+        return (0, known.index(family), "", 0)
+    head, _, tail = family.partition(":")
+    return (1, 0, head, int(tail)) if tail.isdigit() else (1, 0, family, -1)
+
 
 # Student t quantiles t_{0.975, df} for df = 1..30; beyond, a first-order expansion around z.
 _T975 = (
@@ -81,7 +98,7 @@ def curve(per_seed: dict[int, dict], family: str, metric: str) -> Curve:
 
 def _families(runs) -> list[str]:
     found = {fam for per_seed in runs.values() for ev in per_seed.values() for fam, _ in ev}
-    return sorted(found, key=lambda f: (f not in FAMILY_NAMES, f))
+    return sorted(found, key=_family_order)
 
 
 def _ordered(keys) -> list[str]:
@@ -111,11 +128,13 @@ def plot_grid(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
                     if (world, variant) not in runs:
                         continue
                     c = curve(runs[(world, variant)], family, metric)
-                    ax.plot(c.steps, c.mean, color=colours[variant], label=variant)
+                    ax.plot(
+                        c.steps, c.mean, color=colours[variant], label=variant, marker="o", ms=3
+                    )
                     ax.fill_between(
                         c.steps, c.mean - c.se, c.mean + c.se, color=colours[variant], alpha=0.2
                     )
-                ax.set_title(f"{world}: {FAMILY_NAMES.get(family, family)}")
+                ax.set_title(f"{world}: {family_label(family)}")
                 ax.set_xlabel("environment steps")
                 ax.set_ylabel(metric)
                 ax.grid(alpha=0.3)
@@ -169,7 +188,7 @@ def results_table(runs) -> str:
                 cells = " | ".join(_cell(final[m]) for m in METRICS)
                 shown = ", ".join(f"{s:,}" for s in sorted(steps))
                 lines.append(
-                    f"| {world} | {FAMILY_NAMES.get(family, family)} | {variant} | "
+                    f"| {world} | {family_label(family)} | {variant} | "
                     f"{len(final['success'])} | {shown} | {cells} |"
                 )
     return "\n".join(lines) + "\n"

@@ -9,11 +9,12 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
+from fdo.agents import TrainConfig
 from fdo.agents.train import save_trainer
 from fdo.cli.main import app
-from fdo.evaluate.experiments import GRIDS, Job, grid_jobs, run_grid, run_job
+from fdo.evaluate.experiments import FIG9_TASKS, GRIDS, Job, grid_jobs, run_grid, run_job
 from fdo.evaluate.training import EVAL_FIELDS, make_trainer
-from fdo.viz.curves import curve, load_grid, plot_grid, t975
+from fdo.viz.curves import _families, curve, load_grid, plot_grid, t975
 
 runner = CliRunner()
 
@@ -51,6 +52,13 @@ def test_grids_are_the_papers_figures(tmp_path):
     assert sorted({(j.config["env"], j.variant) for j in fig9}) == [
         (env, m) for env in ("letter10", "letter15", "letter20") for m in ("fdo", "gcn-ltl")
     ]
+    assert FIG9_TASKS == ("long:4", "long:6", "long:8")
+    for job in fig9:  # A.6's tasks, also through JSON (how a job's config is saved)
+        assert TrainConfig.from_dict(json.loads(json.dumps(job.config))).eval_tasks == FIG9_TASKS
+    others = [j.config for j in fig5] + list(fig7.values())
+    assert all(c["eval_tasks"] == ("dnf", "recursive") for c in others)
+    mine = grid_jobs(GRIDS["fig9"], tmp_path, 1, overrides={"eval_tasks": "long:2"})
+    assert {j.config["eval_tasks"] for j in mine} == {("long:2",)}, "--set wins over the grid"
     with pytest.raises(ValueError, match="no world mars"):
         grid_jobs(GRIDS["fig5"], tmp_path, envs=["mars"])
     with pytest.raises(ValueError, match="unknown experiment"):
@@ -197,6 +205,20 @@ def test_curves_average_over_seeds_and_the_table_has_t_intervals(tmp_path):
     assert f"| letter | DNF | fdo | 2 | 200 | 0.600 ± {half:.3f} |" in table
     assert "| letter | DNF | option | 1 | 200 | 0.500 |" in table
     assert t975(4) == pytest.approx(2.776) and t975(1000) == pytest.approx(1.962, abs=1e-3)
+
+
+def test_plot_draws_a_panel_per_family_found(tmp_path):
+    for world in ("letter10", "letter20"):
+        for variant in ("fdo", "gcn-ltl"):
+            rows = [(100, f, 0.5) for f in ("long:8", "long:10", "long:4", "dnf")]
+            _write_evals(tmp_path / world / variant / "seed0" / "evals.csv", rows)
+    runs = load_grid(tmp_path)
+    assert _families(runs) == ["dnf", "long:4", "long:8", "long:10"]
+    written = plot_grid(tmp_path)
+    assert (tmp_path / "success.png").stat().st_size > 1000 and len(written) == 7
+    table = (tmp_path / "results.md").read_text()
+    assert "| letter20 | long d=10 | gcn-ltl | 1 | 100 | 0.500 |" in table
+    assert table.index("long d=4") < table.index("long d=8") < table.index("long d=10")
 
 
 def test_plot_of_an_empty_folder_fails_clearly(tmp_path):

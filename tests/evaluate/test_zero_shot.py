@@ -7,11 +7,13 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from fdo.agents import preset
+from fdo.agents import TrainConfig, preset
 from fdo.agents.train import Trainer
+from fdo.cli.config_options import overrides
 from fdo.cli.main import app
-from fdo.evaluate import evaluate, summarize
+from fdo.evaluate import evaluate, summarize, task_sampler
 from fdo.evaluate.training import train
+from fdo.logic import decompose, depth, parse
 
 runner = CliRunner()
 
@@ -160,3 +162,97 @@ def test_random_layouts_differ_between_episodes(checkpoint):
     assert len({r.seed for r in records}) == 6
     assert len({r.task for r in records}) > 1
     assert np.isfinite([r.episode_return for r in records]).all()
+
+
+def test_long_horizon_tasks_are_a_task_spec(checkpoint):
+    from fdo.agents import load_agent
+
+    props = tuple("abcdefgh")
+    rng = np.random.default_rng(0)
+    for d in (1, 4, 8):
+        task = task_sampler(f"long:{d}", props)(rng)
+        assert depth(task) == d and len(decompose(task)) == 3
+    for bad in ("long:x", "long:0", "long:"):
+        with pytest.raises(ValueError, match="long:D needs a depth D"):
+            task_sampler(bad, props)
+    with pytest.raises(ValueError, match="depth 9 needs at least 9 propositions"):
+        task_sampler("long:9", props)  # checked when the sampler is made, not at the 1st draw
+    agent = load_agent(checkpoint)
+    records = evaluate(agent, "fdo/Letter-v0", "long:2", episodes=3, seed=1)
+    assert all(depth(parse(r.task)) == 2 and r.optimal_steps >= 2 for r in records)
+
+
+def test_eval_command_rejects_a_bad_family(checkpoint):
+    res = runner.invoke(app, ["eval", "--checkpoint", str(checkpoint), "--tasks", "long:x"])
+    assert res.exit_code == 2 and "long:D needs a depth D" in res.output
+    res = runner.invoke(app, ["eval", "--checkpoint", str(checkpoint), "--tasks", "long:6"])
+    assert res.exit_code == 2 and "depth 6 needs at least 6 propositions" in res.output
+    res = runner.invoke(app, ["eval", "--help"])
+    assert res.exit_code == 0 and "long:D" in res.output
+
+
+def test_eval_tasks_config_is_validated_and_round_trips():
+    assert TrainConfig().eval_tasks == ("dnf", "recursive")
+    cfg = TrainConfig(eval_tasks=["long:4", "dnf"])
+    assert cfg.eval_tasks == ("long:4", "dnf")
+    assert TrainConfig(eval_tasks="long:4,long:6").eval_tasks == ("long:4", "long:6")  # --set
+    back = TrainConfig.from_dict(json.loads(json.dumps(cfg.to_dict())))
+    assert back.eval_tasks == ("long:4", "dnf") and back == cfg
+    old = cfg.to_dict()
+    del old["eval_tasks"]  # a config.json written before the field existed
+    assert TrainConfig.from_dict(old).eval_tasks == ("dnf", "recursive")
+    unpickled = TrainConfig()
+    del unpickled.__dict__["eval_tasks"]  # a checkpoint pickled before the field existed
+    assert (
+        unpickled.eval_tasks == ("dnf", "recursive")
+        and unpickled.to_dict() == TrainConfig().to_dict()
+    )
+    for bad, why in [
+        (("dnf", "long:x"), "long:D needs a depth D"),
+        (("dnf", "a ; b"), "unknown task family 'a ; b'"),
+        ((), "names no task family"),
+        (("dnf", "dnf"), "repeats a family"),
+        ((4,), "eval_tasks entry 4"),
+    ]:
+        with pytest.raises(ValueError, match=why):
+            TrainConfig(eval_tasks=bad)
+    assert overrides(TrainConfig, {"eval_tasks": "long:4,long:6"}) == {
+        "eval_tasks": ("long:4", "long:6")
+    }
+
+
+def test_train_command_takes_eval_tasks(tmp_path):
+    res = runner.invoke(app, ["train", "--help"])
+    assert res.exit_code == 0 and "--eval-tasks" in res.output
+    res = runner.invoke(app, ["train", "--eval-tasks", "long:x", "--out", str(tmp_path / "x")])
+    assert res.exit_code != 0 and "eval_tasks" in res.output
+    assert not (tmp_path / "x").exists()
+
+
+def test_training_run_evaluates_long_horizon_tasks(tmp_path):
+    cfg = TrainConfig(
+        env="letter10",
+        total_steps=200,
+        num_envs=8,
+        learning_starts=100,
+        buffer_size=1000,
+        batch_size=32,
+        v_batch_size=16,
+        q_update_every=16,
+        v_update_every=16,
+        gcn_steps=1,
+        n_candidates=2,
+        max_level=2,
+        eval_every=200,
+        eval_episodes=2,
+        eval_tasks=("long:3",),
+        threads=1,
+    )
+    with pytest.raises(ValueError, match="depth 9 needs at least 9 propositions"):
+        train(TrainConfig(**{**cfg.to_dict(), "eval_tasks": ("long:9",)}), tmp_path / "deep")
+    assert not (tmp_path / "deep" / "config.json").exists(), "refused before anything is written"
+    train(cfg, tmp_path / "run", progress=False)
+    saved = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert TrainConfig.from_dict(saved).eval_tasks == ("long:3",)
+    rows = (tmp_path / "run" / "evals.csv").read_text().splitlines()
+    assert len(rows) == 2 and rows[1].split(",")[:3] == ["200", "long:3", "2"]

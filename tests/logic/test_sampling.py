@@ -16,9 +16,12 @@ from fdo.logic import (
     Until,
     decompose,
     depth,
+    family_sampler,
+    is_family,
     literals,
     propositions,
     sample_dnf,
+    sample_long_horizon,
     sample_recursive,
     sample_sequence,
     satisfies,
@@ -94,6 +97,59 @@ def test_sequence_shape():
     )
 
 
+@pytest.mark.parametrize("d", [1, 2, 3, 5])
+def test_long_horizon_shape(d):
+    tasks = draws(sample_long_horizon, d, n=50, depth=d)
+    for task in tasks:
+        assert depth(task) == d
+        sequences = decompose(task)
+        assert len(sequences) == 3 and len({tuple(s) for s in sequences}) == 3
+        for s in sequences:
+            assert len(s) == d and not any(lit.negated for lit in s)
+            assert len({lit.name for lit in s}) == d, "no letter twice within a term"
+            assert satisfies(task, witness(s))
+        assert propositions(task) <= set(PROPS)
+    five = draws(sample_long_horizon, 0, n=20, depth=2, n_terms=5)
+    assert all(len(decompose(t)) == 5 and depth(t) == 2 for t in five)
+
+
+def test_long_horizon_is_reproducible():
+    assert draws(sample_long_horizon, 3, depth=4) == draws(sample_long_horizon, 3, depth=4)
+    assert draws(sample_long_horizon, 3, depth=4) != draws(sample_long_horizon, 4, depth=4)
+    shuffled = sample_long_horizon(np.random.default_rng(3), set(reversed(PROPS)), 4)
+    assert shuffled == draws(sample_long_horizon, 3, n=1, depth=4)[0]
+
+
+def test_long_horizon_rejects_what_it_cannot_draw():
+    rng = np.random.default_rng(0)
+    with pytest.raises(ValueError, match="depth 6 needs at least 6 propositions"):
+        sample_long_horizon(rng, PROPS, 6)
+    for bad in (0, -1, 2.0, True):
+        with pytest.raises(ValueError, match="depth must be an int"):
+            sample_long_horizon(rng, PROPS, bad)
+    with pytest.raises(ValueError, match="n_terms must be an int"):
+        sample_long_horizon(rng, PROPS, 2, n_terms=0)
+    with pytest.raises(ValueError, match="only 2 distinct terms"):
+        sample_long_horizon(rng, ["a", "b"], 2)  # a;b and b;a only
+    assert len(decompose(sample_long_horizon(rng, ["a", "b", "c"], 3, n_terms=6))) == 6
+
+
+def test_family_specs():
+    rng = np.random.default_rng(0)
+    for spec in ("dnf", "recursive", "long:4"):
+        assert is_family(spec)
+        assert propositions(family_sampler(spec)(rng, PROPS)) <= set(PROPS)
+    assert depth(family_sampler("long:4")(rng, PROPS)) == 4
+    assert not is_family("a ; b") and not is_family("long")
+    for bad in ("long:", "long:x", "long:0", "long:-2", "long:4.5", "long: 4"):
+        with pytest.raises(ValueError, match="long:D needs a depth D that is an integer >= 1"):
+            family_sampler(bad)
+    with pytest.raises(ValueError, match="unknown task family 'lnog:4'"):
+        family_sampler("lnog:4")
+    with pytest.raises(ValueError, match="depth 7 needs at least 7 propositions"):
+        family_sampler("long:7")(rng, PROPS)
+
+
 def test_samplers_reject_too_small_vocabularies():
     rng = np.random.default_rng(0)
     for sampler in (sample_dnf, sample_recursive):
@@ -109,7 +165,8 @@ def test_tasks_do_not_depend_on_the_hash_seed():
     code = (
         "import numpy as np; from fdo.logic import sample_dnf, sample_recursive, decompose;"
         "r = np.random.default_rng(11); p = {'a', 'b', 'c', 'd', 'e'};"
-        "t = [sample_dnf(r, p), sample_recursive(r, p)];"
+        "from fdo.logic import sample_long_horizon as lh;"
+        "t = [sample_dnf(r, p), sample_recursive(r, p), lh(r, p, 4)];"
         "print([str(x) for x in t], [[str(l) for l in s] for s in decompose(t[0])])"
     )
     outputs = {
