@@ -153,8 +153,9 @@ if __name__ == "__main__":
     p.add_argument("--episodes", type=int, default=500)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--json-dir", type=Path, default=None)
+    p.add_argument("--threads", type=int, default=2)
     a = p.parse_args()
-    torch.set_num_threads(2)
+    torch.set_num_threads(a.threads)
     agent = load_agent(a.checkpoint)
     env_id = resolve_env_id(agent.config.env)
     if getattr(agent, "kappa", 0.0) is None:  # trained before kappa was stored: fit it now
