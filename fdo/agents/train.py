@@ -200,7 +200,9 @@ class Trainer:
             elif with_q and agent.v is None:  # No-value ablation: the next option's estimate
                 next_v = self._continuation_value(batch, future, beta)
             if with_v or (with_q and next_v is None):  # every V^- of eq. 2 and eq. 4 at once
-                boot_v, own_v, cont_v = self._value_targets(batch, obs, seq, future, beta, with_q)
+                boot_v, own_v, cont_v = self._value_targets(
+                    batch, obs, seq, future, beta, with_q, with_v
+                )
                 next_v = cont_v if next_v is None else next_v
         loss = torch.zeros(())
         if with_q:
@@ -250,7 +252,7 @@ class Trainer:
             return q_next.gather(1, best).squeeze(1)
         return q_next.max(1).values
 
-    def _value_targets(self, batch, obs, seq, future, beta, with_q: bool):
+    def _value_targets(self, batch, obs, seq, future, beta, with_q: bool, with_v: bool):
         """Every V^- an update needs, in one forward pass of the lagged value net: eq. 2's
         bootstrap for each V row (V^-(s_t'; xi[1:]) where the subgoal was reached within the
         episode, else V^-(s_t; xi)) and, for each Q row whose subgoal was reached, eq. 4's
@@ -259,6 +261,8 @@ class Trainer:
         wide = torch.cat([future, torch.full((len(future), 1), pad)], dim=1)  # seq's width
         has_boot = torch.from_numpy(batch["has_boot"][:m])
         hit, miss = torch.nonzero(has_boot).squeeze(1), torch.nonzero(~has_boot).squeeze(1)
+        if not with_v:
+            hit = miss = torch.zeros(0, dtype=torch.long)
         cont = torch.zeros(0, dtype=torch.long)
         if with_q:
             cont = torch.nonzero((beta > 0) & (future[:, 0] != pad)).squeeze(1)

@@ -182,3 +182,16 @@ def test_targets_are_clipped_to_the_returns_an_option_can_have():
     clipped = Trainer(tiny())._clip(t)  # gamma 0.99, step cost 0.01, R_F 1
     assert torch.allclose(clipped, torch.tensor([-1.0, 0.5, 0.99]))
     assert torch.equal(Trainer(tiny(clip_targets=False))._clip(t), t)
+
+
+def test_q_and_v_can_update_on_their_own():
+    trainer = Trainer(tiny(q_update_every=4, v_update_every=12))
+    run(trainer, 800)
+    assert trainer.stats.updates > 0
+    before = [p.clone() for p in trainer.agent.v.parameters()]
+    trainer.update(with_q=True, with_v=False)  # Q alone leaves V where it was
+    assert all(torch.equal(a, b) for a, b in zip(before, trainer.agent.v.parameters()))
+    q_before = [p.clone() for p in trainer.agent.q.parameters()]
+    trainer.update(with_q=False, with_v=True)
+    assert all(torch.equal(a, b) for a, b in zip(q_before, trainer.agent.q.parameters()))
+    assert any(not torch.equal(a, b) for a, b in zip(before, trainer.agent.v.parameters()))
