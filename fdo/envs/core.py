@@ -117,6 +117,19 @@ class Layout:
         return cls.from_arrays(letters, agent, walls if has_walls else None, keys, locks)
 
 
+def reachable(next_state: np.ndarray, start: int) -> np.ndarray:
+    """Boolean mask of the states reachable from ``start`` in a transition table
+    ``next_state[s, a]`` (breadth-first, one numpy step per BFS layer)."""
+    seen = np.zeros(len(next_state), dtype=bool)
+    seen[start] = True
+    frontier = np.array([start])
+    while frontier.size:
+        succ = np.unique(next_state[frontier].reshape(-1))
+        frontier = succ[~seen[succ]]
+        seen[frontier] = True
+    return seen
+
+
 @dataclass(frozen=True, eq=False)
 class TabularModel:
     """The finite MDP of one env's current layout, for the exact oracle and value heat maps.

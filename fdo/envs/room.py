@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fdo.envs.core import MOVES, BatchedGridWorld, Cell, Layout
+from fdo.envs.core import MOVES, BatchedGridWorld, Cell, Layout, reachable
 from fdo.envs.single import GridWorldEnv
 
 _MAX_TRIES = 1000
@@ -68,13 +68,7 @@ def room_layout(rng: np.random.Generator, size: int, m: int, k: int) -> Layout:
 def _solvable(layout: Layout) -> bool:
     """Every lock can be opened and every letter cell reached from the start (BFS)."""
     nxt, _, start = _compile(layout)
-    seen = np.zeros(len(nxt), dtype=bool)
-    seen[start] = True
-    frontier = np.array([start])
-    while frontier.size:
-        succ = np.unique(nxt[frontier].reshape(-1))
-        frontier = succ[~seen[succ]]
-        seen[frontier] = True
+    seen = reachable(nxt, start)
     W = layout.shape[1]
     visited_cells = set((np.flatnonzero(seen) // 4).tolist())
     targets = [r * W + c for r, c in zip(*np.nonzero(layout.letter_array() >= 0), strict=True)]

@@ -28,7 +28,7 @@ import numpy as np
 import torch
 
 from fdo.agents.agent import Agent
-from fdo.envs.core import KEY_COLOURS, BatchedGridWorld, Layout, TabularModel
+from fdo.envs.core import KEY_COLOURS, BatchedGridWorld, Layout, TabularModel, reachable
 from fdo.envs.registry import make_batch
 from fdo.envs.room import BatchedRoomWorld
 from fdo.logic import Literal
@@ -85,17 +85,6 @@ def cell_states(
     ok = ~walls & (states >= 0)
     ok[ok] = reach[states[ok]]
     return np.where(ok, states, -1)
-
-
-def reachable(next_state: np.ndarray, start: int) -> np.ndarray:
-    seen = np.zeros(len(next_state), dtype=bool)
-    seen[start] = True
-    frontier = np.array([start])
-    while frontier.size:
-        succ = np.unique(next_state[frontier].reshape(-1))
-        frontier = succ[~seen[succ]]
-        seen[frontier] = True
-    return seen
 
 
 def steps_to(
