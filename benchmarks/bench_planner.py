@@ -30,10 +30,12 @@ from fdo.planner import OptionPlanner
 from fdo.planner.safety import calibrate_kappa
 
 
-def zero_shot(agent, env_id: str, episodes: int, seed: int, out: Path | None) -> None:
+def zero_shot(
+    agent, env_id: str, episodes: int, seed: int, out: Path | None, planner: dict | None = None
+) -> None:
     for family in ("dnf", "recursive"):
         t = time.perf_counter()
-        records = evaluate(agent, env_id, family, episodes, seed)
+        records = evaluate(agent, env_id, family, episodes, seed, planner=planner)
         s = summarize(records)
         print(
             f"{family:9s} n={s.episodes} success {s.success[0]:.3f}±{s.success[1]:.3f}  "
@@ -154,6 +156,8 @@ if __name__ == "__main__":
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--json-dir", type=Path, default=None)
     p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--future-horizon", type=int, default=None, help="options see h subgoals ahead")
+    p.add_argument("--replan-every-step", action="store_true")
     a = p.parse_args()
     torch.set_num_threads(a.threads)
     agent = load_agent(a.checkpoint)
@@ -162,7 +166,12 @@ if __name__ == "__main__":
         agent.kappa = calibrate_kappa(agent, env_id)[0]
     print(f"kappa in use: {getattr(agent, 'kappa', None)}")
     print(f"{a.checkpoint}: {agent.config.method} on {env_id}")
-    zero_shot(agent, env_id, a.episodes, a.seed, a.json_dir)
+    planner = {}
+    if a.future_horizon is not None:
+        planner["future_horizon"] = a.future_horizon
+    if a.replan_every_step:
+        planner["replan_every_step"] = True
+    zero_shot(agent, env_id, a.episodes, a.seed, a.json_dir, planner)
     scenario(agent, env_id)
     if "Room" not in env_id:
         myopic_traps(agent, env_id)

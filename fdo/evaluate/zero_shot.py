@@ -110,12 +110,15 @@ def draw_episode(env_id: str, episode_seed_: int, sample: Callable, max_tries: i
     )
 
 
-def make_policy(agent: Agent | FormulaAgent, kappa: float | None = None):
+def make_policy(agent: Agent | FormulaAgent, kappa: float | None = None, **planner):
     """How an agent executes tasks: the MPC option planner (Algorithm 2) for option agents,
-    greedy Q(s, a; task) for the formula-conditioned baselines."""
+    greedy Q(s, a; task) for the formula-conditioned baselines. ``planner`` holds options of
+    ``OptionPlanner`` (e.g. ``future_horizon``); the baselines have no planner to set."""
     if isinstance(agent, FormulaAgent):
+        if planner:
+            raise ValueError(f"planner options {sorted(planner)} need an option agent")
         return FormulaPolicy(agent)
-    return OptionPlanner(agent, kappa=kappa)
+    return OptionPlanner(agent, kappa=kappa, **planner)
 
 
 def propositions_of(agent: Agent | FormulaAgent) -> tuple[str, ...]:
@@ -170,6 +173,7 @@ def evaluate(
     seed: int = 0,
     batch: int = 100,
     kappa: float | None = None,
+    planner: dict | None = None,
 ) -> list[EpisodeRecord]:
     sample = task_sampler(tasks, propositions_of(agent))
     c = agent.config
@@ -180,7 +184,7 @@ def evaluate(
         drawn = [draw_episode(env_id, s, sample) for s in seeds]
         layouts = [d[0] for d in drawn]
         formulas = [d[1] for d in drawn]
-        policy = make_policy(agent, kappa)
+        policy = make_policy(agent, kappa, **(planner or {}))
         steps, success, _ = run_episodes(agent, env_id, layouts, formulas, policy, seeds=seeds)
         for i, (s, (_, formula, opt), n, ok) in enumerate(zip(seeds, drawn, steps, success)):
             ret = -c.step_cost * int(n) + (c.reward_final if ok else 0.0)

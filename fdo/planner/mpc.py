@@ -59,7 +59,14 @@ class OptionPlanner:
         replan_every_step: bool = False,
         break_loops: bool = True,
         seed: int = 0,
+        future_horizon: int | None = None,
     ):
+        """``future_horizon``: how many subgoals after xi*[0] the option is conditioned on
+        (None: all of xi*[1:], Algorithm 2; 0: the option runs myopically while V still ranks
+        whole sequences), a probe of how much the options use their future."""
+        if future_horizon is not None and future_horizon < 0:
+            raise ValueError(f"future_horizon must be >= 0 or None, got {future_horizon}")
+        self.future_horizon = future_horizon
         self.agent = agent
         self.replan_every_step = replan_every_step
         self.break_loops = break_loops
@@ -131,7 +138,9 @@ class OptionPlanner:
         envs = [b for b in np.flatnonzero(live) if self.plans[b]]
         if not envs:
             return actions
-        q = self.agent.q_values(obs[envs], self._encode([self.plans[b] for b in envs])).numpy()
+        cut = None if self.future_horizon is None else 1 + self.future_horizon
+        plans = [self.plans[b][:cut] for b in envs]
+        q = self.agent.q_values(obs[envs], self._encode(plans)).numpy()
         if self.avoid_unsafe:
             pairs = [(i, g) for i, b in enumerate(envs) for g in self.unsafe[b]]
             if pairs:

@@ -6,7 +6,7 @@ import torch
 
 from fdo.agents import preset
 from fdo.agents.agent import Agent
-from fdo.logic import FALSE, TRUE, parse
+from fdo.logic import FALSE, TRUE, Literal, parse
 from fdo.planner import OptionPlanner, default_kappa
 from fdo.planner.safety import safe_actions
 
@@ -150,3 +150,23 @@ def test_cycles_are_broken_only_on_a_repeat():
     planner = OptionPlanner(StubAgent(values={("a",): 1.0}), break_loops=False)
     planner.reset([parse("a")])
     assert {int(planner.act(o)[0]) for _ in range(10)} == {1}
+
+
+def test_future_horizon_cuts_what_the_option_is_conditioned_on():
+    seen = []
+
+    class Recording(StubAgent):
+        def q_values(self, obs, sequences, target=False):
+            seen.append(np.asarray(sequences).copy())
+            return super().q_values(obs, sequences, target)
+
+    agent = Recording(values={("a", "b", "c"): 0.9})
+    for horizon, width in ((None, 3), (1, 2), (0, 1)):
+        seen.clear()
+        planner = OptionPlanner(agent, future_horizon=horizon, avoid_unsafe=False)
+        planner.reset([parse("a ; b ; c")])
+        planner.act(obs())
+        assert len(planner.plans[0]) == 3  # V still ranks the whole sequence
+        assert seen[-1].shape[1] == width and seen[-1][0, 0] == agent.space.index(Literal("a"))
+    with pytest.raises(ValueError, match="future_horizon"):
+        OptionPlanner(agent, future_horizon=-1)
