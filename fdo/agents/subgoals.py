@@ -62,4 +62,3 @@ class SubgoalSpace:
             out[:, t] = name + self.k * negated
             prev_name, prev_neg = name, negated
         return out
-

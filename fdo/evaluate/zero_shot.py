@@ -24,9 +24,6 @@ from fdo.envs.oracle import optimal_steps
 from fdo.logic import FALSE, TRUE, Formula, family_sampler, is_family, parse
 from fdo.planner import OptionPlanner
 
-FAMILIES = ("dnf", "recursive")
-"""The families evaluated during training by default (``TrainConfig.eval_tasks``)."""
-
 
 @dataclass
 class EpisodeRecord:

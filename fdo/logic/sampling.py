@@ -145,19 +145,15 @@ def sample_long_horizon(
             f"only {possible} distinct terms of depth {depth} over {len(names)} propositions, "
             f"fewer than n_terms={n_terms}"
         )
-    terms: dict[tuple[str, ...], None] = {}
+    terms: dict[tuple[str, ...], None] = {}  # insertion-ordered set
     for _ in range(100 * n_terms):
-        if len(terms) == n_terms:
-            break
         picked = rng.choice(len(names), size=depth, replace=False)
         terms[tuple(names[int(i)] for i in picked)] = None
-    else:  # only when ``possible`` is barely above n_terms, and then almost never
+        if len(terms) == n_terms:
+            break
+    if len(terms) < n_terms:  # only when ``possible`` is barely above n_terms, and then rarely
         raise ValueError(f"could not draw {n_terms} distinct terms of depth {depth} over {names}")
     return choice(*(seq(*(Literal(n) for n in t)) for t in terms))
-
-
-FAMILIES = ("dnf", "recursive", "long:D")
-"""The task families a spec string can name (``family_sampler``); ``D`` is an int >= 1."""
 
 
 def is_family(spec: str) -> bool:
