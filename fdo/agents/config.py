@@ -104,6 +104,14 @@ class TrainConfig:
     only ratchets up; then *not* reaching the subgoal looks better than reaching it and small
     runs collapse to a policy that walks past the letter (measured: 3 of 6 seeds of the tiny
     training test)."""
+    q_return_bound: bool = False
+    """Raise each Q target (eq. 4) to the return the stored trajectory itself got under the
+    option: the discounted rewards until its subgoal was reached, plus V^-(s_t'; xi[1:]) there
+    (eq. 2's first term). Not in the paper, which takes this max for V only; in a deterministic
+    world the trajectory proves that return is achievable, so it is a lower bound of the optimal
+    Q (He et al. 2017, "optimality tightening"), and it carries the value of a long, lucky path
+    back to its first step at once instead of one TD step per target sync. Rows whose subgoal
+    was never reached, and rows beyond the V batch whose future needs a V^- value, get no bound."""
     gcn_steps: int = 8
     """Message-passing rounds of the chain GCN (A.9: T = 8)."""
     cnn_bf16: bool = False

@@ -24,7 +24,7 @@ from fdo.agents.buffer import EpisodeReplay
 from fdo.agents.config import TrainConfig
 from fdo.agents.curriculum import Curriculum
 from fdo.agents.episode import episode_rows, hindsight_sequence
-from fdo.agents.targets import q_target, v_target
+from fdo.agents.targets import q_lower_bound, q_target, v_target
 from fdo.envs import make_batch, resolve_env_id
 
 
@@ -208,7 +208,11 @@ class Trainer:
         if with_q:
             with torch.no_grad():
                 next_q = self._next_option_value(batch, goal, future)
-                target = self._clip(q_target(rewards, beta, next_v, next_q, c.gamma))  # eq. 4
+                target = q_target(rewards, beta, next_v, next_q, c.gamma)  # eq. 4
+                if c.q_return_bound:
+                    bound = self._return_bound(batch, future, boot_v if with_v else None)
+                    target = torch.maximum(target, bound)
+                target = self._clip(target)
             q = agent.q(obs, goal, future).gather(1, torch.from_numpy(batch["actions"])[:, None])
             q_loss = F.smooth_l1_loss(q.squeeze(1), target)  # eq. 5
             loss = loss + q_loss
@@ -235,6 +239,29 @@ class Trainer:
         )
         self.optimizer.step()
         self.stats.updates += 1
+
+    def _return_bound(self, batch, future, boot_v) -> torch.Tensor:
+        """``q_return_bound``: what each row's trajectory got under its option (a lower bound
+        of Q in a deterministic world), or the lowest return where it says nothing."""
+        c, pad = self.config, self.space.pad
+        floor = -c.step_cost / (1 - c.gamma)
+        steps = torch.from_numpy(batch["boot_offset"])
+        has_boot = torch.from_numpy(batch["has_boot"])
+        if c.method == "option":  # myopic options: -c per step and R_F at their own subgoal
+            k = steps.float()
+            mc = (
+                -c.step_cost * (1 - c.gamma**k) / (1 - c.gamma)
+                + c.gamma ** (k - 1) * c.reward_final
+            )
+            return torch.where(has_boot, mc, torch.full_like(mc, floor))
+        known = future[:, 0] == pad  # the last subgoal: V^-(s_t'; empty) = 0, the bound is exact
+        value = torch.zeros(len(future))
+        if boot_v is not None:  # the V rows already hold V^-(s_t'; xi[1:]) (eq. 2's bootstrap)
+            m = len(boot_v)
+            value[:m] = torch.where(known[:m], value[:m], boot_v)
+            known[:m] = True
+        mc_sub = torch.from_numpy(batch["mc_sub"])
+        return q_lower_bound(mc_sub, steps, value, has_boot & known, floor, c.gamma)
 
     def _clip(self, target: torch.Tensor) -> torch.Tensor:
         """Keep a target within the returns an option can have (``clip_targets``)."""

@@ -195,3 +195,26 @@ def test_q_and_v_can_update_on_their_own():
     trainer.update(with_q=False, with_v=True)
     assert all(torch.equal(a, b) for a, b in zip(q_before, trainer.agent.q.parameters()))
     assert any(not torch.equal(a, b) for a, b in zip(before, trainer.agent.v.parameters()))
+
+
+@pytest.mark.parametrize("method", ["fdo", "option"])
+def test_return_bound_is_what_the_stored_trajectory_got(method):
+    t = Trainer(tiny(method=method, q_return_bound=True))
+    run(t, 1200)  # trains with the bound on
+    assert t.stats.updates > 0 and np.isfinite(t.stats.q_loss)
+    batch = t.buffer.sample(64, t.rng)
+    future = torch.from_numpy(batch["sequences"])[:, 1:]
+    bound = t._return_bound(batch, future, None).numpy()
+    c, pad = t.config, t.space.pad
+    floor = -c.step_cost / (1 - c.gamma)
+    for i in range(64):
+        k = int(batch["boot_offset"][i])
+        if not batch["has_boot"][i]:
+            assert bound[i] == pytest.approx(floor)
+        elif method == "option":  # -c per step, R_F on the step that reaches the subgoal
+            ret = sum(-c.step_cost * c.gamma**j for j in range(k)) + c.gamma ** (k - 1)
+            assert bound[i] == pytest.approx(ret, abs=1e-5)
+        elif future[i, 0] == pad:  # last subgoal: exactly the Monte-Carlo return
+            assert bound[i] == pytest.approx(batch["mc_sub"][i], abs=1e-6)
+        else:  # needs V^-(s_t'; xi[1:]), which only the V rows bring: no bound
+            assert bound[i] == pytest.approx(floor)
