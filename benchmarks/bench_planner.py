@@ -24,7 +24,7 @@ from fdo.envs import Layout, make_batch, resolve_env_id
 from fdo.envs.oracle import myopic_steps, optimal_steps
 from fdo.envs.scenarios import SCENARIOS
 from fdo.evaluate import evaluate, summarize
-from fdo.evaluate.zero_shot import run_episodes
+from fdo.evaluate.zero_shot import make_policy, run_episodes
 from fdo.logic import parse
 from fdo.planner import OptionPlanner
 from fdo.planner.safety import calibrate_kappa
@@ -70,7 +70,7 @@ def scenario_variants(layout: Layout) -> list[Layout]:
     return out
 
 
-def scenario(agent, env_id: str) -> None:
+def scenario(agent, env_id: str, planner: dict | None = None) -> None:
     name = "figure1" if "Room" in env_id else "figure2"
     sc = SCENARIOS[name]
     letters = agent.space.propositions
@@ -79,7 +79,9 @@ def scenario(agent, env_id: str) -> None:
     for old, new in sorted(mapping.items(), key=lambda kv: -len(kv[0])):
         task = task.replace(old, new)
     layouts = [sc.layout] if "Room" in env_id else scenario_variants(sc.layout)
-    steps, success, history = run_episodes(agent, env_id, layouts, [parse(task)] * len(layouts))
+    policy = make_policy(agent, **(planner or {}))
+    tasks = [parse(task)] * len(layouts)
+    steps, success, history = run_episodes(agent, env_id, layouts, tasks, policy)
     plans = " | ".join(" -> ".join(map(str, p.sequence)) for p in history[0])
     optimal = float(np.mean(success & (steps == sc.optimal_steps)))
     print(
@@ -89,7 +91,9 @@ def scenario(agent, env_id: str) -> None:
     )
 
 
-def myopic_traps(agent, env_id: str, episodes: int = 300, seed: int = 11) -> None:
+def myopic_traps(
+    agent, env_id: str, episodes: int = 300, seed: int = 11, planner: dict | None = None
+) -> None:
     """In-distribution myopia test: random layouts and tasks ``x ; y ; z`` (distinct letters) on
     which reaching each subgoal by its own shortest path (the myopic plan) is strictly longer
     than the optimum. Reports the agent's mean steps against both, and how often it does better
@@ -108,7 +112,9 @@ def myopic_traps(agent, env_id: str, episodes: int = 300, seed: int = 11) -> Non
             tasks.append(parse(" ; ".join(letters)))
             opt.append(o)
             myo.append(m)
-    steps, success, _ = run_episodes(agent, env_id, layouts, tasks)
+    steps, success, _ = run_episodes(
+        agent, env_id, layouts, tasks, make_policy(agent, **(planner or {}))
+    )
     opt, myo = np.array(opt), np.array(myo)
     ok = success
     print(
@@ -158,6 +164,7 @@ if __name__ == "__main__":
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--future-horizon", type=int, default=None, help="options see h subgoals ahead")
     p.add_argument("--replan-every-step", action="store_true")
+    p.add_argument("--score", default="v", help="what ranks sequences: v, q or mean")
     a = p.parse_args()
     torch.set_num_threads(a.threads)
     agent = load_agent(a.checkpoint)
@@ -171,8 +178,10 @@ if __name__ == "__main__":
         planner["future_horizon"] = a.future_horizon
     if a.replan_every_step:
         planner["replan_every_step"] = True
+    if a.score != "v":
+        planner["score"] = a.score
     zero_shot(agent, env_id, a.episodes, a.seed, a.json_dir, planner)
-    scenario(agent, env_id)
+    scenario(agent, env_id, planner)
     if "Room" not in env_id:
-        myopic_traps(agent, env_id)
+        myopic_traps(agent, env_id, planner=planner)
     kappa_accuracy(agent, env_id)

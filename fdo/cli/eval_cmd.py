@@ -24,6 +24,9 @@ def eval(
         None, "--json", help="write every episode as a JSON record"
     ),
     kappa: float | None = typer.Option(None, help="unsafe-action threshold (default: calibrated)"),
+    score: str = typer.Option(
+        "v", help="what ranks subgoal sequences: v (Algorithm 2), q (max_a Q) or mean (both)"
+    ),
 ) -> None:
     """Evaluate with the MPC option planner; print success, return, steps and optimality."""
     from fdo.agents import load_agent
@@ -34,7 +37,15 @@ def eval(
     try:
         agent = load_agent(checkpoint)
         env_id = resolve_env_id(env or agent.config.env)
-        records = evaluate(agent, env_id, tasks, episodes, seed, kappa=kappa)
+        records = evaluate(
+            agent,
+            env_id,
+            tasks,
+            episodes,
+            seed,
+            kappa=kappa,
+            planner={} if score == "v" else dict(score=score),
+        )
     except FormulaError as err:
         typer.echo(f"error: bad task formula: {err}", err=True)
         raise typer.Exit(2) from None

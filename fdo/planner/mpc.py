@@ -24,6 +24,9 @@ from fdo.agents.agent import Agent
 from fdo.logic import FALSE, TRUE, Formula, Literal, decompose, progress
 from fdo.planner.safety import avoided_symbols, default_kappa, safe_actions
 
+SCORES = ("v", "q", "mean")
+"""What can rank the candidate sequences (``OptionPlanner(score=...)``)."""
+
 
 @dataclass
 class Plan:
@@ -60,12 +63,22 @@ class OptionPlanner:
         break_loops: bool = True,
         seed: int = 0,
         future_horizon: int | None = None,
+        score: str = "v",
     ):
         """``future_horizon``: how many subgoals after xi*[0] the option is conditioned on
         (None: all of xi*[1:], Algorithm 2; 0: the option runs myopically while V still ranks
-        whole sequences), a probe of how much the options use their future."""
+        whole sequences), a probe of how much the options use their future.
+
+        ``score``: what ranks the candidate sequences (line 5). ``"v"``: V(s; xi), as
+        Algorithm 2. ``"q"``: the first option's own estimate max_a Q_{xi[0]}(s, a; xi[1:]),
+        which eq. 4 trains towards the same multi-step return. ``"mean"``: the average of the
+        two, two estimates of one quantity with partly independent errors. Agents without V
+        (Option baseline, No-value ablation) rank by their Q whatever this says."""
         if future_horizon is not None and future_horizon < 0:
             raise ValueError(f"future_horizon must be >= 0 or None, got {future_horizon}")
+        if score not in SCORES:
+            raise ValueError(f"score must be one of {', '.join(SCORES)}; got {score!r}")
+        self.score = score
         self.future_horizon = future_horizon
         self.agent = agent
         self.replan_every_step = replan_every_step
@@ -101,6 +114,14 @@ class OptionPlanner:
         width = max(1, max(len(s) for s in seqs))
         return np.stack([self.space.encode(s, width) for s in seqs])
 
+    def _values(self, obs: np.ndarray, seqs: np.ndarray) -> np.ndarray:
+        """The planner's score of each sequence (``score``); sequences are non-empty."""
+        v = self.agent.sequence_value(obs, seqs)
+        if self.score == "v" or self.agent.v is None:
+            return v.numpy()
+        q = self.agent.q_values(obs, seqs).max(1).values
+        return (q if self.score == "q" else 0.5 * (v + q)).numpy()
+
     @torch.no_grad()
     def _replan(self, obs: np.ndarray, envs: np.ndarray) -> None:
         owners, cands = [], []
@@ -117,7 +138,7 @@ class OptionPlanner:
         if not cands:
             return
         owners_arr = np.array(owners)
-        values = self.agent.sequence_value(obs[owners_arr], self._encode(cands)).numpy()
+        values = self._values(obs[owners_arr], self._encode(cands))
         for b in envs:
             idx = np.flatnonzero(owners_arr == b)
             if len(idx) == 0:

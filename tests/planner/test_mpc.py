@@ -170,3 +170,16 @@ def test_future_horizon_cuts_what_the_option_is_conditioned_on():
         assert seen[-1].shape[1] == width and seen[-1][0, 0] == agent.space.index(Literal("a"))
     with pytest.raises(ValueError, match="future_horizon"):
         OptionPlanner(agent, future_horizon=-1)
+
+
+@pytest.mark.parametrize("score, best", [("v", "b"), ("q", "c"), ("mean", "c")])
+def test_score_chooses_what_ranks_the_sequences(score, best):
+    # V prefers b a little; the first option's own critic prefers c by more.
+    q = {1: np.array([0.0, 0.3, 0.0, 0.0]), 2: np.array([0.0, 0.9, 0.0, 0.0])}
+    agent = StubAgent(values={("b",): 0.5, ("c",): 0.4}, q_fn=lambda goal: q[goal])
+    planner = OptionPlanner(agent, score=score)
+    planner.reset([parse("b | c")])
+    planner.act(obs())
+    assert [str(x) for x in planner.plans[0]] == [best]
+    with pytest.raises(ValueError, match="score"):
+        OptionPlanner(agent, score="max")
