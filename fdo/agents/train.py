@@ -210,7 +210,7 @@ class Trainer:
                 next_q = self._next_option_value(batch, goal, future)
                 target = q_target(rewards, beta, next_v, next_q, c.gamma)  # eq. 4
                 if c.q_return_bound:
-                    bound = self._return_bound(batch, future, boot_v if with_v else None)
+                    bound = self._return_bound(batch, future)
                     target = torch.maximum(target, bound)
                 target = self._clip(target)
             q = agent.q(obs, goal, future).gather(1, torch.from_numpy(batch["actions"])[:, None])
@@ -240,9 +240,10 @@ class Trainer:
         self.optimizer.step()
         self.stats.updates += 1
 
-    def _return_bound(self, batch, future, boot_v) -> torch.Tensor:
-        """``q_return_bound``: what each row's trajectory got under its option (a lower bound
-        of Q in a deterministic world), or the lowest return where it says nothing."""
+    def _return_bound(self, batch, future) -> torch.Tensor:
+        """``q_return_bound``: on rows of the last subgoal, the return the stored trajectory got
+        from (s_t, a_t) (a lower bound of Q in a deterministic world); elsewhere the lowest
+        return, i.e. no bound."""
         c, pad = self.config, self.space.pad
         floor = -c.step_cost / (1 - c.gamma)
         steps = torch.from_numpy(batch["boot_offset"])
@@ -254,14 +255,11 @@ class Trainer:
                 + c.gamma ** (k - 1) * c.reward_final
             )
             return torch.where(has_boot, mc, torch.full_like(mc, floor))
-        known = future[:, 0] == pad  # the last subgoal: V^-(s_t'; empty) = 0, the bound is exact
-        value = torch.zeros(len(future))
-        if boot_v is not None:  # the V rows already hold V^-(s_t'; xi[1:]) (eq. 2's bootstrap)
-            m = len(boot_v)
-            value[:m] = torch.where(known[:m], value[:m], boot_v)
-            known[:m] = True
+        last = future[:, 0] == pad  # V^-(s_t'; empty) = 0: the bound is the Monte-Carlo return
         mc_sub = torch.from_numpy(batch["mc_sub"])
-        return q_lower_bound(mc_sub, steps, value, has_boot & known, floor, c.gamma)
+        return q_lower_bound(
+            mc_sub, steps, torch.zeros(len(mc_sub)), has_boot & last, floor, c.gamma
+        )
 
     def _clip(self, target: torch.Tensor) -> torch.Tensor:
         """Keep a target within the returns an option can have (``clip_targets``)."""

@@ -204,7 +204,7 @@ def test_return_bound_is_what_the_stored_trajectory_got(method):
     assert t.stats.updates > 0 and np.isfinite(t.stats.q_loss)
     batch = t.buffer.sample(64, t.rng)
     future = torch.from_numpy(batch["sequences"])[:, 1:]
-    bound = t._return_bound(batch, future, None).numpy()
+    bound = t._return_bound(batch, future).numpy()
     c, pad = t.config, t.space.pad
     floor = -c.step_cost / (1 - c.gamma)
     for i in range(64):
@@ -216,5 +216,5 @@ def test_return_bound_is_what_the_stored_trajectory_got(method):
             assert bound[i] == pytest.approx(ret, abs=1e-5)
         elif future[i, 0] == pad:  # last subgoal: exactly the Monte-Carlo return
             assert bound[i] == pytest.approx(batch["mc_sub"][i], abs=1e-6)
-        else:  # needs V^-(s_t'; xi[1:]), which only the V rows bring: no bound
+        else:  # would need V^-(s_t'; xi[1:]), an estimate: no bound
             assert bound[i] == pytest.approx(floor)
