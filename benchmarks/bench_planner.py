@@ -165,6 +165,7 @@ if __name__ == "__main__":
     p.add_argument("--future-horizon", type=int, default=None, help="options see h subgoals ahead")
     p.add_argument("--replan-every-step", action="store_true")
     p.add_argument("--score", default="v", help="what ranks sequences: v, q or mean")
+    p.add_argument("--symmetric", action="store_true", help="average critics over 8 views")
     a = p.parse_args()
     torch.set_num_threads(a.threads)
     agent = load_agent(a.checkpoint)
@@ -180,6 +181,8 @@ if __name__ == "__main__":
         planner["replan_every_step"] = True
     if a.score != "v":
         planner["score"] = a.score
+    if a.symmetric:
+        planner["symmetric"] = True
     zero_shot(agent, env_id, a.episodes, a.seed, a.json_dir, planner)
     scenario(agent, env_id, planner)
     if "Room" not in env_id:

@@ -27,6 +27,9 @@ def eval(
     score: str = typer.Option(
         "v", help="what ranks subgoal sequences: v (Algorithm 2), q (max_a Q) or mean (both)"
     ),
+    symmetric: bool = typer.Option(
+        False, help="average the critics over the 8 symmetries of the grid view"
+    ),
 ) -> None:
     """Evaluate with the MPC option planner; print success, return, steps and optimality."""
     from fdo.agents import load_agent
@@ -37,15 +40,10 @@ def eval(
     try:
         agent = load_agent(checkpoint)
         env_id = resolve_env_id(env or agent.config.env)
-        records = evaluate(
-            agent,
-            env_id,
-            tasks,
-            episodes,
-            seed,
-            kappa=kappa,
-            planner={} if score == "v" else dict(score=score),
-        )
+        planner = {} if score == "v" else dict(score=score)
+        if symmetric:
+            planner["symmetric"] = True
+        records = evaluate(agent, env_id, tasks, episodes, seed, kappa=kappa, planner=planner)
     except FormulaError as err:
         typer.echo(f"error: bad task formula: {err}", err=True)
         raise typer.Exit(2) from None

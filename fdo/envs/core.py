@@ -26,6 +26,27 @@ ACTION_NAMES = ("up", "right", "down", "left")
 #: Row/column displacement of each action, indexed by action.
 MOVES = np.array([[-1, 0], [0, 1], [1, 0], [0, -1]], dtype=np.int64)
 
+
+def view_symmetries() -> tuple[tuple[int, bool, np.ndarray], ...]:
+    """The 8 symmetries of a square grid view (the dihedral group), as ``(k, flip, perm)``:
+    turn the last two axes by ``k`` quarter turns (``np.rot90(x, k, axes=(-2, -1))``), then
+    mirror the columns if ``flip``. Moves are the same in every direction in these worlds and a
+    turned layout is as likely as the original, so the optimal value of action ``a`` in a state
+    is the value of action ``perm[a]`` in the turned state (test-time averaging in the planner).
+    """
+    out = []
+    for flip in (False, True):
+        for k in range(4):
+            moved = MOVES.copy()
+            for _ in range(k):  # a quarter turn sends (r, c) to (W-1-c, r): (dr, dc) -> (-dc, dr)
+                moved = np.stack([-moved[:, 1], moved[:, 0]], axis=1)
+            if flip:  # (r, c) -> (r, W-1-c): (dr, dc) -> (dr, -dc)
+                moved = moved * np.array([1, -1])
+            perm = np.array([int(np.flatnonzero((MOVES == m).all(1))[0]) for m in moved])
+            out.append((k, flip, perm))
+    return tuple(out)
+
+
 Cell = tuple[int, int]
 #: Colours of keys and locks, indexed by colour id (a key opens the lock of the same id).
 KEY_COLOURS = ("green", "yellow")

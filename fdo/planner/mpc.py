@@ -23,6 +23,7 @@ import torch
 from fdo.agents.agent import Agent
 from fdo.logic import FALSE, TRUE, Formula, Literal, decompose, progress
 from fdo.planner.safety import avoided_symbols, default_kappa, safe_actions
+from fdo.planner.symmetry import SymmetricCritic
 
 SCORES = ("v", "q", "mean")
 """What can rank the candidate sequences (``OptionPlanner(score=...)``)."""
@@ -64,6 +65,7 @@ class OptionPlanner:
         seed: int = 0,
         future_horizon: int | None = None,
         score: str = "v",
+        symmetric: bool = False,
     ):
         """``future_horizon``: how many subgoals after xi*[0] the option is conditioned on
         (None: all of xi*[1:], Algorithm 2; 0: the option runs myopically while V still ranks
@@ -73,12 +75,17 @@ class OptionPlanner:
         Algorithm 2. ``"q"``: the first option's own estimate max_a Q_{xi[0]}(s, a; xi[1:]),
         which eq. 4 trains towards the same multi-step return. ``"mean"``: the average of the
         two, two estimates of one quantity with partly independent errors. Agents without V
-        (Option baseline, No-value ablation) rank by their Q whatever this says."""
+        (Option baseline, No-value ablation) rank by their Q whatever this says.
+
+        ``symmetric``: average every Q and V the planner reads over the 8 symmetries of the
+        grid view (`fdo.planner.symmetry`; not in the paper). The unsafe threshold stays the
+        one calibrated for the plain critic unless ``kappa`` is given."""
         if future_horizon is not None and future_horizon < 0:
             raise ValueError(f"future_horizon must be >= 0 or None, got {future_horizon}")
         if score not in SCORES:
             raise ValueError(f"score must be one of {', '.join(SCORES)}; got {score!r}")
         self.score = score
+        self.critic = SymmetricCritic(agent) if symmetric else agent
         self.future_horizon = future_horizon
         self.agent = agent
         self.replan_every_step = replan_every_step
@@ -116,10 +123,10 @@ class OptionPlanner:
 
     def _values(self, obs: np.ndarray, seqs: np.ndarray) -> np.ndarray:
         """The planner's score of each sequence (``score``); sequences are non-empty."""
-        v = self.agent.sequence_value(obs, seqs)
+        v = self.critic.sequence_value(obs, seqs)
         if self.score == "v" or self.agent.v is None:
             return v.numpy()
-        q = self.agent.q_values(obs, seqs).max(1).values
+        q = self.critic.q_values(obs, seqs).max(1).values
         return (q if self.score == "q" else 0.5 * (v + q)).numpy()
 
     @torch.no_grad()
@@ -161,14 +168,14 @@ class OptionPlanner:
             return actions
         cut = None if self.future_horizon is None else 1 + self.future_horizon
         plans = [self.plans[b][:cut] for b in envs]
-        q = self.agent.q_values(obs[envs], self._encode(plans)).numpy()
+        q = self.critic.q_values(obs[envs], self._encode(plans)).numpy()
         if self.avoid_unsafe:
             pairs = [(i, g) for i, b in enumerate(envs) for g in self.unsafe[b]]
             if pairs:
                 rows = np.array([i for i, _ in pairs])
                 goals = np.full((len(pairs), 1), self.space.pad)
                 goals[:, 0] = [g for _, g in pairs]
-                unsafe_q = self.agent.q_values(obs[np.array(envs)[rows]], goals).numpy()
+                unsafe_q = self.critic.q_values(obs[np.array(envs)[rows]], goals).numpy()
                 for i in range(len(envs)):
                     allowed, danger = safe_actions(unsafe_q[rows == i], self.kappa)
                     if allowed.any():
