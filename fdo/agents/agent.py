@@ -11,6 +11,7 @@ import torch
 from fdo.agents.config import TrainConfig
 from fdo.agents.export import Exportable
 from fdo.agents.subgoals import SubgoalSpace
+from fdo.envs import make_batch, resolve_env_id
 from fdo.nets import OptionCritic, SequenceValue
 
 
@@ -37,6 +38,9 @@ class Agent(Exportable, torch.nn.Module):
         self.n_actions = n_actions
         self.space = SubgoalSpace(propositions)
         future = config.method == "fdo"
+        planes = dict(goal_planes=config.goal_planes, letter_channels=())
+        if config.goal_planes:  # which observation channels mark the letters
+            planes["letter_channels"] = make_batch(resolve_env_id(config.env), 1).letter_channels
         self.q = OptionCritic(
             obs_shape,
             self.space.n,
@@ -46,6 +50,7 @@ class Agent(Exportable, torch.nn.Module):
             hidden=config.hidden,
             gcn_steps=config.gcn_steps,
             bf16=config.cnn_bf16,
+            **planes,
         )
         self.q_target = copy.deepcopy(self.q).requires_grad_(False)
         if config.use_value:
@@ -56,6 +61,7 @@ class Agent(Exportable, torch.nn.Module):
                 hidden=config.hidden,
                 gcn_steps=config.gcn_steps,
                 bf16=config.cnn_bf16,
+                **planes,
             )
             self.v_target = copy.deepcopy(self.v).requires_grad_(False)
         else:

@@ -226,6 +226,12 @@ class BatchedGridWorld(abc.ABC):
         self._layouts: list[Layout | None] = [None] * B
         self._fixed: list[Layout] | None = None
 
+    @property
+    def letter_channels(self) -> tuple[int, ...]:
+        """The observation channel that marks each proposition's cells, in proposition order
+        (what a goal-plane critic reads; channels 0..k-1 unless a world says otherwise)."""
+        return tuple(range(len(self.propositions)))
+
     # ----- what a subclass writes -----
 
     @abc.abstractmethod

@@ -163,6 +163,10 @@ class BatchedRoomWorld(BatchedGridWorld):
             "agent", "holding green key", "holding yellow key",
         )  # fmt: skip
 
+    @property
+    def letter_channels(self) -> tuple[int, ...]:
+        return tuple(range(1, 1 + self.k))
+
     def generate_layout(self, rng: np.random.Generator) -> Layout:
         return room_layout(rng, self.size, self.m, self.k)
 

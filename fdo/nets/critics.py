@@ -20,6 +20,42 @@ def _mlp(inp: int, hidden: tuple[int, ...], out: int) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+class GoalPlanes(nn.Module):
+    """Where subgoals hold, drawn as image planes (``goal_planes``; not in the paper).
+
+    For subgoal indices (B, h) of the subgoal set G (``i < k``: letter i; ``k + i``: any letter
+    but i; ``2k``: padding) and an observation whose ``letter_channels`` mark each letter's
+    cells, plane j is 1 on the cells that satisfy subgoal j (0 everywhere for padding).
+    """
+
+    def __init__(self, letter_channels, n_subgoals: int):
+        super().__init__()
+        k = len(letter_channels)
+        if n_subgoals != 2 * k:
+            raise ValueError(f"{n_subgoals} subgoals do not fit {k} letter channels")
+        table = torch.zeros(n_subgoals + 1, k)
+        table[:k] = torch.eye(k)
+        table[k : 2 * k] = 1 - torch.eye(k)
+        self.register_buffer("table", table, persistent=False)
+        self.channels = list(letter_channels)
+
+    def forward(self, obs: torch.Tensor, subgoals: torch.Tensor) -> torch.Tensor:
+        letters = obs[:, self.channels].float()
+        return torch.einsum("bkhw,bjk->bjhw", letters, self.table[subgoals])
+
+
+def _leading(seq: torch.Tensor, h: int, pad: int) -> torch.Tensor:
+    """The first ``h`` columns of a padded sequence batch, padded further if it is narrower."""
+    if seq.shape[1] >= h:
+        return seq[:, :h]
+    return torch.cat([seq, torch.full((len(seq), h - seq.shape[1]), pad)], dim=1)
+
+
+def _with_planes(obs_shape, planes: int):
+    c, *rest = obs_shape
+    return (c + planes, *rest)
+
+
 class OptionCritic(nn.Module):
     """Q_g(s, a; xi): CNN(s) ++ one-hot(g) ++ enc(xi) -> MLP [64, 64, |A|].
 
@@ -38,10 +74,15 @@ class OptionCritic(nn.Module):
         gcn_steps: int = 8,
         dim: int = 32,
         bf16: bool = False,
+        goal_planes: int = 0,
+        letter_channels=(),
     ):
         super().__init__()
         self.n_subgoals = n_subgoals
-        self.perception = perception_for(obs_shape, bf16)
+        # the myopic critic sees no future, so at most its own subgoal is drawn
+        self.n_planes = goal_planes if use_future else min(goal_planes, 1)
+        self.planes = GoalPlanes(letter_channels, n_subgoals) if self.n_planes else None
+        self.perception = perception_for(_with_planes(obs_shape, self.n_planes), bf16)
         self.use_future = use_future
         self.encoder = (
             make_sequence_encoder(encoder, n_subgoals, dim, gcn_steps) if use_future else None
@@ -50,6 +91,9 @@ class OptionCritic(nn.Module):
         self.head = _mlp(width, tuple(hidden), n_actions)
 
     def forward(self, obs: torch.Tensor, goal: torch.Tensor, future: torch.Tensor) -> torch.Tensor:
+        if self.planes is not None:
+            seq = _leading(torch.cat([goal[:, None], future], 1), self.n_planes, self.n_subgoals)
+            obs = torch.cat([obs.float(), self.planes(obs, seq)], dim=1)
         parts = [self.perception(obs), nn.functional.one_hot(goal, self.n_subgoals).float()]
         if self.encoder is not None:
             parts.append(self.encoder(future))
@@ -68,14 +112,21 @@ class SequenceValue(nn.Module):
         gcn_steps: int = 8,
         dim: int = 32,
         bf16: bool = False,
+        goal_planes: int = 0,
+        letter_channels=(),
     ):
         super().__init__()
         self.pad = n_subgoals
-        self.perception = perception_for(obs_shape, bf16)
+        self.n_planes = goal_planes
+        self.planes = GoalPlanes(letter_channels, n_subgoals) if goal_planes else None
+        self.perception = perception_for(_with_planes(obs_shape, goal_planes), bf16)
         self.encoder = make_sequence_encoder(encoder, n_subgoals, dim, gcn_steps)
         self.head = _mlp(self.perception.out_dim + self.encoder.out_dim, tuple(hidden), 1)
 
     def forward(self, obs: torch.Tensor, seq: torch.Tensor) -> torch.Tensor:
+        if self.planes is not None:
+            lead = _leading(seq, self.n_planes, self.pad)
+            obs = torch.cat([obs.float(), self.planes(obs, lead)], dim=1)
         v = self.head(torch.cat([self.perception(obs), self.encoder(seq)], dim=1)).squeeze(1)
         return v * (seq[:, 0] != self.pad).float()
 
