@@ -52,6 +52,31 @@ class FrameRing:
     def __len__(self) -> int:
         return int(self.valid[: self.size].sum())
 
+    # A checkpoint keeps only the rows in use: before the ring is full that is a fraction of
+    # the capacity (Room's 1M-row ring of 17x17 views is 3.8 GB, of which a 100k-step run
+    # fills a tenth), and pickling the whole ring doubled the process' memory while saving.
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        fills = {}
+        for name, value in self.__dict__.items():
+            if isinstance(value, np.ndarray) and value.shape[:1] == (self.capacity,):
+                state[name] = value[: self.size]  # a view: pickled as just these rows
+                # rows past `size` were never written: they all still hold their first value
+                fills[name] = value[self.size].copy() if self.size < self.capacity else None
+        state["_fills"] = fills
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        fills = state.pop("_fills", {})
+        self.__dict__.update(state)
+        for name, fill in fills.items():
+            if fill is not None:
+                rows = state[name]
+                full = np.empty((self.capacity, *rows.shape[1:]), dtype=rows.dtype)
+                full[: self.size] = rows
+                full[self.size :] = fill
+                setattr(self, name, full)
+
 
 class EpisodeReplay(FrameRing):
     def __init__(self, capacity: int, obs_shape: tuple[int, ...], seq_len: int, pad: int):

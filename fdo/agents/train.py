@@ -323,7 +323,7 @@ class Trainer:
 CHECKPOINT_FORMAT = "fdo-trainer-v1"
 
 
-RUNTIME_FIELDS = {"threads"}  # how a run executes, not what it computes: may change on resume
+RUNTIME_FIELDS = {"threads", "checkpoint_every"}  # how a run executes, not what it computes
 
 
 def config_diff(a: TrainConfig, b: TrainConfig) -> list[str]:

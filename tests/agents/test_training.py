@@ -218,3 +218,20 @@ def test_return_bound_is_what_the_stored_trajectory_got(method):
             assert bound[i] == pytest.approx(batch["mc_sub"][i], abs=1e-6)
         else:  # would need V^-(s_t'; xi[1:]), an estimate: no bound
             assert bound[i] == pytest.approx(floor)
+
+
+def test_checkpoints_keep_only_the_replay_rows_in_use(tmp_path):
+    import pickle
+
+    t = Trainer(tiny(buffer_size=100_000))
+    run(t, 800)
+    buf = t.buffer
+    data = pickle.dumps(buf)
+    assert len(data) < buf.frames.nbytes / 10  # a few hundred rows of a 100k ring
+    back = pickle.loads(data)
+    assert back.frames.shape == buf.frames.shape and back.size == buf.size
+    for name in ("frames", "valid", "actions", "sequences", "mc_sub", "boot_offset"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(buf, name)[: buf.capacity])
+    a, b = np.random.default_rng(0), np.random.default_rng(0)
+    sa, sb = buf.sample(16, a), back.sample(16, b)
+    assert all(np.array_equal(sa[k], sb[k]) for k in sa)
