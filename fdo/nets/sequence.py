@@ -69,6 +69,8 @@ class SequenceGRU(nn.Module):
 
     def forward(self, seq: torch.Tensor) -> torch.Tensor:
         lengths = (seq != self.pad).sum(1)
+        if seq.shape[1] == 0 or not bool(lengths.any()):  # nothing to read: as ChainGCN, zeros
+            return torch.zeros(seq.shape[0], self.out_dim, device=seq.device)
         onehot = nn.functional.one_hot(seq.clamp(max=self.n - 1), self.n).float()
         onehot = onehot * (seq != self.pad).unsqueeze(-1)
         packed = nn.utils.rnn.pack_padded_sequence(
