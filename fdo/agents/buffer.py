@@ -62,7 +62,9 @@ class FrameRing:
             if isinstance(value, np.ndarray) and value.shape[:1] == (self.capacity,):
                 state[name] = value[: self.size]  # a view: pickled as just these rows
                 # rows past `size` were never written: they all still hold their first value
-                fills[name] = value[self.size].copy() if self.size < self.capacity else None
+                fills[name] = (
+                    value[self.size : self.size + 1].copy() if self.size < self.capacity else None
+                )
         state["_fills"] = fills
         return state
 
