@@ -39,20 +39,3 @@ def v_target(
     td = mc_sub + gamma ** boot_steps.float() * boot_value
     first = torch.where(has_boot, td, own_value)
     return torch.maximum(first, mc_end)
-
-
-def q_lower_bound(
-    mc_sub: torch.Tensor,
-    boot_steps: torch.Tensor,
-    boot_value: torch.Tensor,
-    has_boot: torch.Tensor,
-    floor: float,
-    gamma: float,
-) -> torch.Tensor:
-    """The return the recorded trajectory got for (s_t, a_t) under option g_t: the discounted
-    rewards until g_t is reached at s_t', then V^-(s_t'; xi[1:]) (eq. 2's first term, applied
-    to Q). In a deterministic world the episode proves that much is achievable, so it bounds
-    Q_g(s_t, a_t; xi) from below (exactly when xi[1:] is empty). Rows whose subgoal is never
-    reached get ``floor`` (no bound)."""
-    bound = mc_sub + gamma ** boot_steps.float() * boot_value
-    return torch.where(has_boot, bound, torch.full_like(bound, floor))

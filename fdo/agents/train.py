@@ -24,7 +24,7 @@ from fdo.agents.buffer import EpisodeReplay
 from fdo.agents.config import TrainConfig
 from fdo.agents.curriculum import Curriculum
 from fdo.agents.episode import episode_rows, hindsight_sequence
-from fdo.agents.targets import q_lower_bound, q_target, v_target
+from fdo.agents.targets import q_target, v_target
 from fdo.envs import make_batch, resolve_env_id
 
 
@@ -241,25 +241,22 @@ class Trainer:
         self.stats.updates += 1
 
     def _return_bound(self, batch, future) -> torch.Tensor:
-        """``q_return_bound``: on rows of the last subgoal, the return the stored trajectory got
-        from (s_t, a_t) (a lower bound of Q in a deterministic world); elsewhere the lowest
-        return, i.e. no bound."""
-        c, pad = self.config, self.space.pad
-        floor = -c.step_cost / (1 - c.gamma)
-        steps = torch.from_numpy(batch["boot_offset"])
-        has_boot = torch.from_numpy(batch["has_boot"])
+        """``q_return_bound``: the return the stored trajectory got from (s_t, a_t) until the
+        option's subgoal was reached, on the rows where that return is exact (a lower bound of
+        Q in a deterministic world); elsewhere the lowest return, i.e. no bound."""
+        c = self.config
+        floor = torch.tensor(-c.step_cost / (1 - c.gamma))
+        reached = torch.from_numpy(batch["has_boot"])
         if c.method == "option":  # myopic options: -c per step and R_F at their own subgoal
-            k = steps.float()
-            mc = (
+            k = torch.from_numpy(batch["boot_offset"]).float()
+            ret = (
                 -c.step_cost * (1 - c.gamma**k) / (1 - c.gamma)
                 + c.gamma ** (k - 1) * c.reward_final
             )
-            return torch.where(has_boot, mc, torch.full_like(mc, floor))
-        last = future[:, 0] == pad  # V^-(s_t'; empty) = 0: the bound is the Monte-Carlo return
-        mc_sub = torch.from_numpy(batch["mc_sub"])
-        return q_lower_bound(
-            mc_sub, steps, torch.zeros(len(mc_sub)), has_boot & last, floor, c.gamma
-        )
+        else:  # only the last subgoal's return is exact (V^-(s_t'; empty) = 0); mc_sub holds it
+            ret = torch.from_numpy(batch["mc_sub"])
+            reached = reached & (future[:, 0] == self.space.pad)
+        return torch.where(reached, ret, floor)
 
     def _clip(self, target: torch.Tensor) -> torch.Tensor:
         """Keep a target within the returns an option can have (``clip_targets``)."""

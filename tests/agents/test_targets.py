@@ -6,7 +6,7 @@ import torch
 
 from fdo.agents.episode import episode_rows
 from fdo.agents.subgoals import SubgoalSpace
-from fdo.agents.targets import q_lower_bound, q_target, v_target
+from fdo.agents.targets import q_target, v_target
 
 SPACE = SubgoalSpace(("a", "b", "c"))
 A, B, C = 0, 1, 2
@@ -92,23 +92,3 @@ def test_targets_agree_with_discounted_return_when_values_are_exact(gamma):
         RF - COST,
     ]
     np.testing.assert_allclose(out.numpy(), expected, rtol=1e-5)
-
-
-def test_q_lower_bound_is_the_trajectory_return_under_the_option():
-    # xi = [a, b] on the trajectory of test_trajectory_rows_by_hand: rows 0-1 run option a, which
-    # is reached at s_2 (then V(s_2; b) = 0.4 is what the rest is worth), rows 2-3 run b.
-    r = rows_for([-1, A, C, B, A], [A, B])
-    boot = torch.tensor([0.4, 0.4, 0.0, 0.0])  # V^-(s_t'; xi[1:]); 0 for the last subgoal
-    out = q_lower_bound(
-        torch.tensor(r.mc_sub), torch.tensor(r.boot_offset), boot,
-        torch.tensor(r.has_boot), -1.0, G,
-    )  # fmt: skip
-    expected = [-0.1 - G * 0.1 + G**2 * 0.4, -0.1 + G * 0.4, -0.1 + G * 0.9, 0.9]
-    np.testing.assert_allclose(out.numpy(), expected, rtol=1e-6)
-    # an unreached subgoal proves nothing: the floor
-    r = rows_for([-1, A, C], [A, B])
-    out = q_lower_bound(
-        torch.tensor(r.mc_sub), torch.tensor(r.boot_offset), torch.zeros(3),
-        torch.tensor(r.has_boot), -1.0, G,
-    )  # fmt: skip
-    assert out[2] == -1.0 and out[1] == pytest.approx(-0.1)
