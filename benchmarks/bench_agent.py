@@ -101,10 +101,16 @@ if __name__ == "__main__":
     p.add_argument("--steps", type=int, default=60_000)
     p.add_argument("--num-envs", type=int, default=32)
     p.add_argument("--update-every", type=int, default=32)
+    p.add_argument("--goal-planes", type=int, default=0)
     a = p.parse_args()
     speed(
         a.env,
         a.steps,
-        dict(num_envs=a.num_envs, q_update_every=a.update_every, v_update_every=a.update_every),
+        dict(
+            num_envs=a.num_envs,
+            q_update_every=a.update_every,
+            v_update_every=a.update_every,
+            goal_planes=a.goal_planes,
+        ),
     )
     memory(a.env)

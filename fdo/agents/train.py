@@ -235,7 +235,7 @@ class Trainer:
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(
-            [p for g in self.optimizer.param_groups for p in g["params"]], c.grad_clip
+            [p for g in self.optimizer.param_groups for p in g["params"]], c.grad_clip, foreach=True
         )
         self.optimizer.step()
         self.stats.updates += 1

@@ -33,14 +33,30 @@ class CNN(nn.Module):
             layers += [nn.Conv2d(c, out, kernel_size=k, stride=1), nn.ReLU()]
             c = out
         self.net = nn.Sequential(*layers, nn.Flatten())
+        self.convs = [m for m in self.net if isinstance(m, nn.Conv2d)]
+        # A last kernel as large as its input leaves one cell: that layer is a Linear over the
+        # flattened input, and F.linear's backward is 3-4x faster than mkldnn's convolution
+        # backward at this size (batch 256, 32x4x4 -> 64: 0.5 ms against 2.0 ms). Same weights.
+        side = (h - sum(k - 1 for k in kernels[:-1]), w - sum(k - 1 for k in kernels[:-1]))
+        self.last_is_linear = side == (kernels[-1], kernels[-1])
         with torch.no_grad():
-            self.out_dim = int(self.net(torch.zeros(1, *obs_shape)).shape[1])
+            self.out_dim = int(self._features(torch.zeros(1, *obs_shape)).shape[1])
+
+    def _features(self, x: torch.Tensor) -> torch.Tensor:
+        last = len(self.convs) - 1
+        for i, conv in enumerate(self.convs):
+            if i == last and self.last_is_linear:
+                x = nn.functional.linear(x.flatten(1), conv.weight.flatten(1), conv.bias)
+            else:
+                x = conv(x)
+            x = torch.relu(x)
+        return x.flatten(1)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         if self.bf16:
             with torch.autocast(obs.device.type, dtype=torch.bfloat16):
-                return self.net(obs.float()).float()
-        return self.net(obs.float())
+                return self._features(obs.float()).float()
+        return self._features(obs.float())
 
 
 def perception_for(obs_shape: tuple[int, ...], bf16: bool = False) -> nn.Module:
