@@ -73,7 +73,9 @@ def memory(env: str) -> None:
 
     world = make_batch(resolve_env_id(env), 1)
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    buf = EpisodeReplay(1_000_000, world.observation_shape, 6, 10)
+    buf = EpisodeReplay(
+        1_000_000, world.observation_shape, 6, 10, packed=world.binary_observations
+    )
     for arr in (
         buf.frames,
         buf.actions,

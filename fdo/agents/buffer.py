@@ -20,9 +20,16 @@ from fdo.agents.episode import Rows
 class FrameRing:
     """The ring of frames: where an episode's rows go, and which rows may be sampled."""
 
-    def __init__(self, capacity: int, obs_shape: tuple[int, ...]):
+    def __init__(self, capacity: int, obs_shape: tuple[int, ...], packed: bool = False):
+        """``packed``: the observations are 0/1 planes and are stored as bits, 8 cells a byte
+        (Room's 13x17x17 egocentric view: 3,757 bytes a frame -> 470; a 1M-row ring 3.5 GiB ->
+        0.44 GiB). Unpacking a sampled batch costs a fraction of a millisecond."""
         self.capacity = capacity
-        self.frames = np.zeros((capacity, *obs_shape), dtype=np.uint8)
+        self.obs_shape = tuple(obs_shape)
+        self.packed = packed
+        cells = int(np.prod(obs_shape))
+        shape = ((cells + 7) // 8,) if packed else tuple(obs_shape)
+        self.frames = np.zeros((capacity, *shape), dtype=np.uint8)
         self.valid = np.zeros(capacity, dtype=bool)
         self.pos = 0
         self.size = 0
@@ -33,13 +40,31 @@ class FrameRing:
         if n + 1 > self.capacity:
             raise ValueError(f"episode of {n} steps does not fit a buffer of {self.capacity}")
         idx = (self.pos + np.arange(n + 1)) % self.capacity
-        self.frames[idx] = frames[: n + 1]
+        self.frames[idx] = self._encode(frames[: n + 1])
         self.valid[idx[:n]] = True
         self.valid[idx[n]] = False
         self.pos = int((self.pos + n + 1) % self.capacity)
         self.size = min(self.capacity, self.size + n + 1)
         self.transitions += n
         return idx
+
+    def _encode(self, frames: np.ndarray) -> np.ndarray:
+        if not self.packed:
+            return frames
+        if frames.size and frames.max() > 1:
+            raise ValueError(
+                f"a bit-packed replay stores 0/1 observations, got a value of {int(frames.max())}; "
+                "the world should set binary_observations = False"
+            )
+        return np.packbits(frames.reshape(len(frames), -1), axis=1)
+
+    def frame(self, idx: np.ndarray) -> np.ndarray:
+        """The observations stored at rows ``idx``, as (len(idx), *obs_shape) uint8."""
+        rows = self.frames[idx]
+        if not self.packed:
+            return rows
+        cells = int(np.prod(self.obs_shape))
+        return np.unpackbits(rows, axis=1, count=cells).reshape(len(idx), *self.obs_shape)
 
     def _sample_rows(self, batch: int, rng: np.random.Generator) -> np.ndarray:
         idx = rng.integers(0, self.size, size=batch)
@@ -70,6 +95,8 @@ class FrameRing:
 
     def __setstate__(self, state: dict) -> None:
         fills = state.pop("_fills", {})
+        state.setdefault("packed", False)  # rings saved before packing existed
+        state.setdefault("obs_shape", state["frames"].shape[1:])
         self.__dict__.update(state)
         for name, fill in fills.items():
             if fill is not None:
@@ -81,8 +108,15 @@ class FrameRing:
 
 
 class EpisodeReplay(FrameRing):
-    def __init__(self, capacity: int, obs_shape: tuple[int, ...], seq_len: int, pad: int):
-        super().__init__(capacity, obs_shape)
+    def __init__(
+        self,
+        capacity: int,
+        obs_shape: tuple[int, ...],
+        seq_len: int,
+        pad: int,
+        packed: bool = False,
+    ):
+        super().__init__(capacity, obs_shape, packed)
         self.actions = np.zeros(capacity, dtype=np.int64)
         self.rewards = np.zeros(capacity, dtype=np.float32)
         self.sequences = np.full((capacity, seq_len), pad, dtype=np.int64)
@@ -112,9 +146,9 @@ class EpisodeReplay(FrameRing):
         nxt = (idx + 1) % self.capacity
         boot = (idx + self.boot_offset[idx]) % self.capacity
         return dict(
-            obs=self.frames[idx],
-            next_obs=self.frames[nxt],
-            boot_obs=self.frames[boot],
+            obs=self.frame(idx),
+            next_obs=self.frame(nxt),
+            boot_obs=self.frame(boot),
             actions=self.actions[idx],
             rewards=self.rewards[idx],
             sequences=self.sequences[idx],
@@ -130,8 +164,8 @@ class FormulaReplay(FrameRing):
     """Episodes of the formula-conditioned baselines. Each row also holds the formula the
     Q-network was conditioned on at its frame, so the next state's formula is the next row's."""
 
-    def __init__(self, capacity: int, obs_shape: tuple[int, ...]):
-        super().__init__(capacity, obs_shape)
+    def __init__(self, capacity: int, obs_shape: tuple[int, ...], packed: bool = False):
+        super().__init__(capacity, obs_shape, packed)
         self.formulas = np.empty(capacity, dtype=object)
         self.actions = np.zeros(capacity, dtype=np.int64)
         self.rewards = np.zeros(capacity, dtype=np.float32)
@@ -160,8 +194,8 @@ class FormulaReplay(FrameRing):
         idx = self._sample_rows(batch, rng)
         nxt = (idx + 1) % self.capacity
         return dict(
-            obs=self.frames[idx],
-            next_obs=self.frames[nxt],
+            obs=self.frame(idx),
+            next_obs=self.frame(nxt),
             formulas=list(self.formulas[idx]),
             next_formulas=list(self.formulas[nxt]),
             actions=self.actions[idx],

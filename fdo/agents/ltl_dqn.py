@@ -58,7 +58,9 @@ class FormulaTrainer:
         self.optimizer = torch.optim.Adam(
             self.agent.q.parameters(), lr=c.lr, eps=c.adam_eps, betas=c.adam_betas
         )
-        self.buffer = FormulaReplay(c.buffer_size, self.world.observation_shape)
+        self.buffer = FormulaReplay(
+            c.buffer_size, self.world.observation_shape, packed=self.world.binary_observations
+        )
         # One level that never advances: no curriculum (A.4); it keeps the success-rate log.
         self.curriculum = Curriculum(1, c.level_threshold, c.level_window)
         self.stats = Stats()

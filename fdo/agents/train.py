@@ -68,7 +68,11 @@ class Trainer:
         # Sequences are stored one column wider than the longest, so xi[1:] is never empty.
         width = c.max_level + 1
         self.buffer = EpisodeReplay(
-            c.buffer_size, self.world.observation_shape, width, self.space.pad
+            c.buffer_size,
+            self.world.observation_shape,
+            width,
+            self.space.pad,
+            packed=self.world.binary_observations,
         )
         self.curriculum = Curriculum(c.max_level, c.level_threshold, c.level_window)
         self.stats = Stats()

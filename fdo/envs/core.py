@@ -194,6 +194,9 @@ class BatchedGridWorld(abc.ABC):
     """
 
     n_actions: int = 4
+    binary_observations: bool = True
+    """Observations are 0/1 planes (the ``Box(0, 1)`` of the Gymnasium wrapper), so replay
+    buffers store them as bits. A world whose planes hold other values sets this False."""
 
     def __init__(
         self,
