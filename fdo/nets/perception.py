@@ -33,18 +33,30 @@ class CNN(nn.Module):
             layers += [nn.Conv2d(c, out, kernel_size=k, stride=1), nn.ReLU()]
             c = out
         self.net = nn.Sequential(*layers, nn.Flatten())
-        self.convs = [m for m in self.net if isinstance(m, nn.Conv2d)]
-        # A last kernel as large as its input leaves one cell: that layer is a Linear over the
-        # flattened input, and F.linear's backward is 3-4x faster than mkldnn's convolution
-        # backward at this size (batch 256, 32x4x4 -> 64: 0.5 ms against 2.0 ms). Same weights.
-        side = (h - sum(k - 1 for k in kernels[:-1]), w - sum(k - 1 for k in kernels[:-1]))
-        self.last_is_linear = side == (kernels[-1], kernels[-1])
+        self.last_is_linear = False
         with torch.no_grad():
             self.out_dim = int(self._features(torch.zeros(1, *obs_shape)).shape[1])
+        self.last_is_linear = self._whole_last_kernel()
+
+    def _whole_last_kernel(self) -> bool:
+        """A last kernel as large as its input leaves one cell: that layer is a Linear over the
+        flattened input, and F.linear's backward is 3-4x faster than mkldnn's convolution
+        backward at this size (batch 256, 32x4x4 -> 64: 0.5 ms against 2.0 ms). Same weights."""
+        return self.out_dim == self.convs[-1].out_channels
+
+    def __setstate__(self, state: dict) -> None:  # modules pickled before the Linear path
+        super().__setstate__(state)
+        if "last_is_linear" not in self.__dict__:
+            self.last_is_linear = self._whole_last_kernel()
+
+    @property
+    def convs(self) -> list[nn.Conv2d]:
+        return [m for m in self.net if isinstance(m, nn.Conv2d)]
 
     def _features(self, x: torch.Tensor) -> torch.Tensor:
-        last = len(self.convs) - 1
-        for i, conv in enumerate(self.convs):
+        convs = self.convs
+        last = len(convs) - 1
+        for i, conv in enumerate(convs):
             if i == last and self.last_is_linear:
                 x = nn.functional.linear(x.flatten(1), conv.weight.flatten(1), conv.bias)
             else:

@@ -24,6 +24,9 @@ class ChainGCN(nn.Module):
     forward + backward at batch 256, L = 4: three separate Linear layers per round 15 ms, conv1d
     7 ms, this 5.7 ms; the cost is per-op overhead, so fewer ops per round is what counts).
     The read-out is the first node: the subgoal to reach next, in the context of the ones after it.
+    Two exact savings: each distinct sequence of a batch is encoded once, and the last rounds
+    compute only the nodes whose messages can still reach node 0 (forward + backward at batch
+    256 on a replay batch of the level-5 curriculum, one thread: about 30-40% less time).
     """
 
     def __init__(self, n_subgoals: int, dim: int = 32, steps: int = 8):
@@ -37,22 +40,51 @@ class ChainGCN(nn.Module):
         self.out_dim = dim
 
     def forward(self, seq: torch.Tensor) -> torch.Tensor:
-        n = seq.shape[0]
-        length = int((seq != self.pad).sum(1).max()) if seq.numel() else 0
+        n, d = seq.shape[0], self.dim
+        lengths = (seq != self.pad).sum(1)
+        length = int(lengths.max()) if seq.numel() else 0
+        out = torch.zeros(n, d, device=seq.device)
         if length == 0:
-            return torch.zeros(n, self.dim, device=seq.device)
+            return out
         seq = seq[:, :length]  # padding is on the right; the columns past it carry nothing
-        d = self.dim
+        # Each distinct non-empty sequence is encoded once (a replay batch of 256 holds ~150)
+        distinct, slot = self._distinct(seq, lengths > 0)
+        h = self._rounds(distinct, length)
+        return torch.cat([out[:1], h])[slot]  # slot 0: the empty sequence, zeros
+
+    def _distinct(self, seq: torch.Tensor, nonempty: torch.Tensor):
+        """The distinct non-empty rows of ``seq``, and for every row its index into them plus
+        one (0 for an empty row)."""
+        n, length = seq.shape
+        base = self.pad + 1
+        if length * math.log2(base) < 62:  # each row as one int64 key: a 1-D unique is cheap
+            key = (seq * base ** torch.arange(length, device=seq.device)).sum(1)
+            _, inverse = torch.unique(key, return_inverse=True)
+        else:
+            _, inverse = torch.unique(seq, dim=0, return_inverse=True)
+        first = torch.empty(int(inverse.max()) + 1, dtype=torch.long, device=seq.device)
+        first.scatter_(0, inverse, torch.arange(n, device=seq.device))
+        used = nonempty[first]  # the unique rows that are not the empty sequence
+        slot = torch.where(used, torch.cumsum(used.long(), 0), 0)[inverse]
+        return seq[first[used]], slot
+
+    def _rounds(self, seq: torch.Tensor, length: int) -> torch.Tensor:
+        n, d = seq.shape[0], self.dim
         eye = torch.eye(length, device=seq.device)
         # rel[1][i, j] = 1 iff i = j + 1 (j hears its successor), rel[2] the predecessor
         rel = torch.stack([eye, eye.roll(1, 0).tril(-1), eye.roll(-1, 0).triu(1)])
         big = torch.einsum("rij,krab->kiajb", rel, self.weight).reshape(-1, length * d, length * d)
+        steps = big.shape[0]
         bias = self.bias.repeat(1, length)  # (steps, L*d)
         mask = (seq != self.pad).float().repeat_interleave(d, dim=1)  # (n, L*d)
         h = self.embed(seq).reshape(n, length * d)  # padding embeds to zero
         # unbind, not big[k]: each indexed view's backward would zero-fill a copy of all of big
-        for w, b in zip(big.unbind(0), bias.unbind(0)):
-            h = torch.relu(torch.addmm(b, h, w)) * mask  # padded nodes stay silent
+        for k, (w, b) in enumerate(zip(big.unbind(0), bias.unbind(0))):
+            # Only node 0 is read out, and a message moves one node per round: after round k,
+            # nodes farther than steps-1-k from node 0 are never read again, so the round
+            # computes only the nearer ones (the same values, ~20% less work at L = 4).
+            width = min(length, steps - k) * d
+            h = torch.relu(torch.addmm(b[:width], h, w[: h.shape[1], :width])) * mask[:, :width]
         return h[:, :d]
 
 
