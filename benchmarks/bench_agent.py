@@ -1,6 +1,7 @@
 """Training speed, where the time goes, and replay memory (issue: >= 2,000 env-steps/s, < 4 GiB).
 
     .venv/bin/python benchmarks/bench_agent.py --env letter --steps 60000
+    .venv/bin/python benchmarks/bench_agent.py --env letter --num-envs 64 --update-every 32 --goal-planes 2
 
 Runs Algorithm 1 with the preset's settings past ``learning_starts``, timing the four parts of
 a vector step (acting, world step, episode bookkeeping incl. HER and storage, updates), then
@@ -34,7 +35,6 @@ def timed(obj, name, bucket):
 
 
 def speed(env: str, steps: int, overrides: dict) -> None:
-    torch.set_num_threads(2)
     cfg = preset(
         env,
         total_steps=10 * steps,
@@ -104,7 +104,10 @@ if __name__ == "__main__":
     p.add_argument("--num-envs", type=int, default=32)
     p.add_argument("--update-every", type=int, default=32)
     p.add_argument("--goal-planes", type=int, default=0)
+    p.add_argument("--cnn-bf16", action="store_true")
+    p.add_argument("--threads", type=int, default=2)
     a = p.parse_args()
+    torch.set_num_threads(a.threads)
     speed(
         a.env,
         a.steps,
@@ -113,6 +116,7 @@ if __name__ == "__main__":
             q_update_every=a.update_every,
             v_update_every=a.update_every,
             goal_planes=a.goal_planes,
+            cnn_bf16=a.cnn_bf16,
         ),
     )
     memory(a.env)
