@@ -270,13 +270,21 @@ class Trainer:
         return target.clamp(-c.step_cost / (1 - c.gamma), c.reward_final - c.step_cost)
 
     def _next_option_value(self, batch, goal, future) -> torch.Tensor:
-        """max_a' Q_g^-(s', a'; xi), double-DQN style if configured."""
-        next_obs = torch.from_numpy(batch["next_obs"])
+        """max_a' Q_g^-(s', a'; xi), double-DQN style if configured, on the rows whose subgoal
+        is not reached at s' (eq. 4 weighs it by 1 - beta; about a third of a batch needs none)."""
+        out = torch.zeros(len(goal))
+        rows = torch.from_numpy(np.flatnonzero(batch["beta"] == 0))
+        if len(rows) == 0:
+            return out
+        next_obs = torch.from_numpy(batch["next_obs"])[rows]
+        goal, future = goal[rows], future[rows]
         q_next = self.agent.q_target(next_obs, goal, future)
         if self.config.double_q:
             best = self.agent.q(next_obs, goal, future).argmax(1, keepdim=True)
-            return q_next.gather(1, best).squeeze(1)
-        return q_next.max(1).values
+            out[rows] = q_next.gather(1, best).squeeze(1)
+        else:
+            out[rows] = q_next.max(1).values
+        return out
 
     def _value_targets(self, batch, obs, seq, future, beta, with_q: bool, with_v: bool):
         """Every V^- an update needs, in one forward pass of the lagged value net: eq. 2's

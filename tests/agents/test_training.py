@@ -235,3 +235,24 @@ def test_checkpoints_keep_only_the_replay_rows_in_use(tmp_path):
     a, b = np.random.default_rng(0), np.random.default_rng(0)
     sa, sb = buf.sample(16, a), back.sample(16, b)
     assert all(np.array_equal(sa[k], sb[k]) for k in sa)
+
+
+@pytest.mark.parametrize("double_q", [False, True])
+def test_next_option_value_only_where_eq4_needs_it(double_q):
+    """max_a' Q^-(s', a'; xi) is computed on the rows whose subgoal is not reached at s' (eq. 4
+    weighs it by 1 - beta) and equals the full-batch value there."""
+    t = Trainer(tiny(double_q=double_q))
+    run(t, 600)
+    batch = t.buffer.sample(128, t.rng)
+    seq = torch.from_numpy(batch["sequences"])
+    goal, future = seq[:, 0], seq[:, 1:]
+    got = t._next_option_value(batch, goal, future)
+    nxt = torch.from_numpy(batch["next_obs"])
+    with torch.no_grad():
+        q = t.agent.q_target(nxt, goal, future)
+        best = t.agent.q(nxt, goal, future).argmax(1) if double_q else q.argmax(1)
+        want = q.gather(1, best[:, None]).squeeze(1)
+    open_rows = torch.from_numpy(batch["beta"] == 0)
+    assert 0 < int(open_rows.sum()) < 128
+    torch.testing.assert_close(got[open_rows], want[open_rows], atol=1e-5, rtol=1e-5)
+    assert torch.all(got[~open_rows] == 0)
