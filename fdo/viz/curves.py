@@ -16,6 +16,16 @@ from pathlib import Path
 
 import numpy as np
 
+
+def _steps_label(x: float, _pos=None) -> str:
+    """Env-step ticks as 200k / 1.5M, which stay readable however many there are."""
+    if abs(x) >= 1e6:
+        return f"{x / 1e6:g}M"
+    if abs(x) >= 1e3:
+        return f"{x / 1e3:g}k"
+    return f"{x:g}"
+
+
 METRICS = ("success", "return", "optimality")
 FAMILY_NAMES = {"dnf": "DNF", "recursive": "Rec."}
 
@@ -109,6 +119,7 @@ def _ordered(keys) -> list[str]:
 def plot_grid(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
     """One PNG and one SVG per metric, and ``results.md``; returns the files written."""
     from matplotlib.figure import Figure  # no pyplot: no global state, the Agg canvas
+    from matplotlib.ticker import FuncFormatter
 
     runs = load_grid(run_dir)
     out_dir = Path(out_dir or run_dir)
@@ -136,6 +147,7 @@ def plot_grid(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
                     )
                 ax.set_title(f"{world}: {family_label(family)}")
                 ax.set_xlabel("environment steps")
+                ax.xaxis.set_major_formatter(FuncFormatter(_steps_label))
                 ax.set_ylabel(metric)
                 ax.grid(alpha=0.3)
         handles, labels = axes[0][0].get_legend_handles_labels()
