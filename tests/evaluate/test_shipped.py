@@ -12,7 +12,7 @@ from fdo.evaluate import evaluate, summarize
 ROOT = Path(__file__).resolve().parents[2]
 
 
-@pytest.mark.parametrize(("name", "least"), [("letter", 0.9), ("room", 0.5)])
+@pytest.mark.parametrize(("name", "least"), [("letter", 0.9), ("room", 0.8)])
 def test_shipped_checkpoint_solves_unseen_tasks(name, least):
     torch.set_num_threads(1)
     agent = load_agent(ROOT / "checkpoints" / f"{name}.pt")
