@@ -1,7 +1,8 @@
 """Training speed, where the time goes, and replay memory (issue: >= 2,000 env-steps/s, < 4 GiB).
 
     .venv/bin/python benchmarks/bench_agent.py --env letter --steps 60000
-    .venv/bin/python benchmarks/bench_agent.py --env letter --num-envs 64 --update-every 32 --goal-planes 2
+    .venv/bin/python benchmarks/bench_agent.py --env letter --num-envs 64 --update-every 32 \
+        --goal-planes 2
 
 Runs Algorithm 1 with the preset's settings past ``learning_starts``, timing the four parts of
 a vector step (acting, world step, episode bookkeeping incl. HER and storage, updates), then
@@ -73,9 +74,7 @@ def memory(env: str) -> None:
 
     world = make_batch(resolve_env_id(env), 1)
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    buf = EpisodeReplay(
-        1_000_000, world.observation_shape, 6, 10, packed=world.binary_observations
-    )
+    buf = EpisodeReplay(1_000_000, world.observation_shape, 6, 10, packed=world.binary_observations)
     for arr in (
         buf.frames,
         buf.actions,

@@ -72,5 +72,7 @@ def test_chain_gcn_is_the_r_gcn_of_its_docstring(steps):
 def test_chain_gcn_with_too_many_subgoals_for_one_int64_key():
     big = 5000  # 6 columns of base 5001 do not fit 62 bits: rows are deduplicated as rows
     enc = make_sequence_encoder("gcn", big, dim=4, steps=2)
-    seq = torch.tensor([[1, 4999, 7, 3, 2, 9], [1, 4999, 7, 3, 2, 9], [big] * 6, [5, big, big, big, big, big]])
+    seq = torch.tensor(
+        [[1, 4999, 7, 3, 2, 9], [1, 4999, 7, 3, 2, 9], [big] * 6, [5, big, big, big, big, big]]
+    )
     torch.testing.assert_close(enc(seq), _chain_gcn_by_the_formula(enc, seq), atol=1e-5, rtol=1e-5)
