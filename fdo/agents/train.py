@@ -333,6 +333,7 @@ CHECKPOINT_FORMAT = "fdo-trainer-v1"
 
 
 RUNTIME_FIELDS = {"threads", "checkpoint_every"}  # how a run executes, not what it computes
+EXTENDABLE_FIELDS = {"total_steps"}  # a resume may move the budget (not below the steps taken)
 
 
 def config_diff(a: TrainConfig, b: TrainConfig) -> list[str]:
@@ -356,7 +357,11 @@ def save_trainer(trainer: Trainer, path) -> None:
 
 
 def load_trainer(path, config: TrainConfig | None = None) -> Trainer:
-    """Load a resumable checkpoint; if ``config`` is given it must equal the saved one."""
+    """Load a resumable checkpoint; if ``config`` is given it must equal the saved one, except
+    for the fields that say how the run executes (``RUNTIME_FIELDS``) and its budget
+    ``total_steps``, which may grow or shrink to no less than the steps already taken (extending
+    a finished run). Epsilon's schedule is a fraction of ``total_steps``: a new budget re-times
+    it from the resume on (no change once both schedules have reached ``eps_final``)."""
     try:
         data = torch.load(path, weights_only=False)
     except FileNotFoundError:
@@ -369,9 +374,18 @@ def load_trainer(path, config: TrainConfig | None = None) -> Trainer:
         raise ValueError(f"{path}: not an fdo training checkpoint (format tag missing)")
     trainer = data["trainer"]
     if config is not None:
-        diff = config_diff(trainer.config, config)
+        diff = [
+            d
+            for d in config_diff(trainer.config, config)
+            if d.split(":")[0] not in EXTENDABLE_FIELDS
+        ]
         if diff:
             raise ValueError(f"{path} was written by another config: " + "; ".join(diff))
-        for name in RUNTIME_FIELDS:
+        if config.total_steps < trainer.stats.env_steps:
+            raise ValueError(
+                f"{path} has already taken {trainer.stats.env_steps:,} steps: "
+                f"total_steps {config.total_steps:,} is less"
+            )
+        for name in RUNTIME_FIELDS | EXTENDABLE_FIELDS:
             setattr(trainer.config, name, getattr(config, name))
     return trainer

@@ -110,6 +110,7 @@ def train(
         trainer = load_trainer(ckpt, config)
         for name in ("progress.csv", "evals.csv"):  # drop what was logged after the checkpoint
             _truncate(out_dir / name, trainer.stats.env_steps)
+        trainer.config.save(out_dir / "config.json")  # an extended budget is recorded too
     else:
         if (out_dir / "progress.csv").exists() and not resume:
             raise FileExistsError(f"{out_dir} already holds a run; pass --resume or another --out")

@@ -130,6 +130,20 @@ def test_checkpoint_from_another_config_is_refused(tmp_path):
         load_trainer(tmp_path / "c.pt", tiny(lr=1e-2))
 
 
+def test_a_resume_may_extend_the_budget_but_not_below_the_steps_taken(tmp_path):
+    t = Trainer(tiny(seed=6, total_steps=3000))
+    run(t, 3000)  # finished: epsilon at eps_final
+    eps_done = t.epsilon()
+    save_trainer(t, tmp_path / "c.pt")
+    longer = load_trainer(tmp_path / "c.pt", tiny(seed=6, total_steps=9000))
+    assert longer.config.total_steps == 9000
+    assert longer.epsilon() > eps_done  # the schedule is re-timed to the new budget
+    run(longer, 3200)
+    assert longer.stats.env_steps >= 3200
+    with pytest.raises(ValueError, match="already taken"):
+        load_trainer(tmp_path / "c.pt", tiny(seed=6, total_steps=1000))
+
+
 def test_agent_export_predicts_identically_and_keeps_training(tmp_path):
     t = Trainer(tiny())
     run(t, 1000)
