@@ -13,13 +13,26 @@ def solve(
     seed: int = typer.Option(0, help="layout seed"),
     env: str | None = typer.Option(None, help="world (default: the one trained on)"),
     gif: Path | None = typer.Option(None, help="write the episode as an animated GIF"),
+    kappa: float | None = typer.Option(None, help="unsafe-action threshold (default: calibrated)"),
+    score: str = typer.Option(
+        "v", help="what ranks subgoal sequences: v (Algorithm 2), q (max_a Q) or mean (both)"
+    ),
+    symmetric: bool = typer.Option(
+        False, help="average the critics over the 8 symmetries of the grid view"
+    ),
 ) -> None:
     """Solve one task zero-shot and show how (subgoal sequence chosen at each re-plan)."""
     import imageio.v2 as imageio
 
     from fdo.agents import load_agent
     from fdo.envs import make_batch, resolve_env_id
-    from fdo.evaluate.zero_shot import draw_episode, propositions_of, run_episodes, task_sampler
+    from fdo.evaluate.zero_shot import (
+        draw_episode,
+        make_policy,
+        propositions_of,
+        run_episodes,
+        task_sampler,
+    )
     from fdo.logic import FormulaError
 
     try:
@@ -28,6 +41,10 @@ def solve(
         layout, formula, optimum = draw_episode(
             env_id, seed, task_sampler(task, propositions_of(agent))
         )
+        options = {} if score == "v" else dict(score=score)
+        if symmetric:
+            options["symmetric"] = True
+        policy = make_policy(agent, kappa=kappa, **options)
     except FormulaError as err:
         typer.echo(f"error: bad task formula: {err}", err=True)
         raise typer.Exit(2) from None
@@ -39,7 +56,7 @@ def solve(
     typer.echo(world.render_ansi(0))
     frames: list = []
     steps, success, history = run_episodes(
-        agent, env_id, [layout], [formula], frames=frames, seeds=[seed]
+        agent, env_id, [layout], [formula], planner=policy, frames=frames, seeds=[seed]
     )
     for plan in history[0]:
         seq = " -> ".join(str(lit) for lit in plan.sequence)

@@ -116,6 +116,32 @@ def test_solve_and_demo_draw_the_episode(checkpoint, tmp_path):
     assert "optimal steps" in res.output
 
 
+def test_solve_replays_an_eval_episode_with_the_same_planner_options(tmp_path):
+    from pathlib import Path
+
+    ckpt = Path(__file__).resolve().parents[2] / "checkpoints" / "letter.pt"
+    out = tmp_path / "eval.json"
+    options = ["--score", "q", "--symmetric", "--kappa", "0.97"]
+    res = runner.invoke(
+        app,
+        ["eval", "--checkpoint", str(ckpt), "--tasks", "recursive", "--episodes", "3"]
+        + ["--seed", "4", "--json", str(out)]
+        + options,
+    )
+    assert res.exit_code == 0, res.output
+    for rec in json.loads(out.read_text()):
+        res = runner.invoke(
+            app,
+            ["solve", "--checkpoint", str(ckpt), "--task", rec["task"]]
+            + ["--seed", str(rec["seed"])]
+            + options,
+        )
+        assert res.exit_code == 0, res.output
+        assert f"in {rec['steps']} steps (optimum {rec['optimal_steps']})" in res.output
+    res = runner.invoke(app, ["solve", "--checkpoint", str(ckpt), "--task", "a", "--score", "best"])
+    assert res.exit_code == 2 and "score must be one of" in res.output
+
+
 def test_training_run_writes_its_files_and_resumes(tmp_path):
     cfg = preset(
         "letter",
