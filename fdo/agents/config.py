@@ -238,6 +238,12 @@ PRESETS: dict[str, dict] = {
 }
 # Room seen from the agent (fdo/RoomEgo-v0): the Room values of Table 2, another observation.
 PRESETS["room-ego"] = {**PRESETS["room"], "env": "room-ego"}
+# The long-horizon Letter maps of A.6 (8 letters, each twice; n x n tori): Letter's Table 2
+# values, the paper's 10M steps (Figure 9 evaluates at 3M, 5M and 10M) and A.6's task family.
+for _n in (10, 15, 20):
+    PRESETS[f"letter{_n}"] = dict(
+        env=f"letter{_n}", total_steps=10_000_000, eval_tasks=("long:4", "long:6", "long:8")
+    )
 
 
 def preset(name: str, **overrides) -> TrainConfig:

@@ -40,6 +40,8 @@ def test_config_errors_name_the_field():
         TrainConfig(method="nope")
     with pytest.raises(ValueError, match="unknown preset"):
         preset("mars")
+    long = preset("letter15")  # A.6's maps: the paper's budget and its task family
+    assert long.total_steps == 10_000_000 and long.eval_tasks == ("long:4", "long:6", "long:8")
 
 
 def test_option_baseline_has_no_value_function():
