@@ -336,11 +336,10 @@ RUNTIME_FIELDS = {"threads", "checkpoint_every"}  # how a run executes, not what
 EXTENDABLE_FIELDS = {"total_steps"}  # a resume may move the budget (not below the steps taken)
 
 
-def config_diff(a: TrainConfig, b: TrainConfig) -> list[str]:
+def config_diff(a: TrainConfig, b: TrainConfig, ignore=frozenset()) -> list[str]:
     da, db = a.to_dict(), b.to_dict()
-    return [
-        f"{k}: {da[k]!r} != {db[k]!r}" for k in da if da[k] != db[k] and k not in RUNTIME_FIELDS
-    ]
+    skip = RUNTIME_FIELDS | set(ignore)
+    return [f"{k}: {da[k]!r} != {db[k]!r}" for k in da if da[k] != db[k] and k not in skip]
 
 
 def save_trainer(trainer: Trainer, path) -> None:
@@ -374,11 +373,7 @@ def load_trainer(path, config: TrainConfig | None = None) -> Trainer:
         raise ValueError(f"{path}: not an fdo training checkpoint (format tag missing)")
     trainer = data["trainer"]
     if config is not None:
-        diff = [
-            d
-            for d in config_diff(trainer.config, config)
-            if d.split(":")[0] not in EXTENDABLE_FIELDS
-        ]
+        diff = config_diff(trainer.config, config, ignore=EXTENDABLE_FIELDS)
         if diff:
             raise ValueError(f"{path} was written by another config: " + "; ".join(diff))
         if config.total_steps < trainer.stats.env_steps:
