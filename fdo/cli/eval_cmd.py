@@ -9,6 +9,13 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from fdo.cli.planner_options import (
+    kappa_option,
+    planner_settings,
+    score_option,
+    symmetric_option,
+)
+
 
 def eval(
     checkpoint: Path = typer.Option(..., help="agent.pt or checkpoint.pt"),
@@ -23,13 +30,9 @@ def eval(
     json_out: Path | None = typer.Option(
         None, "--json", help="write every episode as a JSON record"
     ),
-    kappa: float | None = typer.Option(None, help="unsafe-action threshold (default: calibrated)"),
-    score: str = typer.Option(
-        "v", help="what ranks subgoal sequences: v (Algorithm 2), q (max_a Q) or mean (both)"
-    ),
-    symmetric: bool = typer.Option(
-        False, help="average the critics over the 8 symmetries of the grid view"
-    ),
+    kappa: float | None = kappa_option(),
+    score: str = score_option(),
+    symmetric: bool = symmetric_option(),
 ) -> None:
     """Evaluate with the MPC option planner; print success, return, steps and optimality."""
     from fdo.agents import load_agent
@@ -40,9 +43,7 @@ def eval(
     try:
         agent = load_agent(checkpoint)
         env_id = resolve_env_id(env or agent.config.env)
-        planner = {} if score == "v" else dict(score=score)
-        if symmetric:
-            planner["symmetric"] = True
+        planner = planner_settings(score, symmetric)
         records = evaluate(agent, env_id, tasks, episodes, seed, kappa=kappa, planner=planner)
     except FormulaError as err:
         typer.echo(f"error: bad task formula: {err}", err=True)

@@ -6,6 +6,13 @@ from pathlib import Path
 
 import typer
 
+from fdo.cli.planner_options import (
+    kappa_option,
+    planner_settings,
+    score_option,
+    symmetric_option,
+)
+
 
 def solve(
     checkpoint: Path = typer.Option(..., help="agent.pt or checkpoint.pt"),
@@ -13,13 +20,9 @@ def solve(
     seed: int = typer.Option(0, help="layout seed"),
     env: str | None = typer.Option(None, help="world (default: the one trained on)"),
     gif: Path | None = typer.Option(None, help="write the episode as an animated GIF"),
-    kappa: float | None = typer.Option(None, help="unsafe-action threshold (default: calibrated)"),
-    score: str = typer.Option(
-        "v", help="what ranks subgoal sequences: v (Algorithm 2), q (max_a Q) or mean (both)"
-    ),
-    symmetric: bool = typer.Option(
-        False, help="average the critics over the 8 symmetries of the grid view"
-    ),
+    kappa: float | None = kappa_option(),
+    score: str = score_option(),
+    symmetric: bool = symmetric_option(),
 ) -> None:
     """Solve one task zero-shot and show how (subgoal sequence chosen at each re-plan)."""
     import imageio.v2 as imageio
@@ -41,10 +44,7 @@ def solve(
         layout, formula, optimum = draw_episode(
             env_id, seed, task_sampler(task, propositions_of(agent))
         )
-        options = {} if score == "v" else dict(score=score)
-        if symmetric:
-            options["symmetric"] = True
-        policy = make_policy(agent, kappa=kappa, **options)
+        policy = make_policy(agent, kappa=kappa, **planner_settings(score, symmetric))
     except FormulaError as err:
         typer.echo(f"error: bad task formula: {err}", err=True)
         raise typer.Exit(2) from None
