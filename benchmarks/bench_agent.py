@@ -104,6 +104,7 @@ if __name__ == "__main__":
     p.add_argument("--update-every", type=int, default=32)
     p.add_argument("--goal-planes", type=int, default=0)
     p.add_argument("--cnn-bf16", action="store_true")
+    p.add_argument("--method", default="fdo", help="fdo, option, gcn-ltl or gru-ltl")
     p.add_argument("--threads", type=int, default=2)
     a = p.parse_args()
     torch.set_num_threads(a.threads)
@@ -116,6 +117,7 @@ if __name__ == "__main__":
             v_update_every=a.update_every,
             goal_planes=a.goal_planes,
             cnn_bf16=a.cnn_bf16,
+            method=a.method,
         ),
     )
     memory(a.env)

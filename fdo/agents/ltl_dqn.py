@@ -5,8 +5,9 @@ perception, MLP, DQN hyperparameters, epsilon schedule and update intervals (A.1
 algorithms ... and hyperparameters"), but without options, HER, V or a curriculum (A.4: they
 take the task formula itself as input, so none of these applies). Each env of the batch:
 
-  reset        a fresh layout and a task drawn from the evaluation samplers, DNF or Recursive
-               with probability 1/2 each (A.3), from a seed stream of its own (below)
+  reset        a fresh layout and a task drawn from the evaluation samplers: one of
+               ``eval_tasks`` chosen uniformly (DNF or Recursive with probability 1/2 each, A.3;
+               fig9's long:4/6/8, A.6), from a seed stream of its own (below)
   act          epsilon-greedy on Q(s, .; phi), phi = the progressed task (GCN-LTL) or the task as
                given (GRU-LTL); see ``FormulaAgent.condition``
   step         progress the task on the step's label; reward -c, plus R_F when it becomes true
@@ -32,7 +33,8 @@ from fdo.agents.config import FORMULA_METHODS, TrainConfig
 from fdo.agents.curriculum import Curriculum
 from fdo.agents.formula_agent import FormulaAgent
 from fdo.agents.train import Stats, Trainer, make_world
-from fdo.logic import FALSE, TRUE, Formula, progress, sample_dnf, sample_recursive
+from fdo.logic import FALSE, TRUE, Formula, progress
+from fdo.logic.sampling import family_sampler
 
 TASK_STREAM = 1
 """Spawn key of the training-task stream (disjoint from the evaluation seeds)."""
@@ -78,10 +80,12 @@ class FormulaTrainer:
 
     # ------------------------------------------------------------------ episodes
     def draw_task(self) -> Formula:
-        names = self.world.propositions
-        if self.task_rng.random() < 0.5:
-            return sample_dnf(self.task_rng, names)
-        return sample_recursive(self.task_rng, names)
+        # A family of eval_tasks, uniformly: floor(u * n) with one uniform u, so that
+        # ("dnf", "recursive") draws DNF when u < 0.5, as before eval_tasks was read here.
+        # (Samplers are closures, built per call so that the trainer stays picklable.)
+        samplers = [family_sampler(t) for t in self.config.eval_tasks]
+        family = min(int(self.task_rng.random() * len(samplers)), len(samplers) - 1)
+        return samplers[family](self.task_rng, self.world.propositions)
 
     def _start_episodes(self, mask: np.ndarray) -> None:
         for b in np.flatnonzero(mask):

@@ -10,14 +10,20 @@ import typer
 def plot(
     run_dir: Path = typer.Argument(..., help="folder of an experiment (OUT of fdo experiment)"),
     out: Path | None = typer.Option(None, help="where to write (default: RUN_DIR)"),
+    at: int | None = typer.Option(
+        None,
+        min=1,
+        help="compare at one budget: curves and table stop at this many env steps (the table "
+        "takes each run's last evaluation at or before it)",
+    ),
 ) -> None:
     """Mean ± standard error over seeds against env steps, per world, task family and metric
     (PNG and SVG), and results.md with the final success, return and optimality (95% CI)."""
     from fdo.viz.curves import plot_grid
 
     try:
-        written = plot_grid(run_dir, out)
-    except FileNotFoundError as err:
+        written = plot_grid(run_dir, out, at)
+    except (FileNotFoundError, ValueError) as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None
     for path in written:

@@ -116,12 +116,34 @@ def _ordered(keys) -> list[str]:
     return sorted(set(keys), key=lambda k: (k != "fdo", k))
 
 
-def plot_grid(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
-    """One PNG and one SVG per metric, and ``results.md``; returns the files written."""
+def cut(runs, at: int) -> dict:
+    """The grid as it stood at ``at`` env steps: only the evaluations taken at or before it, so
+    that runs of different lengths (one stopped early, one run further) compare at one budget."""
+    cut_runs = {}
+    for key, per_seed in runs.items():
+        kept = {
+            seed: {(fam, s): row for (fam, s), row in evals.items() if s <= at}
+            for seed, evals in per_seed.items()
+        }
+        kept = {seed: evals for seed, evals in kept.items() if evals}
+        if kept:
+            cut_runs[key] = kept
+    return cut_runs
+
+
+def plot_grid(run_dir: Path, out_dir: Path | None = None, at: int | None = None) -> list[Path]:
+    """One PNG and one SVG per metric, and ``results.md``; returns the files written. With
+    ``at``, everything (curves and table) stops at ``at`` env steps (``cut``)."""
     from matplotlib.figure import Figure  # no pyplot: no global state, the Agg canvas
     from matplotlib.ticker import FuncFormatter
 
     runs = load_grid(run_dir)
+    if at is not None:
+        if at < 1:
+            raise ValueError(f"at must be a positive number of env steps, got {at}")
+        runs = cut(runs, at)
+        if not runs:
+            raise ValueError(f"no evaluation of {run_dir} was taken at or before {at:,} steps")
     out_dir = Path(out_dir or run_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     worlds = _ordered(w for w, _ in runs)
@@ -157,7 +179,7 @@ def plot_grid(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
             fig.savefig(path, dpi=120)
             written.append(path)
     path = out_dir / "results.md"
-    path.write_text(results_table(runs))
+    path.write_text(results_table(runs, at))
     written.append(path)
     return written
 
@@ -182,11 +204,12 @@ def _cell(x: np.ndarray) -> str:
     return f"{x.mean():.3f} ± {half:.3f}"
 
 
-def results_table(runs) -> str:
+def results_table(runs, at: int | None = None) -> str:
+    which = "last evaluation" if at is None else f"last evaluation at or before {at:,} env steps"
     lines = [
         "# Final zero-shot results",
         "",
-        "Each run's last evaluation; mean over seeds ± the half-width of a 95% Student-t "
+        f"Each run's {which}; mean over seeds ± the half-width of a 95% Student-t "
         "confidence interval (none with one seed).",
         "",
         "| world | tasks | method | seeds | final steps | success | return | optimality |",

@@ -11,7 +11,7 @@ from fdo.agents.train import load_trainer, save_trainer
 from fdo.cli.main import app
 from fdo.evaluate import evaluate, summarize
 from fdo.evaluate.zero_shot import draw_episode, episode_seed, task_sampler
-from fdo.logic import FALSE, TRUE
+from fdo.logic import FALSE, TRUE, depth
 
 
 def tiny(method: str, **kw) -> TrainConfig:
@@ -101,6 +101,16 @@ def test_training_tasks_are_not_the_evaluation_tasks():
         str(draw_episode("fdo/Letter-v0", episode_seed(12345, i), sample)[1]) for i in range(10)
     }
     assert len(train_tasks) == 20 and not train_tasks & eval_tasks
+
+
+def test_training_tasks_come_from_the_evaluation_families():
+    """Fig9's baselines train on A.6's long:D tasks, not on DNF / Recursive (A.4: the strongest
+    fair setting is the evaluation samplers)."""
+    trainer = FormulaTrainer(tiny("gcn-ltl", eval_tasks=("long:3", "long:5")))
+    depths = {depth(trainer.draw_task()) for _ in range(40)}
+    assert depths == {3, 5}
+    default = FormulaTrainer(tiny("gcn-ltl"))
+    assert {depth(default.draw_task()) for _ in range(40)} != depths
 
 
 def test_export_load_and_resume(tmp_path):

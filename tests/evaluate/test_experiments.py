@@ -221,6 +221,24 @@ def test_plot_draws_a_panel_per_family_found(tmp_path):
     assert table.index("long d=4") < table.index("long d=8") < table.index("long d=10")
 
 
+def test_plot_at_compares_runs_of_different_lengths_at_one_budget(tmp_path):
+    _write_evals(
+        tmp_path / "letter" / "fdo" / "seed0" / "evals.csv", [(100, "dnf", 0.2), (300, "dnf", 0.9)]
+    )
+    _write_evals(
+        tmp_path / "letter" / "gcn-ltl" / "seed0" / "evals.csv",
+        [(100, "dnf", 0.1), (200, "dnf", 0.3)],
+    )
+    res = runner.invoke(app, ["plot", str(tmp_path), "--at", "250", "--out", str(tmp_path / "p")])
+    assert res.exit_code == 0, res.output
+    table = (tmp_path / "p" / "results.md").read_text()
+    assert "at or before 250 env steps" in table
+    assert "| letter | DNF | fdo | 1 | 100 | 0.200 |" in table  # not its 300-step row
+    assert "| letter | DNF | gcn-ltl | 1 | 200 | 0.300 |" in table
+    res = runner.invoke(app, ["plot", str(tmp_path), "--at", "50"])
+    assert res.exit_code == 2 and "at or before 50 steps" in res.output
+
+
 def test_plot_of_an_empty_folder_fails_clearly(tmp_path):
     res = runner.invoke(app, ["plot", str(tmp_path)])
     assert res.exit_code == 2 and "evals.csv" in res.output
