@@ -117,6 +117,21 @@ class BatchedLetterWorld(BatchedGridWorld):
             self._tiled = np.zeros((B, k, 2 * n - 1, 2 * n - 1), dtype=np.uint8)
             self._windows = sliding_window_view(self._tiled, (n, n), axis=(2, 3))
 
+    # ``_windows`` is a view of ``_tiled``: pickled, it would become a copy frozen at the save,
+    # and every layout installed after a resume would be drawn into ``_tiled`` but never seen
+    # (measured: a resumed 15x15 run's training success fell from 1.00 to 0.04 in 50k steps).
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state.pop("_windows", None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        state = dict(state)
+        state.pop("_windows", None)  # checkpoints written before this fix hold a stale copy
+        self.__dict__.update(state)
+        if not self._use_table:
+            self._windows = sliding_window_view(self._tiled, (self.n, self.n), axis=(2, 3))
+
     def generate_layout(self, rng: np.random.Generator) -> Layout:
         return letter_layout(rng, self.n, self.m, self.k, self.balanced)
 

@@ -108,6 +108,22 @@ def test_seeded_determinism_pickling_and_reset_where():
         assert (a.get_layout(i) == before[i]) == (not mask[i])
 
 
+@pytest.mark.parametrize("env", ["letter", "letter15"])
+def test_a_pickled_world_sees_the_layouts_it_installs_after_loading(env):
+    """Large maps draw views from a sliding-window *view* of the tiled map; a copy of it frozen
+    by pickling hid every layout installed after a resume (a 15x15 run collapsed)."""
+    a = make_batch(env, 4)
+    a.reset(seed=3)
+    b = pickle.loads(pickle.dumps(a))
+    mask = np.array([True, False, True, False])
+    oa, ob = a.reset_where(mask), b.reset_where(mask)
+    assert (oa == ob).all()
+    fresh = make_batch(env, 1)
+    for i in np.flatnonzero(mask):
+        first = fresh.reset(layouts=[b.get_layout(i)])[0]
+        assert (ob[i] == first).all(), "the observation shows the layout now installed"
+
+
 def test_fixed_layouts_are_reinstalled():
     world = make_batch("letter", 2)
     world.reset(seed=0)
