@@ -80,12 +80,11 @@ class FormulaTrainer:
 
     # ------------------------------------------------------------------ episodes
     def draw_task(self) -> Formula:
-        # A family of eval_tasks, uniformly: floor(u * n) with one uniform u, so that
+        # A family of eval_tasks, uniformly: floor(u * n) with one uniform u in [0, 1), so that
         # ("dnf", "recursive") draws DNF when u < 0.5, as before eval_tasks was read here.
-        # (Samplers are closures, built per call so that the trainer stays picklable.)
-        samplers = [family_sampler(t) for t in self.config.eval_tasks]
-        family = min(int(self.task_rng.random() * len(samplers)), len(samplers) - 1)
-        return samplers[family](self.task_rng, self.world.propositions)
+        tasks = self.config.eval_tasks
+        spec = tasks[int(self.task_rng.random() * len(tasks))]
+        return family_sampler(spec)(self.task_rng, self.world.propositions)
 
     def _start_episodes(self, mask: np.ndarray) -> None:
         for b in np.flatnonzero(mask):
