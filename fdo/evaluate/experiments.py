@@ -122,7 +122,10 @@ def grid_jobs(
     threads: int = 1,
 ) -> list[Job]:
     """The runs of ``grid``: each world x variant x seed 0 .. seeds-1, optionally restricted to
-    some ``envs`` / ``variants``; ``steps`` and ``overrides`` apply to every run."""
+    some ``envs`` / ``variants``; ``steps`` and ``overrides`` apply to every run.
+
+    Seed-major order (every world and variant of seed 0, then of seed 1, ...): a pool works
+    through the list in order, so a grid stopped early holds complete comparisons."""
     for what, chosen, known in (("world", envs, grid.envs), ("variant", variants, grid.variants)):
         unknown = sorted(set(chosen or ()) - set(known))
         if unknown:
@@ -133,13 +136,13 @@ def grid_jobs(
     if steps is not None:
         fields["total_steps"] = steps
     jobs = []
-    for env in grid.envs:
-        if envs and env not in envs:
-            continue
-        for name, variant in grid.variants.items():
-            if variants and name not in variants:
+    for seed in range(seeds):
+        for env in grid.envs:
+            if envs and env not in envs:
                 continue
-            for seed in range(seeds):
+            for name, variant in grid.variants.items():
+                if variants and name not in variants:
+                    continue
                 values = {**fields, **variant, "seed": seed}
                 config = preset(env, **values) if env in PRESETS else TrainConfig(env=env, **values)
                 run_dir = Path(out) / env / name / f"seed{seed}"

@@ -44,6 +44,7 @@ def test_grids_are_the_papers_figures(tmp_path):
     assert room.out == str(tmp_path / "room" / "gcn-ltl" / "seed1")
     assert room.config["seed"] == 1 and room.config["total_steps"] == 1000
     assert room.config["lr"] == 2e-4, "the world's preset (Table 2) applies to baselines too"
+    assert [j.seed for j in fig5] == [0] * 8 + [1] * 8, "seed-major: a cut grid compares fully"
     fig7 = {j.variant: j.config for j in grid_jobs(GRIDS["fig7"], tmp_path, 1, envs=["letter"])}
     assert fig7["no-her"]["use_her"] is False and fig7["no-value"]["use_value"] is False
     assert fig7["gru"]["encoder"] == "gru" and fig7["fdo"]["method"] == "fdo"
