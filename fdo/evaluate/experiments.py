@@ -50,13 +50,19 @@ FIG9_TASKS = ("long:4", "long:6", "long:8")
 """A.6's evaluation: DNF tasks of 3 terms of d letters without repetition. The paper's text
 does not give the depths d; these span what the worlds' 8 letters allow (d <= 8)."""
 
+ROOM_GRID_WORLDS = ("letter", "room-ego")
+"""Figures 5 and 7's worlds. Room is run with the agent-centred view (``fdo/RoomEgo-v0``, the
+same world and tasks): from the fixed full-map view our critics learned nothing spatial within
+the budgets tried (docs/benchmarks.md, "Room"), for every method alike. ``fdo experiment fig5
+--envs room`` is refused; train the full-map Room with ``fdo train --env room``."""
+
 GRIDS: dict[str, Grid] = {
     g.name: g
     for g in (
         Grid(
             "fig5",
             "Figure 5: FDO against the Option, GCN-LTL and GRU-LTL baselines (A.4)",
-            ("letter", "room"),
+            ROOM_GRID_WORLDS,
             {
                 "fdo": {},
                 "option": {"method": "option"},
@@ -67,7 +73,7 @@ GRIDS: dict[str, Grid] = {
         Grid(
             "fig7",
             "Figure 7: ablations of FDO (no HER, no multi-step value V, GRU sequence encoder)",
-            ("letter", "room"),
+            ROOM_GRID_WORLDS,
             {
                 "fdo": {},
                 "no-her": {"use_her": False},

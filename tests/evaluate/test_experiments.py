@@ -38,10 +38,10 @@ def test_grids_are_the_papers_figures(tmp_path):
     fig5 = grid_jobs(GRIDS["fig5"], tmp_path, seeds=2, steps=1000)
     assert len(fig5) == 2 * 4 * 2
     assert {(j.env, j.config["method"]) for j in fig5} == {
-        (env, m) for env in ("letter", "room") for m in ("fdo", "option", "gcn-ltl", "gru-ltl")
+        (env, m) for env in ("letter", "room-ego") for m in ("fdo", "option", "gcn-ltl", "gru-ltl")
     }
-    room = next(j for j in fig5 if j.env == "room" and j.variant == "gcn-ltl" and j.seed == 1)
-    assert room.out == str(tmp_path / "room" / "gcn-ltl" / "seed1")
+    room = next(j for j in fig5 if j.env == "room-ego" and j.variant == "gcn-ltl" and j.seed == 1)
+    assert room.out == str(tmp_path / "room-ego" / "gcn-ltl" / "seed1")
     assert room.config["seed"] == 1 and room.config["total_steps"] == 1000
     assert room.config["lr"] == 2e-4, "the world's preset (Table 2) applies to baselines too"
     assert [j.seed for j in fig5] == [0] * 8 + [1] * 8, "seed-major: a cut grid compares fully"
