@@ -145,13 +145,17 @@ class RGCNFormulaEncoder(nn.Module):
     ``h_i <- tanh(W_self [h_i, h_0i] + sum_r sum_{j ->_r i} W_r [h_j, h_0j] + b)``;
     the output is a linear read-out of the root node.
 
-    A batch is one flat node list (the graphs side by side, no padding); a round is one matmul
-    per relation over the nodes whose edge has that relation, and one ``index_add`` of the
-    messages into their operators. Measured on this 2-core CPU for 256 sampled tasks (forward
-    and backward): 0.09 s, against 0.58 s for dense per-relation block adjacencies padded to the
-    largest graph and ``bmm`` (trees are very sparse and their sizes vary 5-70 nodes, so most of
-    a dense block is padding and zeros). Graphs share no nodes, so a formula's embedding does not
-    depend on the rest of its batch.
+    A batch is one flat node list (the graphs side by side, no padding) and one edge list sorted
+    by relation. ``W [h_j, h_0j]`` splits into ``W^h h_j + W^0 h_0j``; the second term does not
+    change between rounds and is computed once. A round is then one gather of the operands'
+    ``h``, one matmul per relation over its contiguous block of edges, and a single
+    ``index_add`` of all messages into their operators. Measured on this 2-core CPU for 512
+    sampled tasks (DNF and Recursive, forward and backward, one thread): 0.11 s, against 0.24 s
+    for a gather and an ``index_add`` per relation over ``[h, h_0]`` (whose backward zero-fills a
+    node-sized gradient per relation and round), and 0.58 s for 256 tasks with dense
+    per-relation block adjacencies padded to the largest graph and ``bmm`` (trees are very
+    sparse and their sizes vary 5-70 nodes, so most of a dense block is padding and zeros).
+    Graphs share no nodes, so a formula's embedding does not depend on the rest of its batch.
     """
 
     def __init__(self, propositions: Sequence[str], dim: int = 32, steps: int = 8):
@@ -169,7 +173,8 @@ class RGCNFormulaEncoder(nn.Module):
         self.out_dim = dim
 
     def batch(self, formulas: Sequence[Formula]):
-        """Node types, root positions, and per relation the (operand, operator) positions."""
+        """Node types, root positions, and the edges sorted by relation: operand and operator
+        positions, and per relation present its id and number of edges."""
         graphs = [formula_graph(f, self.propositions) for f in formulas]
         sizes = np.array([g.n_nodes for g in graphs])
         roots = np.concatenate([[0], np.cumsum(sizes)[:-1]])
@@ -177,22 +182,29 @@ class RGCNFormulaEncoder(nn.Module):
         src = np.concatenate([g.src + o for g, o in zip(graphs, roots)])
         dst = np.concatenate([g.dst + o for g, o in zip(graphs, roots)])
         rel = np.concatenate([g.rel for g in graphs])
-        edges = [
-            (r, torch.from_numpy(src[rel == r]), torch.from_numpy(dst[rel == r]))
-            for r in range(len(RELATIONS))
-            if (rel == r).any()
-        ]
-        return torch.from_numpy(types), torch.from_numpy(roots), edges
+        order = np.argsort(rel, kind="stable")
+        rels, counts = np.unique(rel, return_counts=True)
+        blocks = list(zip(rels.tolist(), counts.tolist()))
+        src, dst = torch.from_numpy(src[order]), torch.from_numpy(dst[order])
+        return torch.from_numpy(types), torch.from_numpy(roots), src, dst, blocks
 
-    def encode(self, types: torch.Tensor, roots: torch.Tensor, edges) -> torch.Tensor:
-        h0 = self.embed(types)
-        h = h0
+    def encode(self, types, roots, src, dst, blocks) -> torch.Tensor:
+        d, w = self.dim, self.weight
         self_loop = len(RELATIONS)
+        counts = [n for _, n in blocks]
+
+        def messages(x: torch.Tensor, half: slice) -> torch.Tensor:
+            parts = x[src].split(counts)
+            return torch.cat([p @ w[half, r] for (r, _), p in zip(blocks, parts)])
+
+        h0 = self.embed(types)
+        fixed_self = h0 @ w[d:, self_loop] + self.bias  # W^0 h_0 terms: the same every round
+        fixed_msg = messages(h0, slice(d, None)) if blocks else None
+        h = h0
         for _ in range(self.steps):
-            x = torch.cat([h, h0], dim=1)
-            m = x @ self.weight[:, self_loop] + self.bias
-            for r, src, dst in edges:
-                m = m.index_add(0, dst, x[src] @ self.weight[:, r])
+            m = h @ w[:d, self_loop] + fixed_self
+            if blocks:
+                m = m.index_add(0, dst, messages(h, slice(None, d)) + fixed_msg)
             h = torch.tanh(m)
         return self.readout(h[roots])
 

@@ -90,6 +90,31 @@ def test_embedding_does_not_depend_on_the_rest_of_the_batch(encoder):
     torch.testing.assert_close(alone[0], batched[1], rtol=0, atol=1e-6)
 
 
+def rgcn_by_the_equation(enc: RGCNFormulaEncoder, formula) -> torch.Tensor:
+    """The docstring's update, edge by edge, for one formula: the reference for the batched
+    implementation."""
+    g = formula_graph(formula, PROPS)
+    h0 = enc.embed(torch.as_tensor(g.types))
+    h = h0
+    for _ in range(enc.steps):
+        x = torch.cat([h, h0], dim=1)
+        m = [x[i] @ enc.weight[:, len(RELATIONS)] + enc.bias for i in range(g.n_nodes)]
+        for j, i, r in zip(g.src, g.dst, g.rel):
+            m[i] = m[i] + x[j] @ enc.weight[:, r]
+        h = torch.tanh(torch.stack(m))
+    return enc.readout(h[0])
+
+
+def test_rgcn_batch_computes_the_equation():
+    torch.manual_seed(0)
+    enc = RGCNFormulaEncoder(PROPS, steps=4)
+    tasks = [parse("(!a U (b | c)) ; e ; (!d U a)"), TRUE, parse("(a ; b) | (c ; !d)"), parse("e")]
+    with torch.no_grad():
+        batched = enc(tasks)
+        for k, task in enumerate(tasks):
+            torch.testing.assert_close(batched[k], rgcn_by_the_equation(enc, task))
+
+
 def test_rgcn_reads_the_order_of_a_sequence():
     torch.manual_seed(0)
     enc = RGCNFormulaEncoder(PROPS, steps=8)
