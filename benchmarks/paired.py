@@ -1,0 +1,49 @@
+"""Paired comparison of two methods on the same evaluation episodes (``fdo eval --json``).
+
+    .venv/bin/python benchmarks/paired.py A1.json:B1.json [A2.json:B2.json ...]
+
+Each pair holds the per-episode records of method A and method B on the same episodes (same
+evaluation seed, hence the same layouts and tasks, checked). Prints, per metric, the mean of
+A - B over all episodes of all pairs with a 95% confidence half-width (normal approximation),
+and the same per pair (one pair per training seed).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+
+
+def load(path: str) -> list[dict]:
+    return json.loads(open(path).read())
+
+
+def ci(x: np.ndarray) -> tuple[float, float]:
+    return float(x.mean()), float(1.96 * x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else 0.0
+
+
+def main(pairs: list[str]) -> None:
+    diffs: dict[str, list[np.ndarray]] = {"success": [], "return": [], "optimality": []}
+    for pair in pairs:
+        a_path, b_path = pair.split(":")
+        a, b = load(a_path), load(b_path)
+        if [(r["seed"], r["task"]) for r in a] != [(r["seed"], r["task"]) for r in b]:
+            raise SystemExit(f"{pair}: not the same episodes")
+        row = []
+        for metric, store in diffs.items():
+            d = np.array([float(x[metric]) - float(y[metric]) for x, y in zip(a, b)])
+            store.append(d)
+            m, h = ci(d)
+            row.append(f"{metric} {m:+.3f} ± {h:.3f}")
+        print(f"{pair} ({len(a)} episodes): " + ", ".join(row))
+    pooled = []
+    for metric, store in diffs.items():
+        m, h = ci(np.concatenate(store))
+        pooled.append(f"{metric} {m:+.3f} ± {h:.3f}")
+    print(f"all ({sum(len(d) for d in diffs['success'])} episodes): " + ", ".join(pooled))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
