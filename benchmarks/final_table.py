@@ -1,0 +1,51 @@
+"""A grid's final agents on many evaluation episodes: one Markdown table over seeds.
+
+    for run in runs/fig5/letter/*/seed*; do for t in dnf recursive; do
+      fdo eval --checkpoint $run/agent.pt --tasks $t --episodes 500 --seed 1 \
+        --json $run/final-$t.json
+    done; done
+    .venv/bin/python benchmarks/final_table.py runs/fig5
+
+Reads ``RUN_DIR/<world>/<method>/seed<k>/final-<tasks>.json`` (``fdo eval --json`` records) and
+prints per world, task family and method the mean over seeds of each seed's success, return and
+optimality, with the half-width of a 95% Student-t interval over seeds, and the episodes per seed.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from fdo.viz.curves import t975
+
+
+def main(run_dir: str) -> None:
+    cells: dict[tuple[str, str, str], list[dict]] = defaultdict(list)
+    for path in sorted(Path(run_dir).glob("*/*/seed*/final-*.json")):
+        world, method = path.parts[-4], path.parts[-3]
+        family = path.stem.removeprefix("final-")
+        records = json.loads(path.read_text())
+        cells[(world, family, method)].append(
+            {
+                m: np.mean([float(r[m]) for r in records])
+                for m in ("success", "return", "optimality")
+            }
+            | {"episodes": len(records)}
+        )
+    print("| world | tasks | method | seeds | episodes per seed | success | return | optimality |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for (world, family, method), seeds in sorted(cells.items()):
+        row = [world, family, method, str(len(seeds)), str(seeds[0]["episodes"])]
+        for metric in ("success", "return", "optimality"):
+            x = np.array([s[metric] for s in seeds])
+            half = t975(len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x)) if len(x) > 1 else 0
+            row.append(f"{x.mean():.3f} ± {half:.3f}" if len(x) > 1 else f"{x.mean():.3f}")
+        print("| " + " | ".join(row) + " |")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
