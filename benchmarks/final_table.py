@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fdo.viz.curves import t975
+from fdo.viz.curves import mean_ci_over_seeds
 
 
 def main(run_dir: str) -> None:
@@ -41,9 +41,7 @@ def main(run_dir: str) -> None:
     for (world, family, method), seeds in sorted(cells.items()):
         row = [world, family, method, str(len(seeds)), str(seeds[0]["episodes"])]
         for metric in ("success", "return", "optimality"):
-            x = np.array([s[metric] for s in seeds])
-            half = t975(len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x)) if len(x) > 1 else 0
-            row.append(f"{x.mean():.3f} ± {half:.3f}" if len(x) > 1 else f"{x.mean():.3f}")
+            row.append(mean_ci_over_seeds(np.array([s[metric] for s in seeds])))
         print("| " + " | ".join(row) + " |")
 
 

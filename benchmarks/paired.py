@@ -4,8 +4,8 @@
 
 Each pair holds the per-episode records of method A and method B on the same episodes (same
 evaluation seed, hence the same layouts and tasks, checked). Prints, per metric, the mean of
-A - B over all episodes of all pairs with a 95% confidence half-width (normal approximation),
-and the same per pair (one pair per training seed).
+A - B over all episodes of all pairs with a 95% confidence half-width (normal approximation,
+``fdo.evaluate.zero_shot.mean_ci`` as in ``fdo eval``), and the same per pair (one per seed).
 """
 
 from __future__ import annotations
@@ -15,13 +15,11 @@ import sys
 
 import numpy as np
 
+from fdo.evaluate.zero_shot import mean_ci
+
 
 def load(path: str) -> list[dict]:
     return json.loads(open(path).read())
-
-
-def ci(x: np.ndarray) -> tuple[float, float]:
-    return float(x.mean()), float(1.96 * x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else 0.0
 
 
 def main(pairs: list[str]) -> None:
@@ -35,12 +33,12 @@ def main(pairs: list[str]) -> None:
         for metric, store in diffs.items():
             d = np.array([float(x[metric]) - float(y[metric]) for x, y in zip(a, b)])
             store.append(d)
-            m, h = ci(d)
+            m, h = mean_ci(d)
             row.append(f"{metric} {m:+.3f} ± {h:.3f}")
         print(f"{pair} ({len(a)} episodes): " + ", ".join(row))
     pooled = []
     for metric, store in diffs.items():
-        m, h = ci(np.concatenate(store))
+        m, h = mean_ci(np.concatenate(store))
         pooled.append(f"{metric} {m:+.3f} ± {h:.3f}")
     print(f"all ({sum(len(d) for d in diffs['success'])} episodes): " + ", ".join(pooled))
 

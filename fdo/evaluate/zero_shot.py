@@ -56,7 +56,7 @@ class Summary:
     optimality: tuple[float, float]
 
 
-def _mean_ci(x: np.ndarray) -> tuple[float, float]:
+def mean_ci(x: np.ndarray) -> tuple[float, float]:
     if len(x) == 0:
         return float("nan"), float("nan")
     half = 1.96 * x.std(ddof=1) / math.sqrt(len(x)) if len(x) > 1 else float("nan")
@@ -66,10 +66,10 @@ def _mean_ci(x: np.ndarray) -> tuple[float, float]:
 def summarize(records: list[EpisodeRecord]) -> Summary:
     return Summary(
         episodes=len(records),
-        success=_mean_ci(np.array([r.success for r in records], dtype=float)),
-        episode_return=_mean_ci(np.array([r.episode_return for r in records])),
-        steps=_mean_ci(np.array([r.steps for r in records], dtype=float)),
-        optimality=_mean_ci(np.array([r.optimality for r in records])),
+        success=mean_ci(np.array([r.success for r in records], dtype=float)),
+        episode_return=mean_ci(np.array([r.episode_return for r in records])),
+        steps=mean_ci(np.array([r.steps for r in records], dtype=float)),
+        optimality=mean_ci(np.array([r.optimality for r in records])),
     )
 
 

@@ -150,7 +150,8 @@ class RGCNFormulaEncoder(nn.Module):
     change between rounds and is computed once. A round is then one gather of the operands'
     ``h``, one matmul per relation over its contiguous block of edges, and a single
     ``index_add`` of all messages into their operators. Measured on this 2-core CPU for 512
-    sampled tasks (DNF and Recursive, forward and backward, one thread): 0.11 s, against 0.24 s
+    sampled tasks (DNF and Recursive, forward and backward, one thread, beside two training
+    runs): 0.11 s, against 0.24 s
     for a gather and an ``index_add`` per relation over ``[h, h_0]`` (whose backward zero-fills a
     node-sized gradient per relation and round), and 0.58 s for 256 tasks with dense
     per-relation block adjacencies padded to the largest graph and ``bmm`` (trees are very

@@ -195,7 +195,8 @@ def _final(per_seed: dict[int, dict], family: str) -> tuple[dict[str, np.ndarray
     return {m: np.array([f[m] for f in finals]) for m in METRICS}, at
 
 
-def _cell(x: np.ndarray) -> str:
+def mean_ci_over_seeds(x: np.ndarray) -> str:
+    """A table cell: the mean of one value per seed ± the 95% Student-t half-width."""
     if len(x) == 0:
         return "–"
     if len(x) == 1:
@@ -220,7 +221,7 @@ def results_table(runs, at: int | None = None) -> str:
             for variant in _ordered(v for w, v in runs if w == world):
                 per_seed = runs[(world, variant)]
                 final, steps = _final(per_seed, family)
-                cells = " | ".join(_cell(final[m]) for m in METRICS)
+                cells = " | ".join(mean_ci_over_seeds(final[m]) for m in METRICS)
                 shown = ", ".join(f"{s:,}" for s in sorted(steps))
                 lines.append(
                     f"| {world} | {family_label(family)} | {variant} | "
