@@ -23,6 +23,28 @@ def _parse_set(items: list[str]) -> dict:
     return out
 
 
+def _seeds(text: str) -> int | list[int]:
+    """``5`` (seeds 0 .. 4), ``3-4`` (a range, both ends included) or ``1,3`` (a list)."""
+    try:
+        if text.strip().isdigit():
+            count = int(text)
+            if count >= 1:
+                return count
+        elif "-" in text and "," not in text:
+            first, last = (int(part) for part in text.split("-"))
+            if 0 <= first <= last:
+                return list(range(first, last + 1))
+        elif "," in text:
+            seeds = [int(part) for part in text.split(",") if part.strip()]
+            if seeds and min(seeds) >= 0:
+                return seeds
+    except ValueError:
+        pass
+    raise typer.BadParameter(
+        f"--seeds takes a count (5: seeds 0-4), a range (3-4) or a list (1,3); got {text!r}"
+    )
+
+
 def _names(text: str | None) -> list[str] | None:
     return [n.strip() for n in text.split(",") if n.strip()] if text else None
 
@@ -32,7 +54,9 @@ def experiment(
     out: Path | None = typer.Option(
         None, help="output folder: OUT/<world>/<method>/seed<k> (fig10: default runs/fig10)"
     ),
-    seeds: int = typer.Option(5, min=1, help="seeds 0 .. N-1 per world and method"),
+    seeds: str = typer.Option(
+        "5", help="per world and method: N (seeds 0 .. N-1), a range A-B or a list A,B"
+    ),
     steps: int | None = typer.Option(None, min=1, help="env steps per run (default: preset)"),
     workers: int | None = typer.Option(
         None,
@@ -62,6 +86,7 @@ def experiment(
         raise typer.BadParameter(f"unknown experiment {name!r}; known: {known}")
     if out is None:
         raise typer.BadParameter("--out is required for a training grid")
+    chosen_seeds = _seeds(seeds)
     grid = GRIDS[name]
     typer.echo(f"{name}: {grid.description} -> {out}")
 
@@ -77,7 +102,7 @@ def experiment(
         results = run_grid(
             grid,
             out,
-            seeds,
+            chosen_seeds,
             steps,
             workers,
             backend,

@@ -26,7 +26,7 @@ import shutil
 import tempfile
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -120,15 +120,16 @@ class JobResult:
 def grid_jobs(
     grid: Grid,
     out: Path,
-    seeds: int = 5,
+    seeds: int | Sequence[int] = 5,
     steps: int | None = None,
     overrides: dict | None = None,
     envs: list[str] | None = None,
     variants: list[str] | None = None,
     threads: int = 1,
 ) -> list[Job]:
-    """The runs of ``grid``: each world x variant x seed 0 .. seeds-1, optionally restricted to
-    some ``envs`` / ``variants``; ``steps`` and ``overrides`` apply to every run.
+    """The runs of ``grid``: each world x variant x seed (``seeds``: a count, meaning seeds
+    0 .. seeds-1, or the seeds themselves), optionally restricted to some ``envs`` /
+    ``variants``; ``steps`` and ``overrides`` apply to every run.
 
     Seed-major order (every world and variant of seed 0, then of seed 1, ...): a pool works
     through the list in order, so a grid stopped early holds complete comparisons."""
@@ -138,11 +139,14 @@ def grid_jobs(
             raise ValueError(
                 f"{grid.name} has no {what} {', '.join(unknown)}; it has {', '.join(known)}"
             )
+    seed_list = list(range(seeds)) if isinstance(seeds, int) else sorted(set(seeds))
+    if not seed_list or min(seed_list) < 0:
+        raise ValueError(f"seeds must be a positive count or non-negative seeds, got {seeds!r}")
     fields = {**grid.config, "threads": threads, **(overrides or {})}
     if steps is not None:
         fields["total_steps"] = steps
     jobs = []
-    for seed in range(seeds):
+    for seed in seed_list:
         for env in grid.envs:
             if envs and env not in envs:
                 continue
@@ -306,7 +310,7 @@ def _run_ray(
 def run_grid(
     grid: Grid | str,
     out: Path,
-    seeds: int = 5,
+    seeds: int | Sequence[int] = 5,
     steps: int | None = None,
     workers: int | None = None,
     backend: str = "local",

@@ -243,3 +243,19 @@ def test_plot_at_compares_runs_of_different_lengths_at_one_budget(tmp_path):
 def test_plot_of_an_empty_folder_fails_clearly(tmp_path):
     res = runner.invoke(app, ["plot", str(tmp_path)])
     assert res.exit_code == 2 and "evals.csv" in res.output
+
+
+def test_seeds_are_a_count_a_range_or_a_list(tmp_path):
+    from fdo.cli.experiment_cmd import _seeds
+
+    assert _seeds("3") == 3 and _seeds("3-4") == [3, 4] and _seeds("1,3") == [1, 3]
+    jobs = grid_jobs(GRIDS["fig7"], tmp_path, [2, 1], envs=["letter"], variants=["gru"])
+    assert [j.seed for j in jobs] == [1, 2], "the seeds given, in order, not 0 .. N-1"
+    assert jobs[1].out == str(tmp_path / "letter" / "gru" / "seed2")
+    assert jobs[1].config["seed"] == 2
+    with pytest.raises(ValueError, match="seeds"):
+        grid_jobs(GRIDS["fig7"], tmp_path, [], envs=["letter"])
+    for bad in ("0", "4-2", "x", "-1", "1,,-2"):
+        res = runner.invoke(app, ["experiment", "fig7", "--out", str(tmp_path), "--seeds", bad])
+        assert res.exit_code == 2 and "--seeds takes" in res.output, (bad, res.output)
+    assert not list(tmp_path.iterdir()), "a bad --seeds starts nothing"
