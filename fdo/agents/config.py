@@ -142,6 +142,10 @@ class TrainConfig:
     """Fixed seed of the evaluation layouts and tasks (disjoint from training seeds)."""
     checkpoint_every: int = 250_000
     """Env steps between resumable checkpoints."""
+    snapshot_every: int = 0
+    """Keep the agent's weights every this many env steps as snapshots/agent-<N>.pt (taken at
+    the first step at or past N; 0 = none), to evaluate a run at its intermediate budgets
+    (Figure 9's 3M / 5M / 10M) with fdo eval."""
 
     def __post_init__(self) -> None:
         checks = {
@@ -163,6 +167,8 @@ class TrainConfig:
             "p_negated": 0.0 <= self.p_negated < 1.0,
             "buffer_size": self.buffer_size >= self.batch_size,
             "goal_planes": 0 <= self.goal_planes <= self.max_level,
+            "checkpoint_every": self.checkpoint_every > 0,
+            "snapshot_every": self.snapshot_every >= 0,
         }
         bad = [name for name, ok in checks.items() if not ok]
         if bad:

@@ -332,7 +332,8 @@ class Trainer:
 CHECKPOINT_FORMAT = "fdo-trainer-v1"
 
 
-RUNTIME_FIELDS = {"threads", "checkpoint_every"}  # how a run executes, not what it computes
+# how a run executes, not what it computes
+RUNTIME_FIELDS = {"threads", "checkpoint_every", "snapshot_every"}
 EXTENDABLE_FIELDS = {"total_steps"}  # a resume may move the budget (not below the steps taken)
 
 

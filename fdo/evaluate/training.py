@@ -2,7 +2,8 @@
 
 The run directory holds ``config.json`` (the full config), ``progress.csv`` and TensorBoard
 events (training statistics), ``evals.csv`` (the zero-shot learning curve: x = env steps),
-``checkpoint.pt`` (resumable) and, at the end, ``agent.pt`` (weights only, small).
+``checkpoint.pt`` (resumable), ``agent.pt`` (weights only, small; at every checkpoint and the end)
+and, with ``snapshot_every``, ``snapshots/agent-<N>.pt`` (the weights at N env steps).
 """
 
 from __future__ import annotations
@@ -56,6 +57,14 @@ def _append(path: Path, fields: list[str], row: dict) -> None:
         if new:
             w.writeheader()
         w.writerow(row)
+
+
+def _save_atomic(obj, path: Path) -> None:
+    """torch.save through a temporary file and a rename: a reader never sees half a file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    torch.save(obj, tmp)
+    tmp.replace(path)
 
 
 def _truncate(path: Path, env_steps: int) -> None:
@@ -126,6 +135,8 @@ def train(
     next_log = (st.env_steps // log_every + 1) * log_every
     next_eval = (st.env_steps // c.eval_every + 1) * c.eval_every
     next_ckpt = (st.env_steps // c.checkpoint_every + 1) * c.checkpoint_every
+    snap = c.snapshot_every
+    next_snap = (st.env_steps // snap + 1) * snap if snap else None
     bar = _Bar(c.total_steps, st.env_steps) if progress else None
     try:
         while st.env_steps < c.total_steps:
@@ -154,14 +165,18 @@ def train(
             if st.env_steps >= next_ckpt:
                 next_ckpt += c.checkpoint_every
                 save_trainer(trainer, ckpt)
-                torch.save(trainer.agent.export(), out_dir / "agent.pt")
+                _save_atomic(trainer.agent.export(), out_dir / "agent.pt")
+            if next_snap is not None and st.env_steps >= next_snap:
+                snapshot = out_dir / "snapshots" / f"agent-{next_snap}.pt"  # Figure 9's budgets
+                _save_atomic(trainer.agent.export(), snapshot)
+                next_snap += snap
     finally:
         if bar:
             bar.close()
         if writer:
             writer.close()
     save_trainer(trainer, ckpt)
-    torch.save(trainer.agent.export(), out_dir / "agent.pt")
+    _save_atomic(trainer.agent.export(), out_dir / "agent.pt")
     (out_dir / "curriculum.json").write_text(json.dumps(trainer.curriculum.history))
     return trainer
 

@@ -157,10 +157,18 @@ def test_training_run_writes_its_files_and_resumes(tmp_path):
         eval_every=600,
         eval_episodes=4,
         checkpoint_every=600,
+        snapshot_every=400,
     )
     train(cfg, tmp_path / "run", progress=False)
     files = {p.name for p in (tmp_path / "run").iterdir()}
     assert {"config.json", "progress.csv", "evals.csv", "checkpoint.pt", "agent.pt"} <= files
+    snaps = sorted(p.name for p in (tmp_path / "run" / "snapshots").iterdir())
+    assert snaps == ["agent-1200.pt", "agent-400.pt", "agent-800.pt"], "and no .tmp left"
+    from fdo.agents import load_agent
+
+    first = load_agent(tmp_path / "run" / "snapshots" / "agent-400.pt").state_dict()
+    last = load_agent(tmp_path / "run" / "agent.pt").state_dict()
+    assert any(not torch.equal(first[k], last[k]) for k in first), "400 steps ago: other weights"
     assert json.loads((tmp_path / "run" / "config.json").read_text())["total_steps"] == 1200
     lines = (tmp_path / "run" / "evals.csv").read_text().splitlines()
     assert lines[0].startswith("env_steps,family") and len(lines) == 1 + 2 * 2
