@@ -37,6 +37,7 @@ def greedy_accuracy(agent, env_id: str, layouts: int, per_letter: int, max_d: in
     world = make_batch(env_id, 1)
     rng = np.random.default_rng(seed)
     right, total = np.zeros(max_d + 1), np.zeros(max_d + 1)
+    enter, other = [], []  # next to g: max Q of the actions that enter g / of the rest
     space = agent.space
     for _ in range(layouts):
         world.reset(seed=int(rng.integers(1 << 30)))
@@ -51,11 +52,17 @@ def greedy_accuracy(agent, env_id: str, layouts: int, per_letter: int, max_d: in
                 continue
             seq = np.full((len(states), 2), space.pad)
             seq[:, 0] = g
-            best = agent.q_values(model.observe(states), seq).argmax(1).numpy()
+            with torch.no_grad():
+                q = agent.q_values(model.observe(states), seq).float().numpy()
+            best = q.argmax(1)
             ok = d[nxt[states, best]] == d[states] - 1
+            near = d[states] == 1
+            enters = d[nxt[states[near]]] == 0
+            enter.append(np.where(enters, q[near], -np.inf).max(1))
+            other.append(np.where(~enters, q[near], -np.inf).max(1))
             np.add.at(right, d[states], ok)
             np.add.at(total, d[states], 1)
-    return right, total
+    return right, total, np.concatenate(enter), np.concatenate(other)
 
 
 if __name__ == "__main__":
@@ -70,7 +77,9 @@ if __name__ == "__main__":
     torch.set_num_threads(a.threads)
     agent = load_agent(a.checkpoint)
     env_id = resolve_env_id(agent.config.env)
-    right, total = greedy_accuracy(agent, env_id, a.layouts, a.per_letter, a.max_distance, a.seed)
+    right, total, enter, other = greedy_accuracy(
+        agent, env_id, a.layouts, a.per_letter, a.max_distance, a.seed
+    )
     print(
         f"{a.checkpoint} ({agent.config.method} on {env_id}): greedy step is a shortest-path step"
     )
@@ -78,3 +87,10 @@ if __name__ == "__main__":
         if total[k]:
             print(f"  distance {k}: {right[k] / total[k]:.2f} of {int(total[k])} states")
     print(f"  all: {right.sum() / max(1, total.sum()):.3f}")
+    # Exact values next to g (R_F = 1, step cost c = 0.01, gamma = 0.99): entering g returns
+    # R_F - c = 0.99, any other step at most -c + gamma * 0.99 = 0.97: a critic error of 0.02
+    # already flips the greedy step.
+    print(
+        f"  next to g: max Q of entering {enter.mean():.3f} (exact 0.99), of any other action "
+        f"{other.mean():.3f} (exact <= 0.97); other above entering in {np.mean(other > enter):.1%}"
+    )
