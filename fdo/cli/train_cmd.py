@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import inspect
+import json
 from pathlib import Path
 
 import typer
@@ -11,19 +12,41 @@ from fdo.agents.config import PRESETS, TrainConfig, preset
 from fdo.cli.config_options import config_parameters, overrides
 
 
+def _load_config_file(path: Path) -> dict:
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as err:
+        raise typer.BadParameter(f"cannot read config file {path}: {err}") from None
+    if not isinstance(data, dict):
+        raise typer.BadParameter(f"config file {path} holds no JSON object of config fields")
+    return data
+
+
 def _train(
-    env: str, out: Path | None, resume: bool, quiet: bool, no_her: bool, no_value: bool, **fields
+    env: str | None,
+    config_file: Path | None,
+    out: Path | None,
+    resume: bool,
+    quiet: bool,
+    no_her: bool,
+    no_value: bool,
+    **fields,
 ) -> None:
     from fdo.evaluate.training import train
 
-    name = env if env in PRESETS else None
     values = overrides(TrainConfig, fields)
     if no_her:
         values["use_her"] = False
     if no_value:
         values["use_value"] = False
     try:
-        config = preset(name, **values) if name else TrainConfig(env=env, **values)
+        if config_file is not None:  # a run's config.json, then the options given here
+            base = _load_config_file(config_file)
+            config = TrainConfig.from_dict({**base, **values, **({"env": env} if env else {})})
+        elif (env or "letter") in PRESETS:
+            config = preset(env or "letter", **values)
+        else:
+            config = TrainConfig(env=env, **values)
     except (TypeError, ValueError) as err:
         raise typer.BadParameter(str(err)) from None
     out = out or Path("runs") / f"{config.env.replace('/', '_')}-{config.method}-s{config.seed}"
@@ -46,8 +69,20 @@ def _build():
         inspect.Parameter(
             "env",
             inspect.Parameter.KEYWORD_ONLY,
-            annotation=str,
-            default=typer.Option("letter", help=f"preset ({', '.join(PRESETS)}) or env id"),
+            annotation=str | None,
+            default=typer.Option(
+                None, help=f"preset ({', '.join(PRESETS)}) or env id (default: letter)"
+            ),
+        ),
+        inspect.Parameter(
+            "config_file",
+            inspect.Parameter.KEYWORD_ONLY,
+            annotation=Path | None,
+            default=typer.Option(
+                None,
+                "--config",
+                help="start from a run's config.json (every field), then the options given",
+            ),
         ),
         inspect.Parameter(
             "out",

@@ -290,3 +290,21 @@ def test_training_run_evaluates_long_horizon_tasks(tmp_path):
     assert TrainConfig.from_dict(saved).eval_tasks == ("long:3",)
     rows = (tmp_path / "run" / "evals.csv").read_text().splitlines()
     assert len(rows) == 2 and rows[1].split(",")[:3] == ["200", "long:3", "2"]
+
+
+def test_train_starts_from_a_runs_config_file(tmp_path):
+    tiny = dict(num_envs=4, learning_starts=100, buffer_size=1000, batch_size=16, v_batch_size=8)
+    first = preset("letter", total_steps=200, eval_every=200, eval_episodes=1, seed=3, **tiny)
+    first.save(tmp_path / "config.json")
+    args = ["train", "--config", str(tmp_path / "config.json"), "--out", str(tmp_path / "again")]
+    res = runner.invoke(app, [*args, "--total-steps", "300", "--quiet"])
+    assert res.exit_code == 0, res.output
+    saved = TrainConfig.from_dict(json.loads((tmp_path / "again" / "config.json").read_text()))
+    assert saved.to_dict() == {**first.to_dict(), "total_steps": 300}, "the file, then options"
+    (tmp_path / "bad.json").write_text('{"gamma": 0.9, "warp": 1}')
+    res = runner.invoke(app, ["train", "--config", str(tmp_path / "bad.json"), "--out", "x"])
+    assert res.exit_code == 2 and "warp" in res.output
+    (tmp_path / "cut.json").write_text('{"gamma": 0.9')
+    res = runner.invoke(app, ["train", "--config", str(tmp_path / "cut.json"), "--out", "x"])
+    assert res.exit_code == 2 and "cannot read config file" in res.output
+    assert not (tmp_path / "x").exists()
