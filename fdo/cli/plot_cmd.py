@@ -16,13 +16,15 @@ def plot(
         help="compare at one budget: curves and table stop at this many env steps (the table "
         "takes each run's last evaluation at or before it)",
     ),
+    envs: str | None = typer.Option(None, help="only these worlds, comma-separated"),
 ) -> None:
     """Mean ± standard error over seeds against env steps, per world, task family and metric
     (PNG and SVG), and results.md with the final success, return and optimality (95% CI)."""
     from fdo.viz.curves import plot_grid
 
     try:
-        written = plot_grid(run_dir, out, at)
+        worlds = [w.strip() for w in envs.split(",") if w.strip()] if envs else None
+        written = plot_grid(run_dir, out, at, worlds)
     except (FileNotFoundError, ValueError) as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None

@@ -131,13 +131,27 @@ def cut(runs, at: int) -> dict:
     return cut_runs
 
 
-def plot_grid(run_dir: Path, out_dir: Path | None = None, at: int | None = None) -> list[Path]:
+def plot_grid(
+    run_dir: Path,
+    out_dir: Path | None = None,
+    at: int | None = None,
+    envs: list[str] | None = None,
+) -> list[Path]:
     """One PNG and one SVG per metric, and ``results.md``; returns the files written. With
-    ``at``, everything (curves and table) stops at ``at`` env steps (``cut``)."""
+    ``at``, everything (curves and table) stops at ``at`` env steps (``cut``); with ``envs``,
+    only those worlds of the grid are drawn."""
     from matplotlib.figure import Figure  # no pyplot: no global state, the Agg canvas
     from matplotlib.ticker import FuncFormatter
 
     runs = load_grid(run_dir)
+    if envs:
+        found = sorted({w for w, _ in runs})
+        missing = sorted(set(envs) - set(found))
+        if missing:
+            raise ValueError(
+                f"{run_dir} has no world {', '.join(missing)}; it has {', '.join(found)}"
+            )
+        runs = {key: per_seed for key, per_seed in runs.items() if key[0] in envs}
     if at is not None:
         if at < 1:
             raise ValueError(f"at must be a positive number of env steps, got {at}")

@@ -3,6 +3,7 @@
 import csv
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -208,7 +209,8 @@ def test_curves_average_over_seeds_and_the_table_has_t_intervals(tmp_path):
     assert t975(4) == pytest.approx(2.776) and t975(1000) == pytest.approx(1.962, abs=1e-3)
 
 
-def test_plot_draws_a_panel_per_family_found(tmp_path):
+def test_plot_draws_a_panel_per_family_found(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     for world in ("letter10", "letter20"):
         for variant in ("fdo", "gcn-ltl"):
             rows = [(100, f, 0.5) for f in ("long:8", "long:10", "long:4", "dnf")]
@@ -220,6 +222,12 @@ def test_plot_draws_a_panel_per_family_found(tmp_path):
     table = (tmp_path / "results.md").read_text()
     assert "| letter20 | long d=10 | gcn-ltl | 1 | 100 | 0.500 |" in table
     assert table.index("long d=4") < table.index("long d=8") < table.index("long d=10")
+    res = runner.invoke(app, ["plot", str(tmp_path), "--envs", "letter20", "--out", "only20"])
+    assert res.exit_code == 0, res.output
+    assert "| letter20 |" in Path("only20", "results.md").read_text()
+    assert "| letter10 |" not in Path("only20", "results.md").read_text(), "--envs drops a world"
+    res = runner.invoke(app, ["plot", str(tmp_path), "--envs", "mars"])
+    assert res.exit_code == 2 and "no world mars" in res.output
 
 
 def test_plot_at_compares_runs_of_different_lengths_at_one_budget(tmp_path):
