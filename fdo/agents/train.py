@@ -343,17 +343,23 @@ def config_diff(a: TrainConfig, b: TrainConfig, ignore=frozenset()) -> list[str]
     return [f"{k}: {da[k]!r} != {db[k]!r}" for k in da if da[k] != db[k] and k not in skip]
 
 
-def save_trainer(trainer: Trainer, path) -> None:
-    """Everything a resume needs (nets, optimiser, buffer, worlds, RNGs, episodes in flight),
-    written to a temporary file and renamed, so an interrupted save never leaves half a file."""
+def save_atomic(obj, path) -> None:
+    """torch.save to a temporary file, then a rename: an interrupted save never leaves half a
+    file, and a reader never sees one."""
     from pathlib import Path
 
     path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(path.suffix + ".tmp")
-    torch.save(
-        {"format": CHECKPOINT_FORMAT, "config": trainer.config.to_dict(), "trainer": trainer}, tmp
-    )
+    torch.save(obj, tmp)
     tmp.replace(path)
+
+
+def save_trainer(trainer: Trainer, path) -> None:
+    """Everything a resume needs (nets, optimiser, buffer, worlds, RNGs, episodes in flight)."""
+    save_atomic(
+        {"format": CHECKPOINT_FORMAT, "config": trainer.config.to_dict(), "trainer": trainer}, path
+    )
 
 
 def load_trainer(path, config: TrainConfig | None = None) -> Trainer:

@@ -69,3 +69,9 @@ def overrides(cls, values: dict) -> dict:
             value = tuple(inner(v) for v in str(value).split(","))
         out[name] = value
     return out
+
+
+def comma_names(text: str | None) -> list[str] | None:
+    """``"a, b,"`` -> ``["a", "b"]``; None (or nothing) -> None."""
+    names = [n.strip() for n in text.split(",") if n.strip()] if text else []
+    return names or None

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import typer
 
+from fdo.cli.config_options import comma_names
+
 
 def _parse_set(items: list[str]) -> dict:
     """``KEY=VALUE`` pairs; values are read as JSON where they parse (numbers, true, lists)."""
@@ -43,10 +45,6 @@ def _seeds(text: str) -> int | list[int]:
     raise typer.BadParameter(
         f"--seeds takes a count (5: seeds 0-4), a range (3-4) or a list (1,3); got {text!r}"
     )
-
-
-def _names(text: str | None) -> list[str] | None:
-    return [n.strip() for n in text.split(",") if n.strip()] if text else None
 
 
 def experiment(
@@ -108,8 +106,8 @@ def experiment(
             backend,
             address,
             _parse_set(set_),
-            _names(envs),
-            _names(methods),
+            comma_names(envs),
+            comma_names(methods),
             on_result=report,
         )
     except (RuntimeError, ValueError, TypeError) as err:

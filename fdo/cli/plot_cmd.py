@@ -6,6 +6,8 @@ from pathlib import Path
 
 import typer
 
+from fdo.cli.config_options import comma_names
+
 
 def plot(
     run_dir: Path = typer.Argument(..., help="folder of an experiment (OUT of fdo experiment)"),
@@ -23,8 +25,7 @@ def plot(
     from fdo.viz.curves import plot_grid
 
     try:
-        worlds = [w.strip() for w in envs.split(",") if w.strip()] if envs else None
-        written = plot_grid(run_dir, out, at, worlds)
+        written = plot_grid(run_dir, out, at, comma_names(envs))
     except (FileNotFoundError, ValueError) as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None

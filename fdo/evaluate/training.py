@@ -17,7 +17,7 @@ import torch
 
 from fdo.agents.config import FORMULA_METHODS, TrainConfig
 from fdo.agents.ltl_dqn import FormulaTrainer
-from fdo.agents.train import Trainer, load_trainer, save_trainer
+from fdo.agents.train import Trainer, load_trainer, save_atomic, save_trainer
 from fdo.envs import resolve_env_id
 from fdo.evaluate.zero_shot import evaluate, propositions_of, summarize, task_sampler
 from fdo.planner.safety import calibrate_kappa
@@ -57,14 +57,6 @@ def _append(path: Path, fields: list[str], row: dict) -> None:
         if new:
             w.writeheader()
         w.writerow(row)
-
-
-def _save_atomic(obj, path: Path) -> None:
-    """torch.save through a temporary file and a rename: a reader never sees half a file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    torch.save(obj, tmp)
-    tmp.replace(path)
 
 
 def _truncate(path: Path, env_steps: int) -> None:
@@ -165,10 +157,10 @@ def train(
             if st.env_steps >= next_ckpt:
                 next_ckpt += c.checkpoint_every
                 save_trainer(trainer, ckpt)
-                _save_atomic(trainer.agent.export(), out_dir / "agent.pt")
+                save_atomic(trainer.agent.export(), out_dir / "agent.pt")
             if next_snap is not None and st.env_steps >= next_snap:
                 snapshot = out_dir / "snapshots" / f"agent-{next_snap}.pt"  # Figure 9's budgets
-                _save_atomic(trainer.agent.export(), snapshot)
+                save_atomic(trainer.agent.export(), snapshot)
                 next_snap += snap
     finally:
         if bar:
@@ -176,7 +168,7 @@ def train(
         if writer:
             writer.close()
     save_trainer(trainer, ckpt)
-    _save_atomic(trainer.agent.export(), out_dir / "agent.pt")
+    save_atomic(trainer.agent.export(), out_dir / "agent.pt")
     (out_dir / "curriculum.json").write_text(json.dumps(trainer.curriculum.history))
     return trainer
 

@@ -302,9 +302,10 @@ def test_train_starts_from_a_runs_config_file(tmp_path):
     saved = TrainConfig.from_dict(json.loads((tmp_path / "again" / "config.json").read_text()))
     assert saved.to_dict() == {**first.to_dict(), "total_steps": 300}, "the file, then options"
     (tmp_path / "bad.json").write_text('{"gamma": 0.9, "warp": 1}')
-    res = runner.invoke(app, ["train", "--config", str(tmp_path / "bad.json"), "--out", "x"])
+    never = str(tmp_path / "x")
+    res = runner.invoke(app, ["train", "--config", str(tmp_path / "bad.json"), "--out", never])
     assert res.exit_code == 2 and "warp" in res.output
     (tmp_path / "cut.json").write_text('{"gamma": 0.9')
-    res = runner.invoke(app, ["train", "--config", str(tmp_path / "cut.json"), "--out", "x"])
+    res = runner.invoke(app, ["train", "--config", str(tmp_path / "cut.json"), "--out", never])
     assert res.exit_code == 2 and "cannot read config file" in res.output
     assert not (tmp_path / "x").exists()
