@@ -112,6 +112,17 @@ class TrainConfig:
     Q (He et al. 2017, "optimality tightening"), and it carries the value of a long, lucky path
     back to its first step at once instead of one TD step per target sync. Rows whose subgoal
     was never reached, and rows beyond the V batch whose future needs a V^- value, get no bound."""
+    v_q_floor: bool = False
+    """Raise each V target (eq. 2) to the lagged option critic's greedy value of the same state
+    and sequence, max_a Q^-_{xi[0]}(s, a; xi[1:]). Not in the paper. Eq. 2 builds V from the
+    returns the stored trajectories got, which the epsilon-greedy behaviour earns: early in
+    training (epsilon 0.75 -> 0.05 over half the budget) V is then the value of a mostly random
+    walk, below what the greedy options achieve, and eq. 4 passes that low value to every option
+    with a future as its reward for reaching its subgoal (measured on Letter: FDO's options step
+    into an adjacent goal less reliably than the No-value ablation's at 200k steps). The critic's
+    value is the off-policy estimate of the same quantity, so it is a floor V can take without
+    leaving eq. 2's lower bounds; the last option's critic is plain Q-learning, and the floor
+    carries its greedy value back through V to the options before it."""
     goal_planes: int = 0
     """Draw the first ``goal_planes`` subgoals of the sequence a critic is conditioned on as
     extra input planes of the observation (1 on the cells that satisfy each), beside the

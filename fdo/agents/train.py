@@ -223,16 +223,8 @@ class Trainer:
             self.stats.q_loss = float(q_loss.detach())
         if with_v:
             m = c.v_batch_size
-            target_v = v_target(
-                torch.from_numpy(batch["mc_sub"][:m]),
-                torch.from_numpy(batch["boot_offset"][:m]),
-                boot_v,
-                torch.from_numpy(batch["has_boot"][:m]),
-                own_v,
-                torch.from_numpy(batch["mc_end"][:m]),
-                c.gamma,
-            )  # eq. 2
-            target_v = self._clip(target_v)
+            with torch.no_grad():
+                target_v = self._v_regression_target(batch, obs[:m], seq[:m], boot_v, own_v)
             v_loss = F.smooth_l1_loss(agent.v(obs[:m], seq[:m]), target_v)  # eq. 3
             loss = loss + v_loss
             self.stats.v_loss = float(v_loss.detach())
@@ -243,6 +235,25 @@ class Trainer:
         )
         self.optimizer.step()
         self.stats.updates += 1
+
+    def _v_regression_target(self, batch, obs, seq, boot_v, own_v) -> torch.Tensor:
+        """The target of eq. 3 for the first ``len(obs)`` rows of the batch: eq. 2, raised to
+        the lagged critic's greedy value max_a Q^-_{xi[0]}(s, a; xi[1:]) with ``v_q_floor``
+        (not in the paper), clipped."""
+        m = len(obs)
+        target = v_target(
+            torch.from_numpy(batch["mc_sub"][:m]),
+            torch.from_numpy(batch["boot_offset"][:m]),
+            boot_v,
+            torch.from_numpy(batch["has_boot"][:m]),
+            own_v,
+            torch.from_numpy(batch["mc_end"][:m]),
+            self.config.gamma,
+        )  # eq. 2
+        if self.config.v_q_floor:
+            greedy = self.agent.q_target(obs, seq[:, 0], seq[:, 1:]).max(1).values
+            target = torch.maximum(target, greedy)
+        return self._clip(target)
 
     def _return_bound(self, batch, future) -> torch.Tensor:
         """``q_return_bound``: the return the stored trajectory got from (s_t, a_t) until the

@@ -236,6 +236,32 @@ def test_return_bound_is_what_the_stored_trajectory_got(method):
             assert bound[i] == pytest.approx(floor)
 
 
+def test_v_q_floor_raises_v_targets_to_the_greedy_option_value():
+    t = Trainer(tiny(v_q_floor=True))
+    run(t, 1200)  # trains with the floor on
+    assert t.stats.updates > 0 and np.isfinite(t.stats.v_loss)
+    m = t.config.v_batch_size
+    batch = t.buffer.sample(t.config.batch_size, t.rng)
+    obs = torch.from_numpy(batch["obs"])[:m]
+    seq = torch.from_numpy(batch["sequences"])[:m]
+    future = seq[:, 1:]
+    beta = torch.from_numpy(batch["beta"])
+    with torch.no_grad():
+        boot_v, own_v, _ = t._value_targets(batch, obs, seq, future, beta[:m], False, True)
+        floored = t._v_regression_target(batch, obs, seq, boot_v, own_v)
+        t.config.v_q_floor = False
+        plain = t._v_regression_target(batch, obs, seq, boot_v, own_v)
+        greedy = t._clip(t.agent.q_values(obs, seq, target=True).max(1).values)
+    assert torch.allclose(floored, torch.maximum(plain, greedy))
+    # a critic that values every state at 0.95 lifts every lower target to it
+    t.config.v_q_floor = True
+    t.agent.q_target.forward = lambda o, g, f: torch.full((len(o), t.world.n_actions), 0.95)
+    with torch.no_grad():
+        lifted = t._v_regression_target(batch, obs, seq, boot_v, own_v)
+    assert torch.allclose(lifted, plain.clamp(min=0.95))
+    assert (plain < 0.95).any()
+
+
 def test_checkpoints_keep_only_the_replay_rows_in_use(tmp_path):
     import pickle
 
