@@ -77,7 +77,7 @@ def experiment(
     if name == "fig10":
         _fig10(checkpoint, out or Path("runs/fig10"), seed)
         return
-    from fdo.evaluate.experiments import GRIDS, run_grid
+    from fdo.evaluate.experiments import GRIDS, Terminated, run_grid
 
     if name not in GRIDS:
         known = ", ".join([*GRIDS, "fig10"])
@@ -113,6 +113,13 @@ def experiment(
     except (RuntimeError, ValueError, TypeError) as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None
+    except (KeyboardInterrupt, Terminated):
+        typer.echo(
+            "stopped: the runs in progress were stopped with the grid; the same command "
+            "resumes them from their last checkpoints",
+            err=True,
+        )
+        raise typer.Exit(130) from None
     count = {s: sum(r.status == s for r in results) for s in ("finished", "skipped", "failed")}
     typer.echo(
         f"{len(results)} runs: "

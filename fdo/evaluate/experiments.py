@@ -23,7 +23,9 @@ import logging
 import multiprocessing
 import os
 import shutil
+import signal
 import tempfile
+import threading
 import time
 import traceback
 from collections.abc import Callable, Sequence
@@ -214,17 +216,40 @@ def run_jobs(
     return results
 
 
+class Terminated(Exception):
+    """The grid's process got SIGTERM (``kill``, a batch scheduler's time limit)."""
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated(f"signal {signum}")
+
+
 def _run_local(jobs: list[Job], workers: int, on_result) -> list[JobResult]:
+    """Jobs in a pool of spawned processes. If the grid is stopped (Ctrl-C, SIGTERM) its runs
+    stop with it: a worker left behind would go on writing into a run folder that a restarted
+    grid resumes at the same time. Interrupted runs resume from their last checkpoint."""
     if not jobs:
         return []
     results = []
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=context) as pool:
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=context)
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main else None
+    try:
         futures = [pool.submit(run_job, job) for job in jobs]
         for future in as_completed(futures):
             results.append(future.result())
             if on_result:
                 on_result(results[-1])
+    except BaseException:
+        for process in list((pool._processes or {}).values()):  # no public way before 3.14
+            process.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    finally:
+        if in_main:
+            signal.signal(signal.SIGTERM, previous)
+    pool.shutdown(wait=True)
     return results
 
 

@@ -267,3 +267,52 @@ def test_seeds_are_a_count_a_range_or_a_list(tmp_path):
         res = runner.invoke(app, ["experiment", "fig7", "--out", str(tmp_path), "--seeds", bad])
         assert res.exit_code == 2 and "--seeds takes" in res.output, (bad, res.output)
     assert not list(tmp_path.iterdir()), "a bad --seeds starts nothing"
+
+
+def _children(pid: int) -> list[int]:
+    """Processes whose parent is ``pid`` (Linux /proc)."""
+    kids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            kids.append(int(stat.parent.name))
+    return kids
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+def test_a_stopped_grid_stops_its_runs(tmp_path):
+    """SIGTERM to `fdo experiment` (kill, a scheduler's limit) must not leave its runs going on
+    as orphans that write into folders a restarted grid resumes."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    out = tmp_path / "grid"
+    cmd = [sys.executable, "-m", "fdo.cli.main", "experiment", "fig5", "--out", str(out)]
+    cmd += ["--seeds", "1", "--steps", "10000000", "--workers", "1", "--envs", "letter"]
+    cmd += ["--methods", "fdo"]
+    for key, value in {**TINY, "eval_every": 10_000_000, "threads": 1}.items():
+        cmd += ["--set", f"{key}={value}"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    progress = out / "letter" / "fdo" / "seed0" / "progress.csv"
+    deadline = time.time() + 120
+    while not progress.exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    assert progress.exists(), proc.communicate()[1]
+    workers = [k for k in _children(proc.pid) if "spawn" in Path(f"/proc/{k}/cmdline").read_text()]
+    assert workers, "the run goes on in a pool worker"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "resumes them" in err
+    time.sleep(0.5)
+    for pid in workers:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            continue
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        assert state == "Z", f"worker {pid} still running after the grid stopped"
