@@ -289,7 +289,6 @@ def test_a_stopped_grid_stops_its_runs(tmp_path):
     import os
     import signal
     import subprocess
-    import time
 
     out = tmp_path / "grid"
     cmd = [sys.executable, "-m", "fdo.cli.main", "experiment", "fig5", "--out", str(out)]
@@ -297,8 +296,23 @@ def test_a_stopped_grid_stops_its_runs(tmp_path):
     cmd += ["--methods", "fdo"]
     for key, value in {**TINY, "eval_every": 10_000_000, "threads": 1}.items():
         cmd += ["--set", f"{key}={value}"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    progress = out / "letter" / "fdo" / "seed0" / "progress.csv"
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
+    try:
+        _stop_and_check(proc, out / "letter" / "fdo" / "seed0" / "progress.csv")
+    finally:  # never leave the grid or its worker behind, whatever failed
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
+def _stop_and_check(proc, progress: Path) -> None:
+    import os
+    import signal
+    import time
+
     deadline = time.time() + 120
     while not progress.exists() and time.time() < deadline and proc.poll() is None:
         time.sleep(0.2)
