@@ -115,14 +115,13 @@ class TrainConfig:
     v_q_floor: bool = False
     """Raise each V target (eq. 2) to the lagged option critic's greedy value of the same state
     and sequence, max_a Q^-_{xi[0]}(s, a; xi[1:]). Not in the paper. Eq. 2 builds V from the
-    returns the stored trajectories got, which the epsilon-greedy behaviour earns: early in
-    training (epsilon 0.75 -> 0.05 over half the budget) V is then the value of a mostly random
-    walk, below what the greedy options achieve, and eq. 4 passes that low value to every option
-    with a future as its reward for reaching its subgoal (measured on Letter: FDO's options step
-    into an adjacent goal less reliably than the No-value ablation's at 200k steps). The critic's
-    value is the off-policy estimate of the same quantity, so it is a floor V can take without
-    leaving eq. 2's lower bounds; the last option's critic is plain Q-learning, and the floor
-    carries its greedy value back through V to the options before it."""
+    returns the stored trajectories got, which the epsilon-greedy behaviour (epsilon 0.75 -> 0.05
+    over half the budget) and HER's relabelled episodes earn, so V lags what the greedy options
+    achieve (measured on Room at 100k steps: 0.32 below the exact optimum for single subgoals,
+    where the critic is 0.006 below; docs/agent.md), and eq. 4 pays that low value to every
+    option with a future for reaching its subgoal. The critic's value is the off-policy estimate
+    of the same return; the last option's critic is plain Q-learning, and the floor carries its
+    greedy value back through V to the options before it."""
     goal_planes: int = 0
     """Draw the first ``goal_planes`` subgoals of the sequence a critic is conditioned on as
     extra input planes of the observation (1 on the cells that satisfy each), beside the
