@@ -187,7 +187,9 @@ def plot_grid(
                 ax.set_ylabel(metric)
                 ax.grid(alpha=0.3)
         handles, labels = axes[0][0].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="outside lower center", ncols=len(variants))
+        # about three entries fit a 4-inch panel's width; more wrap onto further rows
+        ncols = max(1, min(len(variants), 3 * len(worlds)))
+        fig.legend(handles, labels, loc="outside lower center", ncols=ncols)
         for ext in ("png", "svg"):
             path = out_dir / f"{metric}.{ext}"
             fig.savefig(path, dpi=120)
