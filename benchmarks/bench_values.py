@@ -23,10 +23,7 @@ from fdo.agents import load_agent
 from fdo.envs import make_batch, resolve_env_id
 from fdo.envs.core import reachable
 from fdo.envs.oracle import optimal_steps
-
-
-def exact_return(steps: int, gamma: float, cost: float, reward: float) -> float:
-    return -cost * (1 - gamma**steps) / (1 - gamma) + gamma ** (steps - 1) * reward
+from fdo.viz.heatmap import sequence_return
 
 
 def spearman(a: np.ndarray, b: np.ndarray) -> float:
@@ -51,13 +48,13 @@ def measure(agent, env_id: str, layouts: int, per_layout: int, length: int, seed
             res = optimal_steps(dataclasses.replace(model, start=int(s)), text, 400)
             if not res.solved:
                 continue
-            exact.append(exact_return(res.steps, c.gamma, c.step_cost, c.reward_final))
+            exact.append(float(sequence_return(res.steps, c.gamma, c.step_cost, c.reward_final)))
             seq = np.full((1, length + 1), space.pad)
             seq[0, :length] = letters
             obs = model.observe([s])
             q.append(float(agent.q_values(obs, seq).max(1).values[0]))
             if agent.v is not None:
-                v.append(float(agent.v(torch.as_tensor(obs), torch.as_tensor(seq))[0]))
+                v.append(float(agent.sequence_value(obs, seq)[0]))  # V(s; xi)
     return np.array(exact), np.array(v), np.array(q)
 
 
