@@ -58,6 +58,11 @@ same world and tasks): from the fixed full-map view our critics learned nothing 
 the budgets tried (docs/benchmarks.md, "Room"), for every method alike. ``fdo experiment fig5
 --envs room`` is refused; train the full-map Room with ``fdo train --env room``."""
 
+V_FLOOR = {"v_q_floor": True}
+"""The project's FDO variant beside the paper's (not in the paper): V's eq. 2 target floored at
+the lagged critic's greedy value (``TrainConfig.v_q_floor``, docs/agent.md "V floor"). It is in
+the grids where it was measured against the paper's FDO (Figures 5 and 9)."""
+
 GRIDS: dict[str, Grid] = {
     g.name: g
     for g in (
@@ -67,6 +72,7 @@ GRIDS: dict[str, Grid] = {
             ROOM_GRID_WORLDS,
             {
                 "fdo": {},
+                "fdo-vfloor": V_FLOOR,
                 "option": {"method": "option"},
                 "gcn-ltl": {"method": "gcn-ltl"},
                 "gru-ltl": {"method": "gru-ltl"},
@@ -88,7 +94,7 @@ GRIDS: dict[str, Grid] = {
             "Figure 9 (A.6): long horizons, FDO against GCN-LTL on 10x10, 15x15 and 20x20 maps, "
             "evaluated on DNF tasks of 3 terms of depth 4, 6 and 8",
             ("letter10", "letter15", "letter20"),
-            {"fdo": {}, "gcn-ltl": {"method": "gcn-ltl"}},
+            {"fdo": {}, "fdo-vfloor": V_FLOOR, "gcn-ltl": {"method": "gcn-ltl"}},
             {"eval_tasks": FIG9_TASKS},
         ),
     )

@@ -37,22 +37,32 @@ TINY = dict(
 
 def test_grids_are_the_papers_figures(tmp_path):
     fig5 = grid_jobs(GRIDS["fig5"], tmp_path, seeds=2, steps=1000)
-    assert len(fig5) == 2 * 4 * 2
+    assert len(fig5) == 2 * 5 * 2
     assert {(j.env, j.config["method"]) for j in fig5} == {
         (env, m) for env in ("letter", "room-ego") for m in ("fdo", "option", "gcn-ltl", "gru-ltl")
     }
+    floors = {j.variant: j.config["v_q_floor"] for j in fig5}
+    assert floors == {
+        "fdo": False,
+        "fdo-vfloor": True,
+        "option": False,
+        "gcn-ltl": False,
+        "gru-ltl": False,
+    }, "the V floor only where asked, the paper's FDO without it"
     room = next(j for j in fig5 if j.env == "room-ego" and j.variant == "gcn-ltl" and j.seed == 1)
     assert room.out == str(tmp_path / "room-ego" / "gcn-ltl" / "seed1")
     assert room.config["seed"] == 1 and room.config["total_steps"] == 1000
     assert room.config["lr"] == 2e-4, "the world's preset (Table 2) applies to baselines too"
-    assert [j.seed for j in fig5] == [0] * 8 + [1] * 8, "seed-major: a cut grid compares fully"
+    assert [j.seed for j in fig5] == [0] * 10 + [1] * 10, "seed-major: a cut grid compares fully"
     fig7 = {j.variant: j.config for j in grid_jobs(GRIDS["fig7"], tmp_path, 1, envs=["letter"])}
     assert fig7["no-her"]["use_her"] is False and fig7["no-value"]["use_value"] is False
     assert fig7["gru"]["encoder"] == "gru" and fig7["fdo"]["method"] == "fdo"
     assert fig7["fdo"]["total_steps"] == 2_000_000, "no --steps: the preset's budget"
     fig9 = grid_jobs(GRIDS["fig9"], tmp_path, seeds=1)
     assert sorted({(j.config["env"], j.variant) for j in fig9}) == [
-        (env, m) for env in ("letter10", "letter15", "letter20") for m in ("fdo", "gcn-ltl")
+        (env, m)
+        for env in ("letter10", "letter15", "letter20")
+        for m in ("fdo", "fdo-vfloor", "gcn-ltl")
     ]
     assert FIG9_TASKS == ("long:4", "long:6", "long:8")
     for job in fig9:  # A.6's tasks, also through JSON (how a job's config is saved)
