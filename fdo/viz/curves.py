@@ -186,7 +186,13 @@ def plot_grid(
                 ax.xaxis.set_major_formatter(FuncFormatter(_steps_label))
                 ax.set_ylabel(metric)
                 ax.grid(alpha=0.3)
-        handles, labels = axes[0][0].get_legend_handles_labels()
+        # every variant once, also those run on some worlds only (not in the first panel)
+        entries = {}
+        for ax in axes.flat:
+            for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+                entries.setdefault(label, handle)
+        labels = [v for v in variants if v in entries]
+        handles = [entries[v] for v in labels]
         # about three entries fit a 4-inch panel's width; more wrap onto further rows
         ncols = max(1, min(len(variants), 3 * len(worlds)))
         fig.legend(handles, labels, loc="outside lower center", ncols=ncols)

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from matplotlib.figure import Figure
 from typer.testing import CliRunner
 
 from fdo.agents import TrainConfig
@@ -225,10 +226,20 @@ def test_plot_draws_a_panel_per_family_found(tmp_path, monkeypatch):
         for variant in ("fdo", "gcn-ltl"):
             rows = [(100, f, 0.5) for f in ("long:8", "long:10", "long:4", "dnf")]
             _write_evals(tmp_path / world / variant / "seed0" / "evals.csv", rows)
+    _write_evals(tmp_path / "letter20" / "fdo-vfloor" / "seed0" / "evals.csv", [(100, "dnf", 0.7)])
     runs = load_grid(tmp_path)
     assert _families(runs) == ["dnf", "long:4", "long:8", "long:10"]
+    legends = []
+    real_legend = Figure.legend
+
+    def legend(fig, handles, labels, **kw):
+        legends.append(list(labels))
+        return real_legend(fig, handles, labels, **kw)
+
+    monkeypatch.setattr(Figure, "legend", legend)
     written = plot_grid(tmp_path)
     assert (tmp_path / "success.png").stat().st_size > 1000 and len(written) == 7
+    assert legends == [["fdo", "fdo-vfloor", "gcn-ltl"]] * 3, "a variant of one world only is named"
     table = (tmp_path / "results.md").read_text()
     assert "| letter20 | long d=10 | gcn-ltl | 1 | 100 | 0.500 |" in table
     assert table.index("long d=4") < table.index("long d=8") < table.index("long d=10")
