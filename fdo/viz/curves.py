@@ -141,6 +141,7 @@ def plot_grid(
     ``at``, everything (curves and table) stops at ``at`` env steps (``cut``); with ``envs``,
     only those worlds of the grid are drawn."""
     from matplotlib.figure import Figure  # no pyplot: no global state, the Agg canvas
+    from matplotlib.lines import Line2D
     from matplotlib.ticker import FuncFormatter
 
     runs = load_grid(run_dir)
@@ -186,16 +187,11 @@ def plot_grid(
                 ax.xaxis.set_major_formatter(FuncFormatter(_steps_label))
                 ax.set_ylabel(metric)
                 ax.grid(alpha=0.3)
-        # every variant once, also those run on some worlds only (not in the first panel)
-        entries = {}
-        for ax in axes.flat:
-            for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
-                entries.setdefault(label, handle)
-        labels = [v for v in variants if v in entries]
-        handles = [entries[v] for v in labels]
+        # one entry per variant, drawn from its colour: also those run on some worlds only
+        handles = [Line2D([], [], color=colours[v], marker="o", ms=3) for v in variants]
         # about three entries fit a 4-inch panel's width; more wrap onto further rows
         ncols = max(1, min(len(variants), 3 * len(worlds)))
-        fig.legend(handles, labels, loc="outside lower center", ncols=ncols)
+        fig.legend(handles, variants, loc="outside lower center", ncols=ncols)
         for ext in ("png", "svg"):
             path = out_dir / f"{metric}.{ext}"
             fig.savefig(path, dpi=120)
