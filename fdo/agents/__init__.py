@@ -2,7 +2,7 @@
 formula-conditioned baselines of A.4 (``formula_agent``, ``ltl_dqn``)."""
 
 from fdo.agents.agent import Agent
-from fdo.agents.config import FORMULA_METHODS, PRESETS, TrainConfig, preset
+from fdo.agents.config import FORMULA_METHODS, TRAIN_PRESETS, TrainConfig, preset
 from fdo.agents.formula_agent import FORMAT as FORMULA_AGENT_FORMAT
 from fdo.agents.formula_agent import FormulaAgent
 
@@ -34,7 +34,7 @@ def load_agent(path) -> Agent | FormulaAgent:
 
 __all__ = [
     "FORMULA_METHODS",
-    "PRESETS",
+    "TRAIN_PRESETS",
     "Agent",
     "FormulaAgent",
     "TrainConfig",

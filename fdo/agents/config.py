@@ -239,7 +239,7 @@ class TrainConfig:
 
 
 # Per-world values of Table 2, plus this project's budgets (2M / 3M steps, issue targets).
-PRESETS: dict[str, dict] = {
+TRAIN_PRESETS: dict[str, dict] = {
     "letter": dict(env="letter", total_steps=2_000_000),
     "letterworld": dict(env="letterworld", total_steps=2_000_000),
     "room": dict(
@@ -253,21 +253,21 @@ PRESETS: dict[str, dict] = {
     ),
 }
 # Room seen from the agent (fdo/RoomEgo-v0): the Room values of Table 2, another observation.
-PRESETS["room-ego"] = {**PRESETS["room"], "env": "room-ego"}
+TRAIN_PRESETS["room-ego"] = {**TRAIN_PRESETS["room"], "env": "room-ego"}
 # The long-horizon Letter maps of A.6 (8 letters, each twice; n x n tori): Letter's Table 2
 # values, the paper's 10M steps (Figure 9 evaluates at 3M, 5M and 10M) and A.6's task family.
 for _n in (10, 15, 20):
-    PRESETS[f"letter{_n}"] = dict(
+    TRAIN_PRESETS[f"letter{_n}"] = dict(
         env=f"letter{_n}", total_steps=10_000_000, eval_tasks=("long:4", "long:6", "long:8")
     )
 
 
 def preset(name: str, **overrides) -> TrainConfig:
-    if name not in PRESETS:
-        raise ValueError(f"unknown preset {name!r}; known: {', '.join(sorted(PRESETS))}")
-    values = dict(PRESETS[name])
+    if name not in TRAIN_PRESETS:
+        raise ValueError(f"unknown preset {name!r}; known: {', '.join(sorted(TRAIN_PRESETS))}")
+    values = dict(TRAIN_PRESETS[name])
     values.update(overrides)
     return TrainConfig(**values)
 
 
-__all__ = ["FORMULA_METHODS", "PRESETS", "TrainConfig", "preset"]
+__all__ = ["FORMULA_METHODS", "TRAIN_PRESETS", "TrainConfig", "preset"]

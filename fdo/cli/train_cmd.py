@@ -8,7 +8,7 @@ from pathlib import Path
 
 import typer
 
-from fdo.agents.config import PRESETS, TrainConfig, preset
+from fdo.agents.config import TRAIN_PRESETS, TrainConfig, preset
 from fdo.cli.config_options import config_parameters, overrides
 
 
@@ -43,7 +43,7 @@ def _train(
         if config_file is not None:  # a run's config.json, then the options given here
             base = _load_config_file(config_file)
             config = TrainConfig.from_dict({**base, **values, **({"env": env} if env else {})})
-        elif (env or "letter") in PRESETS:
+        elif (env or "letter") in TRAIN_PRESETS:
             config = preset(env or "letter", **values)
         else:
             config = TrainConfig(env=env, **values)
@@ -71,7 +71,7 @@ def _build():
             inspect.Parameter.KEYWORD_ONLY,
             annotation=str | None,
             default=typer.Option(
-                None, help=f"preset ({', '.join(PRESETS)}) or env id (default: letter)"
+                None, help=f"preset ({', '.join(TRAIN_PRESETS)}) or env id (default: letter)"
             ),
         ),
         inspect.Parameter(

@@ -16,7 +16,7 @@ from fdo.envs.core import (
 )
 from fdo.envs.letter import BatchedLetterWorld, LetterEnv, letter_layout
 from fdo.envs.oracle import OracleResult, myopic_steps, optimal_steps, optimal_steps_batch
-from fdo.envs.registry import ENV_SPECS, PRESETS, make_batch, register_envs, resolve_env_id
+from fdo.envs.registry import ENV_SPECS, ENV_ALIASES, make_batch, register_envs, resolve_env_id
 from fdo.envs.room import BatchedRoomWorld, RoomEnv, room_layout
 from fdo.envs.task import TaskEnv, make_task_env
 
@@ -27,7 +27,7 @@ __all__ = [
     "DOWN",
     "ENV_SPECS",
     "LEFT",
-    "PRESETS",
+    "ENV_ALIASES",
     "RIGHT",
     "UP",
     "BatchedGridWorld",

@@ -44,7 +44,7 @@ ENV_SPECS: dict[str, EnvSpec] = {
 }
 
 #: Short names accepted wherever an env id is.
-PRESETS: dict[str, str] = {
+ENV_ALIASES: dict[str, str] = {
     "letter": "fdo/Letter-v0",
     "letterworld": "fdo/LetterWorld-v0",
     "letter10": "fdo/Letter10-v0",
@@ -61,12 +61,12 @@ def _add_room() -> None:
     ENV_SPECS["fdo/Room-v0"] = EnvSpec(
         BatchedRoomWorld, "fdo.envs.room:RoomEnv", dict(size=9, m=8), 100
     )
-    PRESETS["room"] = "fdo/Room-v0"
+    ENV_ALIASES["room"] = "fdo/Room-v0"
     # The same world seen from the agent (centred canvas, off-map = wall), as Letter is seen.
     ENV_SPECS["fdo/RoomEgo-v0"] = EnvSpec(
         BatchedRoomWorld, "fdo.envs.room:RoomEnv", dict(size=9, m=8, egocentric=True), 100
     )
-    PRESETS["room-ego"] = "fdo/RoomEgo-v0"
+    ENV_ALIASES["room-ego"] = "fdo/RoomEgo-v0"
 
 
 _add_room()
@@ -77,9 +77,9 @@ def resolve_env_id(name_or_id: str) -> str:
     if name_or_id in ENV_SPECS:
         return name_or_id
     key = name_or_id.lower()
-    if key in PRESETS:
-        return PRESETS[key]
-    known = ", ".join([*ENV_SPECS, *PRESETS])
+    if key in ENV_ALIASES:
+        return ENV_ALIASES[key]
+    known = ", ".join([*ENV_SPECS, *ENV_ALIASES])
     raise ValueError(f"unknown environment {name_or_id!r}; known: {known}")
 
 

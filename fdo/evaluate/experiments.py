@@ -33,7 +33,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from fdo.agents.config import PRESETS, TrainConfig, preset
+from fdo.agents.config import TRAIN_PRESETS, TrainConfig, preset
 
 
 @dataclass(frozen=True)
@@ -162,7 +162,7 @@ def grid_jobs(
                 if variants and name not in variants:
                     continue
                 values = {**fields, **variant, "seed": seed}
-                config = preset(env, **values) if env in PRESETS else TrainConfig(env=env, **values)
+                config = preset(env, **values) if env in TRAIN_PRESETS else TrainConfig(env=env, **values)
                 run_dir = Path(out) / env / name / f"seed{seed}"
                 jobs.append(Job(env, name, seed, config.to_dict(), str(run_dir)))
     return jobs

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from fdo.envs import ENV_SPECS, PRESETS, make_batch, resolve_env_id
+from fdo.envs import ENV_SPECS, ENV_ALIASES, make_batch, resolve_env_id
 
 IDS = list(ENV_SPECS)
 
@@ -72,7 +72,7 @@ def test_time_limit_truncates():
 
 
 def test_ids_and_presets():
-    for name, env_id in PRESETS.items():
+    for name, env_id in ENV_ALIASES.items():
         assert resolve_env_id(name) == env_id == resolve_env_id(env_id)
     with pytest.raises(ValueError, match="known: fdo/Letter-v0"):
         resolve_env_id("fdo/Nope-v0")
