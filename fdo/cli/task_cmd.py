@@ -66,7 +66,7 @@ def task(
         typer.Option("--sample", help="Sample tasks of this kind (Appendix A.3) instead."),
     ] = None,
     n: Annotated[int, typer.Option("--n", min=1, help="How many tasks to sample.")] = 5,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the sampler.")] = 0,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the sampler.")] = 0,
     props: Annotated[
         str, typer.Option("--props", help="Comma-separated propositions.")
     ] = "a,b,c,d,e",
