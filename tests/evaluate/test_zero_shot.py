@@ -11,11 +11,16 @@ from fdo.agents import TrainConfig, preset
 from fdo.agents.train import Trainer
 from fdo.cli.config_options import overrides
 from fdo.cli.main import app
-from fdo.evaluate import evaluate, summarize, task_sampler
-from fdo.evaluate.training import train
+from fdo.agents.run import train as run_training
+from fdo.evaluate import evaluate, evaluate_trainer, summarize, task_sampler
 from fdo.logic import decompose, depth, parse
 
 runner = CliRunner()
+
+
+def train(*args, **kw):
+    """A run with its zero-shot learning curve, as ``fdo train`` starts one."""
+    return run_training(*args, evaluator=evaluate_trainer, **kw)
 
 
 @pytest.fixture(scope="module")
