@@ -16,10 +16,17 @@ from fdo.nets import OptionCritic, SequenceValue
 
 
 class Agent(Exportable, torch.nn.Module):
-    FORMAT = "fdo-agent-v1"
-    EXTRA = ("kappa",)
+    FORMAT = "fdo-agent-v2"
+    EXTRA = ("kappa", "planner")
     kappa: float | None = None
     """Unsafe-action threshold fitted to this critic (``fdo.planner.safety.calibrate_kappa``)."""
+    planner: dict | None = None
+    """The planner settings the agent ships with (``fdo.planner.PlannerConfig`` fields, e.g.
+    ``{"score": "q", "symmetric": True}``): the defaults of ``fdo eval`` / ``solve`` / ``demo``."""
+
+    @classmethod
+    def formats(cls) -> tuple[str, ...]:
+        return (cls.FORMAT, "fdo-agent-v1")  # v1: the same without planner settings
 
     @property
     def propositions(self) -> tuple[str, ...]:
@@ -37,7 +44,7 @@ class Agent(Exportable, torch.nn.Module):
         self.obs_shape = tuple(obs_shape)
         self.n_actions = n_actions
         self.space = SubgoalSpace(propositions)
-        future = config.method == "fdo"
+        future = config.has_future
         planes = dict(goal_planes=config.goal_planes, letter_channels=())
         if config.goal_planes:  # which observation channels mark the letters
             planes["letter_channels"] = make_batch(resolve_env_id(config.env), 1).letter_channels
@@ -53,7 +60,7 @@ class Agent(Exportable, torch.nn.Module):
             **planes,
         )
         self.q_target = copy.deepcopy(self.q).requires_grad_(False)
-        if config.use_value:
+        if config.has_value:
             self.v = SequenceValue(
                 obs_shape,
                 self.space.n,
@@ -99,7 +106,7 @@ class Agent(Exportable, torch.nn.Module):
         goal = seq[:, 0].clamp(max=self.space.n - 1)
         net = self.q_target if target else self.q
         value = net(obs_t, goal, seq[:, 1:]).max(1).values
-        if self.config.method == "option":
+        if self.config.myopic:
             rest = (seq[:, 1:] != self.space.pad).sum(1)
             value = value * self.config.gamma ** rest.float()
         return torch.where(empty, torch.zeros_like(value), value)

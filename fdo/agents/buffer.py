@@ -13,6 +13,7 @@ baselines' (``fdo.agents.ltl_dqn``). Both share the ring (`FrameRing`).
 from __future__ import annotations
 
 import numpy as np
+import torch
 
 from fdo.agents.episode import Rows
 
@@ -77,25 +78,56 @@ class FrameRing:
     def __len__(self) -> int:
         return int(self.valid[: self.size].sum())
 
-    # A checkpoint keeps only the rows in use: before the ring is full that is a fraction of
-    # the capacity (Room's 1M-row ring of 17x17 views is 3.8 GB, of which a 100k-step run
-    # fills a tenth), and pickling the whole ring doubled the process' memory while saving.
-    def __getstate__(self) -> dict:
-        state = dict(self.__dict__)
-        fills = {}
-        for name, value in self.__dict__.items():
-            if isinstance(value, np.ndarray) and value.shape[:1] == (self.capacity,):
-                state[name] = value[: self.size]  # a view: pickled as just these rows
-                # rows past `size` were never written: they all still hold their first value
-                fills[name] = (
-                    value[self.size : self.size + 1].copy() if self.size < self.capacity else None
-                )
-        state["_fills"] = fills
-        return state
+    # ----- checkpoints: plain data (tensors) a weights-only load can read, no pickled objects
+    def _columns(self) -> dict[str, np.ndarray]:
+        """The per-row arrays of the ring (frames, valid and a subclass's own fields)."""
+        return {
+            name: value
+            for name, value in vars(self).items()
+            if isinstance(value, np.ndarray) and value.shape[:1] == (self.capacity,)
+        }
+
+    def state_dict(self) -> dict:
+        """Only the rows in use: before the ring is full that is a fraction of the capacity
+        (Room's 1M-row ring of 17x17 views is 3.8 GB, of which a 100k-step run fills a tenth);
+        rows past ``size`` were never written and still hold their initial value."""
+        columns = {}
+        for name, value in self._columns().items():
+            rows = value[: self.size]
+            columns[name] = self._column_out(name, rows)
+        return {
+            "capacity": self.capacity,
+            "obs_shape": list(self.obs_shape),
+            "packed": self.packed,
+            "pos": self.pos,
+            "size": self.size,
+            "transitions": self.transitions,
+            "columns": columns,
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        mine = (self.capacity, list(self.obs_shape), self.packed)
+        theirs = (state["capacity"], list(state["obs_shape"]), state["packed"])
+        if mine != theirs:
+            raise ValueError(f"replay of (capacity, obs_shape, packed) {theirs}, expected {mine}")
+        self.pos, self.size = int(state["pos"]), int(state["size"])
+        self.transitions = int(state["transitions"])
+        columns = self._columns()
+        if set(columns) != set(state["columns"]):
+            raise ValueError(
+                f"replay columns {sorted(state['columns'])}, expected {sorted(columns)}"
+            )
+        for name, value in columns.items():
+            rows = self._column_in(name, state["columns"][name])
+            if rows.shape != (self.size, *value.shape[1:]):
+                raise ValueError(f"replay column {name} has shape {tuple(rows.shape)}")
+            value[: self.size] = rows
 
     def __setstate__(self, state: dict) -> None:
+        """Only for converting a trusted pickled checkpoint of an older fdo, which kept the
+        rows in use and each column's fill value (``fdo convert --trust``)."""
         fills = state.pop("_fills", {})
-        state.setdefault("packed", False)  # rings saved before packing existed
+        state.setdefault("packed", False)
         state.setdefault("obs_shape", state["frames"].shape[1:])
         self.__dict__.update(state)
         for name, fill in fills.items():
@@ -105,6 +137,12 @@ class FrameRing:
                 full[: self.size] = rows
                 full[self.size :] = fill
                 setattr(self, name, full)
+
+    def _column_out(self, name: str, rows: np.ndarray):
+        return torch.from_numpy(np.ascontiguousarray(rows).copy())
+
+    def _column_in(self, name: str, saved) -> np.ndarray:
+        return saved.numpy()
 
 
 class EpisodeReplay(FrameRing):
@@ -190,6 +228,18 @@ class FormulaReplay(FrameRing):
         self.rewards[idx[:n]] = rewards
         self.terminal[idx[:n]] = terminal
 
+    def _column_out(self, name: str, rows: np.ndarray):
+        if name != "formulas":
+            return super()._column_out(name, rows)
+        return encode_formulas(rows)
+
+    def _column_in(self, name: str, saved) -> np.ndarray:
+        if name != "formulas":
+            return super()._column_in(name, saved)
+        out = np.empty(len(saved["index"]), dtype=object)
+        out[:] = decode_formulas(saved)
+        return out
+
     def sample(self, batch: int, rng: np.random.Generator) -> dict:
         idx = self._sample_rows(batch, rng)
         nxt = (idx + 1) % self.capacity
@@ -202,3 +252,20 @@ class FormulaReplay(FrameRing):
             rewards=self.rewards[idx],
             terminal=self.terminal[idx],
         )
+
+
+def encode_formulas(formulas) -> dict:
+    """Formulas as plain data: their distinct texts and an index per entry (None: never set)."""
+    texts: dict = {}
+    index = np.empty(len(formulas), dtype=np.int64)
+    for i, f in enumerate(formulas):
+        key = None if f is None else str(f)
+        index[i] = texts.setdefault(key, len(texts))
+    return {"texts": list(texts), "index": torch.from_numpy(index)}
+
+
+def decode_formulas(saved: dict) -> list:
+    from fdo.logic import parse
+
+    distinct = [None if t is None else parse(t) for t in saved["texts"]]
+    return [distinct[i] for i in saved["index"].tolist()]

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
+import typing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -30,13 +32,16 @@ class TrainConfig:
     baseline of A.4 (options ignore the future, no multi-step value function). 'gcn-ltl' /
     'gru-ltl': the A.4 baselines, a DQN Q(s, a; task) on the progressed task through an R-GCN /
     on the unprogressed task through a GRU (no options, HER, V or curriculum)."""
-    encoder: Encoder = "gcn"
-    """Sequence encoder for xi: the chain GCN (paper) or a bidirectional GRU (A.5 ablation)."""
-    use_her: bool = True
-    """Hindsight relabelling of failed episodes (A.10). False is the No-HER ablation."""
-    use_value: bool = True
+    encoder: Encoder | None = None
+    """Sequence encoder for xi: the chain GCN (paper) or a bidirectional GRU (A.5 ablation).
+    None: the method's own (GRU for gru-ltl, GCN otherwise); the formula baselines fix it."""
+    use_her: bool | None = None
+    """Hindsight relabelling of failed episodes (A.10). False is the No-HER ablation. None: on
+    for the option methods; the formula baselines have none (A.4)."""
+    use_value: bool | None = None
     """Multi-step value V (A.2). False is the No-value ablation: Q targets at a reached subgoal
-    bootstrap from the next option's own critic, and the planner ranks sequences by max_a Q."""
+    bootstrap from the next option's own critic, and the planner ranks sequences by max_a Q.
+    None: on for fdo; the Option and formula baselines have none (A.4)."""
     seed: int = 0
 
     # --- budget and parallelism ----------------------------------------------------------
@@ -158,27 +163,44 @@ class TrainConfig:
     (Figure 9's 3M / 5M / 10M) with fdo eval."""
 
     def __post_init__(self) -> None:
+        self._check_types()
+        c = self
         checks = {
-            "total_steps": self.total_steps > 0,
-            "num_envs": self.num_envs > 0,
-            "batch_size": self.batch_size > 0,
-            "v_batch_size": 0 < self.v_batch_size <= self.batch_size,
-            "gamma": 0.0 < self.gamma <= 1.0,
-            "eps_init": 0.0 <= self.eps_final <= self.eps_init <= 1.0,
-            "eps_fraction": 0.0 < self.eps_fraction <= 1.0,
-            "max_level": self.max_level >= 1,
-            "level_threshold": 0.0 < self.level_threshold <= 1.0,
-            "her_ratio": 0.0 <= self.her_ratio <= 1.0,
-            "lr": self.lr > 0,
-            "q_update_every": self.q_update_every > 0,
-            "v_update_every": self.v_update_every > 0,
-            "target_update_every": self.target_update_every > 0,
-            "n_candidates": self.n_candidates >= 1,
-            "p_negated": 0.0 <= self.p_negated < 1.0,
-            "buffer_size": self.buffer_size >= self.batch_size,
-            "goal_planes": 0 <= self.goal_planes <= self.max_level,
-            "checkpoint_every": self.checkpoint_every > 0,
-            "snapshot_every": self.snapshot_every >= 0,
+            "env": isinstance(c.env, str) and bool(c.env),
+            "seed": c.seed >= 0,
+            "total_steps": c.total_steps > 0,
+            "num_envs": c.num_envs > 0,
+            "learning_starts": c.learning_starts >= 0,
+            "batch_size": c.batch_size > 0,
+            "v_batch_size": 0 < c.v_batch_size <= c.batch_size,
+            "gamma": 0.0 < c.gamma < 1.0,
+            "eps_init": 0.0 <= c.eps_final <= c.eps_init <= 1.0,
+            "eps_fraction": 0.0 < c.eps_fraction <= 1.0,
+            "max_level": c.max_level >= 1,
+            "level_threshold": 0.0 < c.level_threshold <= 1.0,
+            "level_window": c.level_window >= 1,
+            "reward_final": c.reward_final > 0,
+            "step_cost": c.step_cost >= 0,
+            "q_update_every": c.q_update_every > 0,
+            "v_update_every": c.v_update_every > 0,
+            "target_update_every": c.target_update_every > 0,
+            "her_ratio": 0.0 <= c.her_ratio <= 1.0,
+            "lr": c.lr > 0,
+            "adam_eps": c.adam_eps > 0,
+            "adam_betas": len(c.adam_betas) == 2 and all(0 <= b < 1 for b in c.adam_betas),
+            "buffer_size": c.buffer_size >= c.batch_size,
+            "n_candidates": c.n_candidates >= 1,
+            "p_negated": 0.0 <= c.p_negated < 1.0,
+            "grad_clip": c.grad_clip > 0,
+            "goal_planes": 0 <= c.goal_planes <= c.max_level,
+            "gcn_steps": c.gcn_steps >= 1,
+            "hidden": len(c.hidden) >= 1 and all(h >= 1 for h in c.hidden),
+            "threads": c.threads >= 0,
+            "eval_every": c.eval_every > 0,
+            "eval_episodes": c.eval_episodes >= 1,
+            "eval_seed": c.eval_seed >= 0,
+            "checkpoint_every": c.checkpoint_every > 0,
+            "snapshot_every": c.snapshot_every >= 0,
         }
         bad = [name for name, ok in checks.items() if not ok]
         if bad:
@@ -190,16 +212,70 @@ class TrainConfig:
             raise ValueError(
                 f"unknown method {self.method!r}: use 'fdo', 'option', 'gcn-ltl' or 'gru-ltl'"
             )
-        if self.encoder not in ("gcn", "gru"):
+        if self.encoder not in (None, "gcn", "gru"):
             raise ValueError(f"unknown encoder {self.encoder!r}: use 'gcn' or 'gru'")
         self._check_eval_tasks()
-        # Make the flags say what the baselines do (A.4): the Option baseline has no multi-step
-        # value; the formula baselines have no V and no HER, and their method fixes the encoder.
-        if self.method in ("option", *FORMULA_METHODS):
-            self.use_value = False
-        if self.method in FORMULA_METHODS:
-            self.use_her = False
-            self.encoder = "gcn" if self.method == "gcn-ltl" else "gru"
+        self._resolve_method_flags()
+
+    def _resolve_method_flags(self) -> None:
+        """What the baselines are (A.4): the Option baseline has no multi-step value; the formula
+        baselines have no V and no HER, and their method fixes the encoder. A flag left None
+        takes the method's value; a flag set against the method is refused, not overridden."""
+        own = dict(
+            use_value=self.method == "fdo",
+            use_her=self.method not in FORMULA_METHODS,
+            encoder="gru" if self.method == "gru-ltl" else "gcn",
+        )
+        fixed = {"use_value": self.method != "fdo", "use_her": self.is_formula}
+        fixed["encoder"] = self.is_formula
+        for name, value in own.items():
+            given = getattr(self, name)
+            if given is None:
+                setattr(self, name, value)
+            elif fixed[name] and given != value:
+                raise ValueError(
+                    f"invalid training config: method {self.method!r} has {name}={value!r} "
+                    f"(A.4), not {given!r}"
+                )
+
+    def _check_types(self) -> None:
+        """Every field has its declared type (a float field takes an int), and every number is
+        finite: a config from JSON or --set cannot smuggle in a string or a NaN."""
+        hints = typing.get_type_hints(type(self))
+        for f in dataclasses.fields(self):
+            if f.name in ("method", "encoder"):  # checked by name below, with the choices
+                continue
+            value, tp = getattr(self, f.name), hints[f.name]
+            if not _has_type(value, tp):
+                kind = getattr(tp, "__name__", None) if isinstance(tp, type) else None
+                kind = (kind or str(tp).replace("typing.", "")).replace("float", "finite float")
+                raise ValueError(f"invalid training config: {f.name}={value!r} is no {kind}")
+
+    # ------------------------------------------------------------------ what the method is
+    @property
+    def is_formula(self) -> bool:
+        """A formula-conditioned DQN baseline (GCN-LTL, GRU-LTL): no options."""
+        return self.method in FORMULA_METHODS
+
+    @property
+    def has_future(self) -> bool:
+        """Options are conditioned on the subgoals after their own (FDO, No-value, No-HER)."""
+        return self.method == "fdo"
+
+    @property
+    def myopic(self) -> bool:
+        """The Option baseline: each option is paid R_F for its own subgoal and ends there."""
+        return self.method == "option"
+
+    @property
+    def has_value(self) -> bool:
+        """A multi-step value V(s; xi) is learned (eq. 2-3)."""
+        return bool(self.use_value)
+
+    @property
+    def progresses_task(self) -> bool:
+        """The formula baseline conditions on the progressed task (GCN-LTL), not the given one."""
+        return self.method == "gcn-ltl"
 
     def _check_eval_tasks(self) -> None:
         tasks = self.eval_tasks
@@ -260,6 +336,32 @@ for _n in (10, 15, 20):
     TRAIN_PRESETS[f"letter{_n}"] = dict(
         env=f"letter{_n}", total_steps=10_000_000, eval_tasks=("long:4", "long:6", "long:8")
     )
+
+
+def _has_type(value, tp) -> bool:
+    """``isinstance`` for the annotations TrainConfig uses (bool is no int; floats finite)."""
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin is typing.Literal:
+        return value in args
+    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        return any(_has_type(value, a) for a in args)
+    if origin is tuple:
+        if not isinstance(value, tuple):
+            return False
+        if len(args) == 2 and args[1] is Ellipsis:
+            return all(_has_type(v, args[0]) for v in value)
+        return len(value) == len(args) and all(_has_type(v, a) for v, a in zip(value, args))
+    if tp is type(None):
+        return value is None
+    if tp is bool:
+        return isinstance(value, bool)
+    if tp is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if tp is float:
+        return (
+            isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+        )
+    return isinstance(value, tp)
 
 
 def preset(name: str, **overrides) -> TrainConfig:

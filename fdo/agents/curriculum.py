@@ -33,3 +33,17 @@ class Curriculum:
     @property
     def success_rate(self) -> float:
         return sum(self.results) / len(self.results) if self.results else 0.0
+
+    def state_dict(self) -> dict:
+        return {
+            "level": self.level,
+            "results": [bool(r) for r in self.results],
+            "history": [list(h) for h in self.history],
+            "episodes": self.episodes,
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        self.level = int(state["level"])
+        self.results = deque((bool(r) for r in state["results"]), maxlen=self.window)
+        self.history = [tuple(h) for h in state["history"]]
+        self.episodes = int(state["episodes"])

@@ -1,6 +1,16 @@
-"""Weights-only checkpoints (``agent.pt``): one format for every agent kind."""
+"""Weights-only agent files (``agent.pt``): one format for every agent kind.
+
+A file is a dict of tensors and plain data (no pickled objects), read with
+``torch.load(weights_only=True)`` so that opening one can never run code. Besides the weights it
+holds the training config, the shapes the nets were built for and plain extras such as the
+calibrated unsafe-action threshold ``kappa`` and the planner settings the agent ships with.
+"""
 
 from __future__ import annotations
+
+import math
+
+import torch
 
 from fdo.agents.config import TrainConfig
 
@@ -27,18 +37,59 @@ class Exportable:
 
     @classmethod
     def from_export(cls, data: dict):
-        if not isinstance(data, dict) or data.get("format") != cls.FORMAT:
+        """The agent of an exported dict; ValueError naming the problem for anything else
+        (another format, junk under the right tag, weights that do not fit, NaN weights)."""
+        if not isinstance(data, dict) or data.get("format") not in cls.formats():
             raise ValueError(f"not an fdo agent checkpoint of format {cls.FORMAT!r}")
-        agent = cls(
-            TrainConfig.from_dict(data["config"]),
-            tuple(data["obs_shape"]),
-            int(data["n_actions"]),
-            tuple(data["propositions"]),
-        )
         try:
-            agent.load_state_dict(data["state_dict"])
+            config = data["config"]
+            if not isinstance(config, dict):
+                raise TypeError("config is not a dict of fields")
+            agent = cls(
+                TrainConfig.from_dict(config),
+                tuple(int(x) for x in data["obs_shape"]),
+                int(data["n_actions"]),
+                tuple(str(p) for p in data["propositions"]),
+            )
+        except (KeyError, TypeError, ValueError, AttributeError, RuntimeError) as err:
+            raise ValueError(
+                f"corrupt fdo agent checkpoint ({type(err).__name__}: {err})"
+            ) from None
+        agent.load_export(data)
+        return agent
+
+    @classmethod
+    def formats(cls) -> tuple[str, ...]:
+        """File formats this class reads: its own and the older ones it still understands."""
+        return (cls.FORMAT,)
+
+    def load_export(self, data: dict) -> None:
+        """Weights and extras of an exported dict into this agent (same shapes)."""
+        weights = data.get("state_dict")
+        if not isinstance(weights, dict) or not all(
+            isinstance(v, torch.Tensor) for v in weights.values()
+        ):
+            raise ValueError("corrupt fdo agent checkpoint: state_dict is not a dict of tensors")
+        bad = [k for k, v in weights.items() if v.is_floating_point() and not v.isfinite().all()]
+        if bad:
+            raise ValueError(
+                f"the agent's weights are not finite ({', '.join(bad[:3])}): the run that wrote "
+                "it diverged; use an earlier checkpoint or snapshot"
+            )
+        try:
+            self.load_state_dict(weights)
         except RuntimeError as err:
             raise ValueError(f"checkpoint weights do not match its config: {err}") from None
-        for name in cls.EXTRA:
-            setattr(agent, name, data.get(name))
-        return agent
+        for name in self.EXTRA:
+            setattr(self, name, _check_extra(name, data.get(name)))
+
+
+def _check_extra(name: str, value):
+    """Extras are plain: kappa a finite number or None, planner a dict of settings or None."""
+    if name == "kappa" and value is not None:
+        if not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ValueError(f"corrupt fdo agent checkpoint: kappa={value!r}")
+        return float(value)
+    if name == "planner" and value is not None and not isinstance(value, dict):
+        raise ValueError(f"corrupt fdo agent checkpoint: planner={value!r}")
+    return value

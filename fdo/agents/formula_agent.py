@@ -34,13 +34,13 @@ class FormulaAgent(Exportable, torch.nn.Module):
         propositions: tuple[str, ...],
     ):
         super().__init__()
-        if config.method not in FORMULA_METHODS:
+        if not config.is_formula:
             raise ValueError(f"FormulaAgent is for {FORMULA_METHODS}, not {config.method!r}")
         self.config = config
         self.obs_shape = tuple(obs_shape)
         self.n_actions = n_actions
         self.propositions = tuple(propositions)
-        self.progresses = config.method == "gcn-ltl"
+        self.progresses = config.progresses_task
         self.q = FormulaCritic(
             obs_shape,
             n_actions,

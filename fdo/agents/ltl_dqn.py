@@ -28,11 +28,10 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from fdo.agents.buffer import FormulaReplay
-from fdo.agents.config import FORMULA_METHODS, TrainConfig
+from fdo.agents.base import BaseTrainer, to_tensor
+from fdo.agents.buffer import FormulaReplay, decode_formulas, encode_formulas
 from fdo.agents.curriculum import Curriculum
 from fdo.agents.formula_agent import FormulaAgent
-from fdo.agents.train import Stats, Trainer, make_world
 from fdo.logic import FALSE, TRUE, Formula, progress
 from fdo.logic.sampling import family_sampler
 
@@ -40,53 +39,46 @@ TASK_STREAM = 1
 """Spawn key of the training-task stream (disjoint from the evaluation seeds)."""
 
 
-class FormulaTrainer:
-    """All the state of one baseline run; ``fdo.agents.train.save_trainer`` / ``load_trainer``
-    save and resume it whole, as for the option trainer."""
+class FormulaTrainer(BaseTrainer):
+    """A DQN on the task MDP, conditioned on the task formula (GCN-LTL, GRU-LTL)."""
 
-    def __init__(self, config: TrainConfig):
-        if config.method not in FORMULA_METHODS:
-            raise ValueError(f"FormulaTrainer trains {FORMULA_METHODS}, not {config.method!r}")
-        self.config = c = config
-        torch.manual_seed(c.seed)
-        self.rng = np.random.default_rng(c.seed)
+    def __init__(self, config):
+        if not config.is_formula:
+            raise ValueError(f"FormulaTrainer trains gcn-ltl / gru-ltl, not {config.method!r}")
         self.task_rng = np.random.default_rng(
-            np.random.SeedSequence(c.seed, spawn_key=(TASK_STREAM,))
+            np.random.SeedSequence(config.seed, spawn_key=(TASK_STREAM,))
         )
-        self.world = make_world(c, c.num_envs)
-        self.agent = FormulaAgent(
-            c, self.world.observation_shape, self.world.n_actions, self.world.propositions
-        )
-        self.optimizer = torch.optim.Adam(
-            self.agent.q.parameters(), lr=c.lr, eps=c.adam_eps, betas=c.adam_betas
-        )
-        self.buffer = FormulaReplay(
-            c.buffer_size, self.world.observation_shape, packed=self.world.binary_observations
-        )
-        # One level that never advances: no curriculum (A.4); it keeps the success-rate log.
-        self.curriculum = Curriculum(1, c.level_threshold, c.level_window)
-        self.stats = Stats()
-        self.limit = self.world.max_episode_steps
-        B = c.num_envs
-        self.ep_obs = np.zeros((B, self.limit + 1, *self.world.observation_shape), dtype=np.uint8)
-        self.ep_actions = np.zeros((B, self.limit), dtype=np.int64)
-        self.ep_rewards = np.zeros((B, self.limit), dtype=np.float32)
-        self.ep_len = np.zeros(B, dtype=np.int64)
+        B = config.num_envs
         self.tasks: list[Formula] = [TRUE] * B  # the task as drawn
         self.live: list[Formula] = [TRUE] * B  # the task progressed so far
         self.ep_phi: list[list[Formula]] = [[] for _ in range(B)]  # what Q saw at each frame
-        self.obs = self.world.reset(seed=c.seed)
-        self._start_episodes(np.ones(B, dtype=bool))
+        super().__init__(config)
+
+    def make_agent(self) -> FormulaAgent:
+        w = self.world
+        return FormulaAgent(self.config, w.observation_shape, w.n_actions, w.propositions)
+
+    def make_buffer(self) -> FormulaReplay:
+        w = self.world
+        self.ep_rewards = np.zeros((self.config.num_envs, w.max_episode_steps), dtype=np.float32)
+        return FormulaReplay(
+            self.config.buffer_size, w.observation_shape, packed=w.binary_observations
+        )
+
+    def make_curriculum(self) -> Curriculum:
+        # One level that never advances: no curriculum (A.4); it keeps the success-rate log.
+        c = self.config
+        return Curriculum(1, c.level_threshold, c.level_window)
 
     # ------------------------------------------------------------------ episodes
     def draw_task(self) -> Formula:
         # A family of eval_tasks, uniformly: floor(u * n) with one uniform u in [0, 1), so that
-        # ("dnf", "recursive") draws DNF when u < 0.5, as before eval_tasks was read here.
+        # ("dnf", "recursive") draws DNF when u < 0.5.
         tasks = self.config.eval_tasks
         spec = tasks[int(self.task_rng.random() * len(tasks))]
         return family_sampler(spec)(self.task_rng, self.world.propositions)
 
-    def _start_episodes(self, mask: np.ndarray) -> None:
+    def start_episodes(self, mask: np.ndarray) -> None:
         for b in np.flatnonzero(mask):
             task = self.draw_task()
             self.tasks[b] = self.live[b] = task
@@ -94,50 +86,26 @@ class FormulaTrainer:
             self.ep_len[b] = 0
             self.ep_obs[b, 0] = self.obs[b]
 
-    # The option trainer's epsilon schedule and epsilon-greedy choice, unchanged (A.12): both
-    # only read config, stats, rng, world and agent.q_values, which mean the same here.
-    epsilon = Trainer.epsilon
-    act = Trainer.act
+    def conditions(self) -> list[Formula]:
+        return [phi[-1] for phi in self.ep_phi]
 
-    # ------------------------------------------------------------------ one vector step
-    def step(self) -> None:
-        c, B = self.config, self.config.num_envs
-        phi = [self.ep_phi[b][-1] for b in range(B)]
-        actions = self.act(self.obs, phi, self.epsilon())
-        obs, labels = self.world.step(actions)
-        names = self.world.propositions
+    def record_step(self, labels: np.ndarray, t: np.ndarray):
+        """Progress every task on the step's label; reward -c, plus R_F when it becomes true."""
+        c, names = self.config, self.world.propositions
         self.live = [
             progress(f, frozenset() if label < 0 else frozenset((names[label],)))
             for f, label in zip(self.live, labels)
         ]
         success = np.array([f == TRUE for f in self.live])
         terminal = success | np.array([f == FALSE for f in self.live])
-        rows, t = np.arange(B), self.ep_len
-        self.ep_actions[rows, t] = actions
-        self.ep_rewards[rows, t] = -c.step_cost + c.reward_final * success
-        self.ep_obs[rows, t + 1] = obs
-        for b in range(B):
-            self.ep_phi[b].append(self.agent.condition(self.tasks[b], self.live[b]))
-        self.ep_len += 1
-        done = terminal | (self.ep_len >= self.limit)
-        self.obs = obs
-        for b in np.flatnonzero(done):
-            self._finish_episode(int(b), bool(success[b]), bool(terminal[b]))
-        if done.any():
-            self.obs = self.world.reset_where(done)
-            self._start_episodes(done)
-        before = self.stats.env_steps
-        self.stats.env_steps += B
-        self._maybe_update(before)
+        self.ep_rewards[np.arange(len(t)), t] = -c.step_cost + c.reward_final * success
+        for b, phi in enumerate(self.ep_phi):
+            phi.append(self.agent.condition(self.tasks[b], self.live[b]))
+        return success, terminal
 
-    def _finish_episode(self, b: int, success: bool, terminal: bool) -> None:
-        n = int(self.ep_len[b])
+    def store_episode(self, b: int, n: int, success: bool, terminal: bool) -> None:
         ends = np.zeros(n, dtype=bool)
-        ends[-1] = terminal
-        self.curriculum.record(success)
-        self.stats.episodes += 1
-        self.stats.successes += success
-        self.stats.recent = (self.stats.recent + [(success, n)])[-200:]
+        ends[-1] = terminal  # a time-out bootstraps; true / false do not
         self.buffer.add(
             self.ep_obs[b, : n + 1],
             self.ep_phi[b],
@@ -147,15 +115,6 @@ class FormulaTrainer:
         )
 
     # ------------------------------------------------------------------ DQN updates
-    def _maybe_update(self, before: int) -> None:
-        c = self.config
-        if self.stats.env_steps < c.learning_starts or len(self.buffer) < c.batch_size:
-            return
-        for _ in range(self.stats.env_steps // c.q_update_every - before // c.q_update_every):
-            self.update()
-        if self.stats.env_steps // c.target_update_every != before // c.target_update_every:
-            self.agent.sync_targets()
-
     def update(self) -> None:
         c, agent = self.config, self.agent
         batch = self.buffer.sample(c.batch_size, self.rng)
@@ -174,9 +133,28 @@ class FormulaTrainer:
         actions = torch.from_numpy(batch["actions"])[:, None]
         q = agent.q(obs, batch["formulas"]).gather(1, actions).squeeze(1)
         loss = F.smooth_l1_loss(q, target)
-        self.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(self.agent.q.parameters(), c.grad_clip)
-        self.optimizer.step()
-        self.stats.updates += 1
         self.stats.q_loss = float(loss.detach())
+        self.optimizer_step(loss)
+
+    # ------------------------------------------------------------------ checkpoint state
+    def episode_state(self) -> dict:
+        phis = [f for phi in self.ep_phi for f in phi]
+        return {
+            "rewards": to_tensor(self.ep_rewards),
+            "task_rng": self.task_rng.bit_generator.state,
+            "tasks": encode_formulas(self.tasks),
+            "live": encode_formulas(self.live),
+            "conditions": encode_formulas(phis),
+            "condition_counts": [len(phi) for phi in self.ep_phi],
+        }
+
+    def load_episode_state(self, state: dict) -> None:
+        self.ep_rewards[:] = state["rewards"].numpy()
+        self.task_rng.bit_generator.state = state["task_rng"]
+        self.tasks = decode_formulas(state["tasks"])
+        self.live = decode_formulas(state["live"])
+        phis = decode_formulas(state["conditions"])
+        self.ep_phi, at = [], 0
+        for n in state["condition_counts"]:
+            self.ep_phi.append(phis[at : at + n])
+            at += n

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import typer
 
-from fdo.agents.config import TRAIN_PRESETS, TrainConfig, preset
+from fdo.agents.config import FORMULA_METHODS, TRAIN_PRESETS, TrainConfig, preset
+from fdo.cli.common import check_writable, fail
 from fdo.cli.config_options import config_parameters, overrides
 
 
@@ -16,10 +17,47 @@ def _load_config_file(path: Path) -> dict:
     try:
         data = json.loads(Path(path).read_text())
     except (OSError, json.JSONDecodeError) as err:
-        raise typer.BadParameter(f"cannot read config file {path}: {err}") from None
+        fail(f"cannot read config file {path}: {err}")
     if not isinstance(data, dict):
-        raise typer.BadParameter(f"config file {path} holds no JSON object of config fields")
+        fail(f"config file {path} holds no JSON object of config fields")
     return data
+
+
+def conflicts(given: dict, base: dict, no_her: bool, no_value: bool) -> list[str]:
+    """Options given together that contradict each other, or that the method would silently
+    override or ignore. ``given``: the config fields given as options; ``base``: the fields
+    they apply to (a run's config file or the preset)."""
+    out = []
+    if no_value and given.get("use_value") is True:
+        out.append("--no-value and --use-value contradict each other")
+    if no_her and given.get("use_her") is True:
+        out.append("--no-her and --use-her contradict each other")
+    method = given.get("method", base.get("method", "fdo"))
+    if method in FORMULA_METHODS:
+        fixed = "gcn" if method == "gcn-ltl" else "gru"
+        if given.get("encoder", fixed) != fixed:
+            out.append(
+                f"--method {method} fixes its encoder ({fixed}): gcn-ltl is the GCN baseline, "
+                f"gru-ltl the GRU one; --encoder {given['encoder']} contradicts it"
+            )
+        if given.get("use_her") is True:
+            out.append(f"--method {method} trains without HER (A.4): drop --use-her")
+        if given.get("q_return_bound") is True:
+            out.append(f"--method {method} has no option critics to bound: drop --q-return-bound")
+        if given.get("goal_planes"):
+            out.append(f"--method {method} has no option critics to draw --goal-planes for")
+    if method != "fdo" and given.get("use_value") is True:
+        out.append(f"--method {method} has no multi-step value V (A.4): drop --use-value")
+    value_off = (
+        method != "fdo" or no_value or given.get("use_value", base.get("use_value")) is False
+    )
+    floor_given = "v_q_floor" in given or no_value or "use_value" in given or "method" in given
+    if value_off and given.get("v_q_floor", base.get("v_q_floor")) is True and floor_given:
+        out.append("--v-q-floor raises the targets of V, and this run has no V")
+    her_off = method in FORMULA_METHODS or no_her or given.get("use_her") is False
+    if her_off and "her_ratio" in given:
+        out.append("--her-ratio sets how many failed episodes HER relabels, and HER is off")
+    return out
 
 
 def _train(
@@ -32,30 +70,39 @@ def _train(
     no_value: bool,
     **fields,
 ) -> None:
-    from fdo.evaluate.training import train
+    from fdo.agents import TrainingError
+    from fdo.agents.run import train
+    from fdo.evaluate.during_training import evaluate_trainer
 
     values = overrides(TrainConfig, fields)
+    if config_file is not None:
+        base = _load_config_file(config_file)
+    else:
+        base = dict(TRAIN_PRESETS.get(env or "letter", {}))
+    clash = conflicts(values, base, no_her, no_value)
+    if clash:
+        fail("; ".join(clash))
     if no_her:
         values["use_her"] = False
     if no_value:
         values["use_value"] = False
     try:
         if config_file is not None:  # a run's config.json, then the options given here
-            base = _load_config_file(config_file)
             config = TrainConfig.from_dict({**base, **values, **({"env": env} if env else {})})
         elif (env or "letter") in TRAIN_PRESETS:
             config = preset(env or "letter", **values)
         else:
             config = TrainConfig(env=env, **values)
     except (TypeError, ValueError) as err:
-        raise typer.BadParameter(str(err)) from None
+        fail(str(err))
     out = out or Path("runs") / f"{config.env.replace('/', '_')}-{config.method}-s{config.seed}"
+    check_writable(out, directory=True)
     typer.echo(
         f"training {config.method} on {config.env} for {config.total_steps:,} steps -> {out}"
     )
     try:
-        train(config, out, resume=resume, progress=not quiet)
-    except (FileExistsError, ValueError) as err:
+        train(config, out, resume=resume, progress=not quiet, evaluator=evaluate_trainer)
+    except (FileExistsError, FileNotFoundError, ValueError, TrainingError) as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None
     typer.echo(f"done: {out / 'agent.pt'}")
@@ -115,7 +162,9 @@ def _build():
             default=typer.Option(False, "--no-value", help="ablation: no multi-step value V"),
         ),
     ]
-    train_command.__signature__ = inspect.Signature(base + config_parameters(TrainConfig, {"env"}))
+    train_command.__signature__ = inspect.Signature(
+        base + config_parameters(TrainConfig, {"env"}, minimum={"seed": 0, "eval_seed": 0})
+    )
     train_command.__doc__ = (
         "Train options (Algorithm 1) on a world preset; every config field is an option."
     )

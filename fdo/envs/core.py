@@ -13,6 +13,7 @@ states (`_observe_global`, helped by `_install`, which may precompute per-env ob
 from __future__ import annotations
 
 import abc
+import dataclasses
 import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -136,6 +137,21 @@ class Layout:
             raise ValueError("the picture has no agent '@'")
         has_walls = walls.any() or any(keys) or any(locks)
         return cls.from_arrays(letters, agent, walls if has_walls else None, keys, locks)
+
+
+def _layout_from_dict(d: dict) -> Layout:
+    """The inverse of ``dataclasses.asdict(layout)``."""
+
+    def cell(x):
+        return None if x is None else (int(x[0]), int(x[1]))
+
+    return Layout(
+        letters=tuple(tuple(int(v) for v in row) for row in d["letters"]),
+        agent=cell(d["agent"]),
+        walls=None if d["walls"] is None else tuple(tuple(bool(v) for v in r) for r in d["walls"]),
+        keys=(cell(d["keys"][0]), cell(d["keys"][1])),
+        locks=(cell(d["locks"][0]), cell(d["locks"][1])),
+    )
 
 
 def reachable(next_state: np.ndarray, start: int) -> np.ndarray:
@@ -342,13 +358,45 @@ class BatchedGridWorld(abc.ABC):
         agent, held = self._agent_view(b)
         return render.rgb(self.get_layout(b), agent, held, self.propositions, px)
 
+    # ----- checkpoints -----
+
+    def state_dict(self) -> dict:
+        """Everything that fixes the batch's future, as plain data (layouts, each env's state,
+        the RNG): what a resumable training checkpoint stores. The observation caches are
+        rebuilt from the layouts by `load_state_dict`."""
+        if any(layout is None for layout in self._layouts):
+            raise RuntimeError("call reset() first")
+        return {
+            "rng": self.rng.bit_generator.state,
+            "layouts": [dataclasses.asdict(layout) for layout in self._layouts],
+            "fixed": self._fixed is not None,
+            "state": [int(s) for s in self._state - self._offset],
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        layouts = [_layout_from_dict(d) for d in state["layouts"]]
+        if len(layouts) != self.num_envs or len(state["state"]) != self.num_envs:
+            raise ValueError(f"world state of {len(layouts)} envs for a batch of {self.num_envs}")
+        for layout in layouts:
+            self.compile_layout(layout)  # validate all before changing any env
+        self._fixed = list(layouts) if state["fixed"] else None
+        for b, layout in enumerate(layouts):
+            self._load(b, layout)
+        local = np.asarray(state["state"], dtype=np.int64)
+        if (local < 0).any() or (local >= self.num_states).any():
+            raise ValueError("world state holds a state number outside the world")
+        self._state = self._offset + local
+        self.rng = np.random.default_rng()
+        self.rng.bit_generator.state = state["rng"]
+
     # ----- internals -----
 
     def _observe_offset(self, off: int, states: np.ndarray) -> np.ndarray:
         return self._observe_global(np.asarray(states, dtype=np.int64) + off)
 
-    def _load(self, b: int) -> None:
-        layout = self._fixed[b] if self._fixed is not None else self.generate_layout(self.rng)
+    def _load(self, b: int, layout: Layout | None = None) -> None:
+        if layout is None:
+            layout = self._fixed[b] if self._fixed is not None else self.generate_layout(self.rng)
         nxt, lab, start = self.compile_layout(layout)
         S, off = self.num_states, int(self._offset[b])
         self._next[off : off + S] = nxt + off

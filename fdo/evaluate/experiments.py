@@ -2,7 +2,7 @@
 
 A grid is a set of *variants* (a label and the config fields it changes) crossed with worlds and
 seeds. Every run is an independent process-level job with its own seed, writing a normal
-training run directory (``fdo.evaluate.training``) at ``OUT/<world>/<variant>/seed<k>``:
+training run directory (``fdo.agents.run``) at ``OUT/<world>/<variant>/seed<k>``:
 
 * a finished run (``done.json``, written after ``train`` returns) is skipped;
 * an interrupted one resumes from its ``checkpoint.pt`` (``train(..., resume=True)``);
@@ -162,7 +162,10 @@ def grid_jobs(
                 if variants and name not in variants:
                     continue
                 values = {**fields, **variant, "seed": seed}
-                config = preset(env, **values) if env in TRAIN_PRESETS else TrainConfig(env=env, **values)
+                if env in TRAIN_PRESETS:
+                    config = preset(env, **values)
+                else:
+                    config = TrainConfig(env=env, **values)
                 run_dir = Path(out) / env / name / f"seed{seed}"
                 jobs.append(Job(env, name, seed, config.to_dict(), str(run_dir)))
     return jobs
@@ -175,7 +178,8 @@ def is_finished(run_dir: Path) -> bool:
 def run_job(job: Job) -> JobResult:
     """Train one run to the end, resuming if it was interrupted. Never raises: a failure is a
     result, so that one bad run does not stop the rest of the grid."""
-    from fdo.evaluate.training import train
+    from fdo.agents.run import train
+    from fdo.evaluate.during_training import evaluate_trainer
 
     out = Path(job.out)
     if is_finished(out):
@@ -190,7 +194,7 @@ def run_job(job: Job) -> JobResult:
                     shutil.rmtree(path)
                 elif path.exists():
                     path.unlink()
-        trainer = train(config, out, resume=True, progress=False)
+        trainer = train(config, out, resume=True, progress=False, evaluator=evaluate_trainer)
         seconds = time.time() - t0
         done = {"env_steps": trainer.stats.env_steps, "seconds": round(seconds, 1)}
         (out / "done.json").write_text(json.dumps(done) + "\n")

@@ -1,6 +1,6 @@
 """Learning curves of an experiment grid, as in the paper's Figures 5, 7 and 9.
 
-Reads ``RUN_DIR/<world>/<variant>/seed<k>/evals.csv`` (``fdo.evaluate.training``), and for every
+Reads ``RUN_DIR/<world>/<variant>/seed<k>/evals.csv`` (``fdo.agents.run``), and for every
 metric draws one figure, a panel per (task family found, world), a line per variant: the mean over
 seeds against env steps, shaded by one standard error. ``results.md`` tabulates each variant's
 final evaluation: mean over seeds with a 95% Student-t confidence interval.

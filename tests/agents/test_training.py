@@ -5,7 +5,9 @@ import pytest
 import torch
 
 from fdo.agents import Agent, TrainConfig, load_agent, preset
-from fdo.agents.train import Trainer, load_trainer, save_trainer
+from fdo.agents.checkpoint import load_trainer, save_trainer
+from fdo.agents.targets import return_bound
+from fdo.agents.train import Trainer
 
 
 def tiny(**kw) -> TrainConfig:
@@ -62,7 +64,7 @@ def reach_rate(world, policy, goals: np.ndarray, horizon: int) -> float:
 
 
 def test_tiny_training_beats_a_random_policy(monkeypatch):
-    from fdo.agents import train as train_module
+    from fdo.agents import base as train_module
     from fdo.envs import make_batch
 
     torch.set_num_threads(1)
@@ -220,8 +222,19 @@ def test_return_bound_is_what_the_stored_trajectory_got(method):
     assert t.stats.updates > 0 and np.isfinite(t.stats.q_loss)
     batch = t.buffer.sample(64, t.rng)
     future = torch.from_numpy(batch["sequences"])[:, 1:]
-    bound = t._return_bound(batch, future).numpy()
     c, pad = t.config, t.space.pad
+    reached = torch.from_numpy(batch["has_boot"])
+    if method != "option":
+        reached = reached & (future[:, 0] == pad)
+    bound = return_bound(
+        reached,
+        torch.from_numpy(batch["boot_offset"]),
+        torch.from_numpy(batch["mc_sub"]),
+        method == "option",
+        c.gamma,
+        c.reward_final,
+        c.step_cost,
+    ).numpy()
     floor = -c.step_cost / (1 - c.gamma)
     for i in range(64):
         k = int(batch["boot_offset"][i])
@@ -247,33 +260,32 @@ def test_v_q_floor_raises_v_targets_to_the_greedy_option_value():
     future = seq[:, 1:]
     beta = torch.from_numpy(batch["beta"])
     with torch.no_grad():
-        boot_v, own_v, _ = t._value_targets(batch, obs, seq, future, beta[:m], False, True)
-        floored = t._v_regression_target(batch, obs, seq, boot_v, own_v)
+        v_sub, v_unreached, _ = t._lagged_values(batch, obs, seq, future, beta[:m], False, True)
+        floored = t._v_target(batch, obs, seq, v_sub, v_unreached)
         t.config.v_q_floor = False
-        plain = t._v_regression_target(batch, obs, seq, boot_v, own_v)
+        plain = t._v_target(batch, obs, seq, v_sub, v_unreached)
         greedy = t._clip(t.agent.q_values(obs, seq, target=True).max(1).values)
     assert torch.allclose(floored, torch.maximum(plain, greedy))
     # a critic that values every state at 0.95 lifts every lower target to it
     t.config.v_q_floor = True
     t.agent.q_target.forward = lambda o, g, f: torch.full((len(o), t.world.n_actions), 0.95)
     with torch.no_grad():
-        lifted = t._v_regression_target(batch, obs, seq, boot_v, own_v)
+        lifted = t._v_target(batch, obs, seq, v_sub, v_unreached)
     assert torch.allclose(lifted, plain.clamp(min=0.95))
     assert (plain < 0.95).any()
 
 
 def test_checkpoints_keep_only_the_replay_rows_in_use(tmp_path):
-    import pickle
-
     t = Trainer(tiny(buffer_size=100_000))
     run(t, 800)
     buf = t.buffer
-    data = pickle.dumps(buf)
-    assert len(data) < buf.frames.nbytes / 10  # a few hundred rows of a 100k ring
-    back = pickle.loads(data)
+    torch.save(buf.state_dict(), tmp_path / "ring.pt")
+    assert (tmp_path / "ring.pt").stat().st_size < buf.frames.nbytes / 10  # a few hundred rows
+    save_trainer(t, tmp_path / "c.pt")
+    back = load_trainer(tmp_path / "c.pt").buffer
     assert back.frames.shape == buf.frames.shape and back.size == buf.size
     for name in ("frames", "valid", "actions", "sequences", "mc_sub", "boot_offset"):
-        np.testing.assert_array_equal(getattr(back, name), getattr(buf, name)[: buf.capacity])
+        np.testing.assert_array_equal(getattr(back, name), getattr(buf, name))
     a, b = np.random.default_rng(0), np.random.default_rng(0)
     sa, sb = buf.sample(16, a), back.sample(16, b)
     assert all(np.array_equal(sa[k], sb[k]) for k in sa)

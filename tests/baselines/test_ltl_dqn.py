@@ -6,8 +6,8 @@ import torch
 from typer.testing import CliRunner
 
 from fdo.agents import FormulaAgent, TrainConfig, load_agent, preset
+from fdo.agents.checkpoint import load_trainer, save_trainer
 from fdo.agents.ltl_dqn import FormulaTrainer
-from fdo.agents.train import load_trainer, save_trainer
 from fdo.cli.main import app
 from fdo.evaluate import evaluate, summarize
 from fdo.evaluate.zero_shot import draw_episode, episode_seed, task_sampler
@@ -42,9 +42,19 @@ def one_thread():
 
 
 def test_config_makes_the_baselines_flags_say_what_they_do():
-    gcn, gru = TrainConfig(method="gcn-ltl"), TrainConfig(method="gru-ltl", encoder="gcn")
+    gcn, gru = TrainConfig(method="gcn-ltl"), TrainConfig(method="gru-ltl")
     assert (gcn.use_her, gcn.use_value, gcn.encoder) == (False, False, "gcn")
     assert (gru.use_her, gru.use_value, gru.encoder) == (False, False, "gru")
+    # a flag set against the method is refused, not silently overridden
+    for bad in (
+        dict(method="gru-ltl", encoder="gcn"),
+        dict(method="gcn-ltl", encoder="gru"),
+        dict(method="gcn-ltl", use_her=True),
+        dict(method="option", use_value=True),
+    ):
+        with pytest.raises(ValueError, match="A.4"):
+            TrainConfig(**bad)
+    assert TrainConfig.from_dict(gru.to_dict()) == gru  # its saved config loads back
     with pytest.raises(ValueError, match="gcn-ltl"):
         TrainConfig(method="ltl")
 

@@ -7,15 +7,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
 from matplotlib.figure import Figure
 from typer.testing import CliRunner
 
 from fdo.agents import TrainConfig
-from fdo.agents.train import save_trainer
+from fdo.agents.checkpoint import load_trainer, save_trainer
+from fdo.agents.run import EVAL_FIELDS, make_trainer
 from fdo.cli.main import app
 from fdo.evaluate.experiments import FIG9_TASKS, GRIDS, Job, grid_jobs, run_grid, run_job
-from fdo.evaluate.training import EVAL_FIELDS, make_trainer
 from fdo.viz.curves import _families, curve, load_grid, plot_grid, t975
 
 runner = CliRunner()
@@ -124,7 +123,7 @@ def test_an_interrupted_run_resumes_from_its_checkpoint(tmp_path):
     (out / "progress.csv").write_text("env_steps\n200\n")
     result = run_job(job)
     assert result.status == "finished", result.error
-    resumed = torch.load(out / "checkpoint.pt", weights_only=False)["trainer"]
+    resumed = load_trainer(out / "checkpoint.pt")
     assert resumed.stats.env_steps >= 400 and resumed.stats.relabelled >= 1000
     assert (out / "progress.csv").read_text().startswith("env_steps\n200\n")
 

@@ -1,26 +1,38 @@
-"""A training run: Algorithm 1 (``fdo.agents.train``) with what a user wants around it.
+"""A training run: a learner (Algorithm 1, ``fdo.agents.train``, or a baseline) with what a
+user wants around it.
 
 The run directory holds ``config.json`` (the full config), ``progress.csv`` and TensorBoard
 events (training statistics), ``evals.csv`` (the zero-shot learning curve: x = env steps),
 ``checkpoint.pt`` (resumable), ``agent.pt`` (weights only, small; at every checkpoint and the end)
 and, with ``snapshot_every``, ``snapshots/agent-<N>.pt`` (the weights at N env steps).
+A run holds a lock on its directory (``.lock``): a second ``train`` into it is refused.
+
+The zero-shot learning curve needs the planner and the evaluation, which sit above this layer:
+the caller passes them in as ``evaluator`` (``fdo.evaluate.evaluate_trainer``); without one a
+run logs no evaluations.
 """
 
 from __future__ import annotations
 
 import csv
+import fcntl
 import json
+import os
 import time
+from collections.abc import Callable
+from contextlib import contextmanager
 from pathlib import Path
 
 import torch
 
-from fdo.agents.config import FORMULA_METHODS, TrainConfig
-from fdo.agents.ltl_dqn import FormulaTrainer
-from fdo.agents.train import Trainer, load_trainer, save_atomic, save_trainer
-from fdo.envs import resolve_env_id
-from fdo.evaluate.zero_shot import evaluate, propositions_of, summarize, task_sampler
-from fdo.planner.safety import calibrate_kappa
+from fdo.agents.base import BaseTrainer, TrainingError
+from fdo.agents.checkpoint import load_trainer, save_atomic, save_trainer
+from fdo.agents.config import TrainConfig
+from fdo.logic.sampling import family_sampler
+
+Evaluator = Callable[[BaseTrainer, int], dict]
+"""``evaluator(trainer, episodes)``: one summary (success, episode_return, steps, optimality as
+(mean, ci)) per family of ``config.eval_tasks``, in that order."""
 
 PROGRESS_FIELDS = [
     "env_steps",
@@ -67,34 +79,37 @@ def _truncate(path: Path, env_steps: int) -> None:
     path.write_text("".join(keep))
 
 
-def make_trainer(config: TrainConfig) -> Trainer | FormulaTrainer:
+def make_trainer(config: TrainConfig) -> BaseTrainer:
     """Algorithm 1 for the option methods; the formula-conditioned DQN for GCN-LTL / GRU-LTL."""
-    return FormulaTrainer(config) if config.method in FORMULA_METHODS else Trainer(config)
+    from fdo.agents.ltl_dqn import FormulaTrainer
+    from fdo.agents.train import Trainer
+
+    return FormulaTrainer(config) if config.is_formula else Trainer(config)
 
 
-def calibrate(trainer: Trainer | FormulaTrainer) -> None:
-    """Fit the planner's unsafe-action threshold to the current critic (options only)."""
-    if isinstance(trainer, Trainer):
-        env_id = resolve_env_id(trainer.config.env)
-        trainer.agent.kappa = calibrate_kappa(trainer.agent, env_id)[0]
-
-
-def evaluate_trainer(trainer: Trainer | FormulaTrainer, episodes: int) -> dict[str, dict]:
-    """One summary per family of ``config.eval_tasks``, in that order."""
-    calibrate(trainer)
-    out = {}
-    for family in trainer.config.eval_tasks:
-        s = summarize(
-            evaluate(
-                trainer.agent,
-                resolve_env_id(trainer.config.env),
-                family,
-                episodes,
-                trainer.config.eval_seed,
-            )
-        )
-        out[family] = s
-    return out
+@contextmanager
+def run_lock(out_dir: Path):
+    """Hold ``out_dir/.lock`` for the run: two trainers in one directory would corrupt each
+    other's logs and checkpoints. The lock is the kernel's (flock): a killed run releases it."""
+    path = out_dir / ".lock"
+    fh = path.open("a+")
+    try:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.seek(0)
+            owner = fh.read().strip() or "another process"
+            raise TrainingError(
+                f"{out_dir} is in use by another fdo train ({owner}); wait for it or use "
+                "another --out"
+            ) from None
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"pid {os.getpid()}\n")
+        fh.flush()
+        yield
+    finally:
+        fh.close()
 
 
 def train(
@@ -103,36 +118,82 @@ def train(
     resume: bool = False,
     progress: bool = True,
     log_every: int | None = None,
-) -> Trainer | FormulaTrainer:
+    evaluator: Evaluator | None = None,
+) -> BaseTrainer:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    with run_lock(out_dir):
+        trainer = _open_run(config, out_dir, resume)
+        _run(trainer, out_dir, progress, log_every, evaluator)
+    return trainer
+
+
+def _open_run(config: TrainConfig, out_dir: Path, resume: bool) -> BaseTrainer:
     ckpt = out_dir / "checkpoint.pt"
+    logs = [n for n in ("progress.csv", "evals.csv") if (out_dir / n).exists()]
     if resume and ckpt.exists():
         trainer = load_trainer(ckpt, config)
-        for name in ("progress.csv", "evals.csv"):  # drop what was logged after the checkpoint
-            _truncate(out_dir / name, trainer.stats.env_steps)
+        _truncate(out_dir / "progress.csv", trainer.stats.env_steps)  # logged after the save
+        _truncate(out_dir / "evals.csv", trainer.stats.last_eval)
         trainer.config.save(out_dir / "config.json")  # an extended budget is recorded too
-    else:
-        if (out_dir / "progress.csv").exists() and not resume:
-            raise FileExistsError(f"{out_dir} already holds a run; pass --resume or another --out")
-        trainer = make_trainer(config)
-        for family in config.eval_tasks:  # e.g. long:9 on 8 letters: fail now, not at 1st eval
-            task_sampler(family, propositions_of(trainer.agent))
-        config.save(out_dir / "config.json")
-    torch.set_num_threads(config.threads or torch.get_num_threads())
+        return trainer
+    if logs and resume:
+        raise FileExistsError(
+            f"{out_dir} has logs ({', '.join(logs)}) but no checkpoint.pt to resume from; "
+            "remove the logs or use another --out"
+        )
+    if logs:
+        raise FileExistsError(f"{out_dir} already holds a run; pass --resume or another --out")
+    for family in config.eval_tasks:  # e.g. long:9 on 8 letters: fail now, not at 1st eval
+        family_sampler(family)
+    trainer = make_trainer(config)
+    for family in config.eval_tasks:
+        _check_family(family, trainer.world.propositions)
+    config.save(out_dir / "config.json")
+    return trainer
+
+
+def _check_family(family: str, propositions) -> None:
+    import numpy as np
+
+    family_sampler(family)(np.random.default_rng(0), tuple(propositions))
+
+
+def _run(trainer, out_dir: Path, progress: bool, log_every, evaluator) -> None:
+    c, st = trainer.config, trainer.stats
+    torch.set_num_threads(c.threads or torch.get_num_threads())
     writer = _tensorboard(out_dir)
-    c, st = config, trainer.stats
     log_every = log_every or max(c.num_envs, min(10_000, c.total_steps // 50))
     t0, s0 = time.time(), st.env_steps
     next_log = (st.env_steps // log_every + 1) * log_every
-    next_eval = (st.env_steps // c.eval_every + 1) * c.eval_every
+    next_eval = (max(st.last_eval, 0) // c.eval_every + 1) * c.eval_every
     next_ckpt = (st.env_steps // c.checkpoint_every + 1) * c.checkpoint_every
     snap = c.snapshot_every
     next_snap = (st.env_steps // snap + 1) * snap if snap else None
     bar = _Bar(c.total_steps, st.env_steps) if progress else None
+
+    def evaluate_now() -> None:
+        nonlocal next_eval
+        if evaluator is not None:
+            for family, s in evaluator(trainer, c.eval_episodes).items():
+                _append(out_dir / "evals.csv", EVAL_FIELDS, _eval_row(st.env_steps, family, s))
+                if writer:
+                    writer.add_scalar(f"eval/{family}/success", s.success[0], st.env_steps)
+                    writer.add_scalar(f"eval/{family}/optimality", s.optimality[0], st.env_steps)
+                    writer.add_scalar(f"eval/{family}/return", s.episode_return[0], st.env_steps)
+        st.last_eval = st.env_steps
+        next_eval = (st.env_steps // c.eval_every + 1) * c.eval_every
+
+    stepping = False
     try:
+        if st.last_eval < st.env_steps and (
+            st.env_steps >= next_eval or st.env_steps >= c.total_steps
+        ):
+            evaluate_now()  # an evaluation the interrupted run did not finish
         while st.env_steps < c.total_steps:
+            stepping = True
             trainer.step()
+            stepping = False
             if st.env_steps >= next_log:
                 next_log += log_every
                 row = _progress_row(trainer, t0, s0)
@@ -143,39 +204,38 @@ def train(
                 if bar:
                     bar.update(st.env_steps, row)
             if st.env_steps >= next_eval or st.env_steps >= c.total_steps:
-                next_eval += c.eval_every
-                for family, s in evaluate_trainer(trainer, c.eval_episodes).items():
-                    _append(out_dir / "evals.csv", EVAL_FIELDS, _eval_row(st.env_steps, family, s))
-                    if writer:
-                        writer.add_scalar(f"eval/{family}/success", s.success[0], st.env_steps)
-                        writer.add_scalar(
-                            f"eval/{family}/optimality", s.optimality[0], st.env_steps
-                        )
-                        writer.add_scalar(
-                            f"eval/{family}/return", s.episode_return[0], st.env_steps
-                        )
+                evaluate_now()
             if st.env_steps >= next_ckpt:
                 next_ckpt += c.checkpoint_every
-                save_trainer(trainer, ckpt)
-                save_atomic(trainer.agent.export(), out_dir / "agent.pt")
+                _save(trainer, out_dir)
             if next_snap is not None and st.env_steps >= next_snap:
                 snapshot = out_dir / "snapshots" / f"agent-{next_snap}.pt"  # Figure 9's budgets
                 save_atomic(trainer.agent.export(), snapshot)
                 next_snap += snap
+    except BaseException as err:
+        # Save on the way out (an error in an evaluation, Ctrl-C between steps), so no step
+        # since the last checkpoint is lost; not from inside a step (its state is half-done)
+        # and not a diverged run (its weights are not worth keeping).
+        if not stepping and not isinstance(err, TrainingError):
+            _save(trainer, out_dir)
+        raise
     finally:
         if bar:
             bar.close()
         if writer:
             writer.close()
-    save_trainer(trainer, ckpt)
-    save_atomic(trainer.agent.export(), out_dir / "agent.pt")
+    _save(trainer, out_dir)
     (out_dir / "curriculum.json").write_text(json.dumps(trainer.curriculum.history))
-    return trainer
 
 
-def _progress_row(trainer: Trainer | FormulaTrainer, t0: float, s0: int) -> dict:
+def _save(trainer: BaseTrainer, out_dir: Path) -> None:
+    save_trainer(trainer, out_dir / "checkpoint.pt")
+    save_atomic(trainer.agent.export(), out_dir / "agent.pt")
+
+
+def _progress_row(trainer: BaseTrainer, t0: float, s0: int) -> dict:
     st = trainer.stats
-    recent = st.recent[-200:]
+    recent = st.recent[-trainer.config.level_window :]
     dt = max(1e-9, time.time() - t0)
     return dict(
         env_steps=st.env_steps,

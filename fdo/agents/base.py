@@ -1,0 +1,258 @@
+"""The machinery every learner shares: batched stepping, episode bookkeeping, the update
+schedule, the optimiser step, health checks and the state a resumable checkpoint holds.
+
+A learner is a subclass that says what differs (after Stable-Baselines3's ``BaseAlgorithm``:
+one loop, one ``update`` per algorithm):
+
+  make_agent / make_buffer   its nets and its memory (a replay ring, or a rollout)
+  start_episodes             what an episode is conditioned on (a subgoal sequence, a task)
+  conditions                 what the policy sees besides the observation, for every env
+  record_step                what a step stores, and which episodes it ended
+  store_episode              what a finished episode leaves behind (replay rows, HER)
+  run_updates / update       when to learn and one gradient step's loss
+
+The world is any batch with the world protocol of ``fdo.envs`` (``reset(seed)``,
+``reset_where(mask)``, ``step(actions) -> (obs, labels)``, ``state_dict``); nothing here
+knows grids. ``fdo.agents.train.Trainer`` (Algorithm 1) and ``fdo.agents.ltl_dqn.FormulaTrainer``
+(the A.4 baselines) are the two learners; an on-policy learner fills a rollout in
+``store_episode`` / ``record_step`` and overrides ``ready`` and ``run_updates``.
+"""
+
+from __future__ import annotations
+
+import abc
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import torch
+
+from fdo.agents.config import TrainConfig
+from fdo.agents.curriculum import Curriculum
+from fdo.envs import make_batch, resolve_env_id
+
+
+class TrainingError(RuntimeError):
+    """A run that cannot go on (a non-finite loss, gradient or weight): stop loudly."""
+
+
+@dataclass
+class Stats:
+    env_steps: int = 0
+    updates: int = 0
+    episodes: int = 0
+    successes: int = 0
+    relabelled: int = 0
+    q_loss: float = float("nan")
+    v_loss: float = float("nan")
+    last_eval: int = -1
+    """Env steps of the last completed zero-shot evaluation (-1: none yet)."""
+    started: float = field(default_factory=time.time)
+    recent: list = field(default_factory=list)  # [success, steps] of the last episodes
+
+
+def crossed(before: int, after: int, every: int) -> int:
+    """How many multiples of ``every`` lie in (before, after]: the updates due in a step."""
+    return after // every - before // every
+
+
+def make_world(config: TrainConfig, num_envs: int):
+    return make_batch(resolve_env_id(config.env), num_envs)
+
+
+def to_tensor(x: np.ndarray) -> torch.Tensor:
+    """A numpy array as a tensor a weights-only checkpoint can hold (a copy)."""
+    return torch.from_numpy(np.ascontiguousarray(x).copy())
+
+
+class BaseTrainer(abc.ABC):
+    """All the state of one training run; ``fdo.agents.checkpoint`` saves it as plain data."""
+
+    def __init__(self, config: TrainConfig):
+        self.config = c = config
+        torch.manual_seed(c.seed)
+        self.rng = np.random.default_rng(c.seed)
+        self.world = make_world(c, c.num_envs)
+        self.agent = self.make_agent()
+        self.optimizer = torch.optim.Adam(
+            self.parameters(), lr=c.lr, eps=c.adam_eps, betas=c.adam_betas, fused=True
+        )
+        self.buffer = self.make_buffer()
+        self.curriculum = self.make_curriculum()
+        self.stats = Stats()
+        self.limit = self.world.max_episode_steps
+        B = c.num_envs
+        self.ep_obs = np.zeros((B, self.limit + 1, *self.world.observation_shape), dtype=np.uint8)
+        self.ep_actions = np.zeros((B, self.limit), dtype=np.int64)
+        self.ep_len = np.zeros(B, dtype=np.int64)
+        self.obs = self.world.reset(seed=c.seed)
+        self.start_episodes(np.ones(B, dtype=bool))
+
+    # ------------------------------------------------------------------ what a learner says
+    @abc.abstractmethod
+    def make_agent(self): ...
+
+    @abc.abstractmethod
+    def make_buffer(self): ...
+
+    def make_curriculum(self) -> Curriculum:
+        c = self.config
+        return Curriculum(c.max_level, c.level_threshold, c.level_window)
+
+    def parameters(self) -> list[torch.nn.Parameter]:
+        """What the optimiser steps: every online net of the agent."""
+        params = list(self.agent.q.parameters())
+        if getattr(self.agent, "v", None) is not None:
+            params += list(self.agent.v.parameters())
+        return params
+
+    @abc.abstractmethod
+    def start_episodes(self, mask: np.ndarray) -> None:
+        """Begin a new episode in the envs of ``mask`` (their first frame is ``self.obs``)."""
+
+    @abc.abstractmethod
+    def conditions(self):
+        """What the policy is conditioned on in every env (sequences, formulas)."""
+
+    @abc.abstractmethod
+    def record_step(self, labels: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Store what step ``t`` (per env) brought; returns (success, terminal) per env."""
+
+    @abc.abstractmethod
+    def store_episode(self, b: int, n: int, success: bool, terminal: bool) -> None:
+        """Env ``b``'s episode of ``n`` steps is over: keep what learning needs of it."""
+
+    @abc.abstractmethod
+    def update(self) -> None:
+        """One gradient step (its loss through `optimizer_step`)."""
+
+    def ready(self) -> bool:
+        """Whether updates may start (a warm replay; a full rollout for on-policy learners)."""
+        c = self.config
+        return self.stats.env_steps >= c.learning_starts and len(self.buffer) >= c.batch_size
+
+    def run_updates(self, before: int) -> None:
+        """The updates due for the env steps (before, now]: one per ``q_update_every``."""
+        for _ in range(crossed(before, self.stats.env_steps, self.config.q_update_every)):
+            self.update()
+
+    # ------------------------------------------------------------------ the loop
+    def epsilon(self) -> float:
+        """Linear decay from eps_init to eps_final over eps_fraction of the budget (Table 2)."""
+        c = self.config
+        frac = min(1.0, self.stats.env_steps / (c.eps_fraction * c.total_steps))
+        return c.eps_init + frac * (c.eps_final - c.eps_init)
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray, conditions, eps: float) -> np.ndarray:
+        greedy = self.agent.q_values(obs, conditions).argmax(1).numpy()
+        explore = self.rng.random(len(obs)) < eps
+        random = self.rng.integers(0, self.world.n_actions, size=len(obs))
+        return np.where(explore, random, greedy)
+
+    def step(self) -> None:
+        """One step of every env of the batch, the episodes it ended, and the updates due."""
+        B = self.config.num_envs
+        actions = self.act(self.obs, self.conditions(), self.epsilon())
+        obs, labels = self.world.step(actions)
+        rows, t = np.arange(B), self.ep_len.copy()
+        self.ep_actions[rows, t] = actions
+        self.ep_obs[rows, t + 1] = obs
+        self.ep_len += 1
+        success, terminal = self.record_step(labels, t)
+        done = terminal | (self.ep_len >= self.limit)
+        self.obs = obs
+        for b in np.flatnonzero(done):
+            self._finish_episode(int(b), bool(success[b]), bool(terminal[b]))
+        if done.any():
+            self.obs = self.world.reset_where(done)
+            self.start_episodes(done)
+        before = self.stats.env_steps
+        self.stats.env_steps += B
+        if self.ready():
+            self.run_updates(before)
+            if crossed(before, self.stats.env_steps, self.config.target_update_every):
+                self.agent.sync_targets()
+
+    def _finish_episode(self, b: int, success: bool, terminal: bool) -> None:
+        n = int(self.ep_len[b])
+        st = self.stats
+        self.curriculum.record(success)
+        st.episodes += 1
+        st.successes += success
+        st.recent = (st.recent + [(success, n)])[-self.config.level_window :]
+        self.store_episode(b, n, success, terminal)
+
+    def optimizer_step(self, loss: torch.Tensor) -> None:
+        """Backpropagate ``loss``, clip the gradient norm, step Adam; a non-finite loss or
+        gradient stops the run (the last checkpoint stays the last good one)."""
+        if not torch.isfinite(loss):
+            self._diverged(f"the loss is {float(loss)}")
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        params = [p for g in self.optimizer.param_groups for p in g["params"]]
+        norm = torch.nn.utils.clip_grad_norm_(params, self.config.grad_clip, foreach=True)
+        if not torch.isfinite(norm):
+            self._diverged(f"the gradient norm is {float(norm)}")
+        self.optimizer.step()
+        self.stats.updates += 1
+
+    def check_health(self) -> None:
+        """Every weight finite (called before a checkpoint is written)."""
+        for name, p in self.agent.state_dict().items():
+            if p.is_floating_point() and not torch.isfinite(p).all():
+                self._diverged(f"weight {name} is not finite")
+
+    def _diverged(self, what: str) -> None:
+        raise TrainingError(
+            f"training diverged at {self.stats.env_steps:,} env steps (update "
+            f"{self.stats.updates:,}): {what}; lr={self.config.lr:g}, "
+            f"grad_clip={self.config.grad_clip:g}. The last checkpoint written is the last good "
+            "state; lower --lr to go on."
+        )
+
+    # ------------------------------------------------------------------ checkpoint state
+    def state_dict(self) -> dict:
+        """Everything a bit-identical resume needs, as tensors and plain containers."""
+        n = int(self.ep_len.max()) + 1  # frames in flight; the rest of ep_obs is stale
+        return {
+            "stats": asdict(self.stats),
+            "rng": self.rng.bit_generator.state,
+            "torch_rng": torch.get_rng_state(),
+            "world": self.world.state_dict(),
+            "obs": to_tensor(self.obs),
+            "agent": self.agent.export(),
+            "optimizer": self.optimizer.state_dict(),
+            "buffer": self.buffer.state_dict(),
+            "curriculum": self.curriculum.state_dict(),
+            "episodes": {
+                "obs": to_tensor(self.ep_obs[:, :n]),
+                "actions": to_tensor(self.ep_actions),
+                "len": to_tensor(self.ep_len),
+                **self.episode_state(),
+            },
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        self.stats = Stats(**{**state["stats"], "recent": list(state["stats"]["recent"])})
+        self.rng.bit_generator.state = state["rng"]
+        torch.set_rng_state(state["torch_rng"])
+        self.world.load_state_dict(state["world"])
+        self.obs = state["obs"].numpy().copy()
+        self.agent.load_export(state["agent"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.buffer.load_state_dict(state["buffer"])
+        self.curriculum.load_state_dict(state["curriculum"])
+        ep = state["episodes"]
+        frames = ep["obs"].numpy()
+        self.ep_obs[:, : frames.shape[1]] = frames
+        self.ep_actions[:] = ep["actions"].numpy()
+        self.ep_len[:] = ep["len"].numpy()
+        self.load_episode_state(ep)
+
+    def episode_state(self) -> dict:
+        """A learner's own per-episode arrays, for the checkpoint (tensors, plain data)."""
+        return {}
+
+    def load_episode_state(self, state: dict) -> None:  # noqa: B027 (optional hook)
+        """The inverse of `episode_state`."""

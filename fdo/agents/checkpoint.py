@@ -1,0 +1,153 @@
+"""Files a run writes and reads, none of which can run code when opened.
+
+``checkpoint.pt`` (resumable) holds a trainer's ``state_dict``: tensors and plain containers
+only (nets, optimiser, replay rows, episodes in flight, world layouts, RNG states), read back
+with ``torch.load(weights_only=True)`` into a trainer rebuilt from the saved config. Older
+checkpoints pickled the whole trainer; they are refused with a message, and
+`convert_legacy_checkpoint` (``fdo convert --trust``) rewrites one the user vouches for.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import tempfile
+from pathlib import Path
+
+import torch
+
+from fdo.agents.config import TrainConfig
+
+CHECKPOINT_FORMAT = "fdo-trainer-v2"
+LEGACY_FORMAT = "fdo-trainer-v1"  # a pickled Trainer object
+
+# how a run executes, not what it computes
+RUNTIME_FIELDS = {"threads", "checkpoint_every", "snapshot_every"}
+EXTENDABLE_FIELDS = {"total_steps"}  # a resume may move the budget (not below the steps taken)
+
+
+class CheckpointError(ValueError):
+    """A file that is not a readable, trustworthy fdo checkpoint."""
+
+
+def config_diff(a: TrainConfig, b: TrainConfig, ignore=frozenset()) -> list[str]:
+    da, db = a.to_dict(), b.to_dict()
+    skip = RUNTIME_FIELDS | set(ignore)
+    return [f"{k}: {da[k]!r} != {db[k]!r}" for k in da if da[k] != db[k] and k not in skip]
+
+
+def save_atomic(obj, path) -> None:
+    """torch.save to a temporary file of a unique name beside ``path``, then a rename: an
+    interrupted save never leaves half a file, a reader never sees one, and two writers never
+    share a temporary file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            torch.save(obj, fh)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def read_safely(path) -> object:
+    """``torch.load(weights_only=True)``: tensors and plain data only, never code. A file
+    holding pickled objects gets a `CheckpointError` that says what it is and what to do."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no checkpoint at {path}")
+    try:
+        return torch.load(path, weights_only=True, map_location="cpu")
+    except pickle.UnpicklingError as err:
+        found = [ln.strip() for ln in str(err).splitlines() if "GLOBAL" in ln]
+        if not found:  # not a pickle of objects: junk, truncated or foreign
+            raise CheckpointError(
+                f"{path}: not a readable fdo checkpoint (not a torch file)"
+            ) from None
+        raise CheckpointError(
+            f"{path}: holds pickled Python objects, which fdo does not load (opening them can "
+            "run code). A resumable checkpoint of an older fdo is such a file; if you trust "
+            f"where it came from, convert it: fdo convert --trust {path} NEW.pt ({found[0][:200]})"
+        ) from None
+    except Exception as err:  # truncated or foreign file
+        raise CheckpointError(
+            f"{path}: not a readable fdo checkpoint ({type(err).__name__}: {err})"
+        ) from None
+
+
+def save_trainer(trainer, path) -> None:
+    """Everything a resume needs, checked finite first: a diverged run keeps its last good
+    checkpoint."""
+    trainer.check_health()
+    save_atomic(
+        {
+            "format": CHECKPOINT_FORMAT,
+            "learner": type(trainer).__name__,
+            "config": trainer.config.to_dict(),
+            "state": trainer.state_dict(),
+        },
+        path,
+    )
+
+
+def read_trainer_file(path) -> dict:
+    """The checked dict of a resumable checkpoint (format tag, config, state)."""
+    data = read_safely(path)
+    if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
+        raise CheckpointError(f"{path}: not an fdo training checkpoint (format tag missing)")
+    if not isinstance(data.get("config"), dict) or not isinstance(data.get("state"), dict):
+        raise CheckpointError(f"{path}: corrupt fdo training checkpoint (no config or state)")
+    return data
+
+
+def load_trainer(path, config: TrainConfig | None = None):
+    """Load a resumable checkpoint; if ``config`` is given it must equal the saved one, except
+    for the fields that say how the run executes (``RUNTIME_FIELDS``) and its budget
+    ``total_steps``, which may grow or shrink to no less than the steps already taken (extending
+    a finished run). Epsilon's schedule is a fraction of ``total_steps``: a new budget re-times
+    it from the resume on (no change once both schedules have reached ``eps_final``)."""
+    from fdo.agents.run import make_trainer
+
+    data = read_trainer_file(path)
+    try:
+        saved = TrainConfig.from_dict(data["config"])
+    except (TypeError, ValueError) as err:
+        raise CheckpointError(f"{path}: corrupt fdo training checkpoint ({err})") from None
+    steps = int(data["state"].get("stats", {}).get("env_steps", 0))
+    if config is not None:
+        diff = config_diff(saved, config, ignore=EXTENDABLE_FIELDS)
+        if diff:
+            raise CheckpointError(f"{path} was written by another config: " + "; ".join(diff))
+        if config.total_steps < steps:
+            raise CheckpointError(
+                f"{path} has already taken {steps:,} steps: "
+                f"total_steps {config.total_steps:,} is less"
+            )
+        for name in RUNTIME_FIELDS | EXTENDABLE_FIELDS:
+            setattr(saved, name, getattr(config, name))
+    trainer = make_trainer(saved)
+    try:
+        trainer.load_state_dict(data["state"])
+    except (KeyError, TypeError, ValueError, IndexError, RuntimeError) as err:
+        raise CheckpointError(
+            f"{path}: corrupt fdo training checkpoint ({type(err).__name__}: {err})"
+        ) from None
+    return trainer
+
+
+def convert_legacy_checkpoint(src, dst, trust: bool = False) -> str:
+    """Rewrite a file of an older fdo (a pickled trainer) in today's weights-only format.
+    Unpickling runs whatever the file says, so this needs ``trust=True``: only for files whose
+    origin you know. The unpickled trainer has today's attribute names, so its own
+    ``state_dict`` writes it. Returns what was converted."""
+    if not trust:
+        raise CheckpointError("converting unpickles the file, which can run code: pass trust")
+    data = torch.load(src, weights_only=False, map_location="cpu")  # trusted by the caller
+    if isinstance(data, dict) and data.get("format") == LEGACY_FORMAT:
+        save_trainer(data["trainer"], dst)
+        return "resumable checkpoint"
+    if isinstance(data, dict) and data.get("format") == CHECKPOINT_FORMAT:
+        raise CheckpointError(f"{src} is already in today's format")
+    raise CheckpointError(f"{src}: not an fdo file of a known older format")
