@@ -187,7 +187,7 @@ class BaseTrainer(abc.ABC):
         """Backpropagate ``loss``, clip the gradient norm, step Adam; a non-finite loss or
         gradient stops the run (the last checkpoint stays the last good one)."""
         if not torch.isfinite(loss):
-            self._diverged(f"the loss is {float(loss)}")
+            self._diverged(f"the loss is {float(loss.detach())}")
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         params = [p for g in self.optimizer.param_groups for p in g["params"]]

@@ -243,7 +243,7 @@ class TrainConfig:
         finite: a config from JSON or --set cannot smuggle in a string or a NaN."""
         hints = typing.get_type_hints(type(self))
         for f in dataclasses.fields(self):
-            if f.name in ("method", "encoder"):  # checked by name below, with the choices
+            if f.name in ("method", "encoder", "eval_tasks"):  # checked below, by name
                 continue
             value, tp = getattr(self, f.name), hints[f.name]
             if not _has_type(value, tp):
