@@ -24,12 +24,13 @@ import abc
 import time
 from dataclasses import asdict, dataclass, field
 
+import gymnasium as gym
 import numpy as np
 import torch
 
 from fdo.agents.config import TrainConfig
 from fdo.agents.curriculum import Curriculum
-from fdo.envs import make_batch, resolve_env_id
+from fdo.envs import BatchedWorld, make_batch, resolve_env_id
 
 
 class TrainingError(RuntimeError):
@@ -56,8 +57,19 @@ def crossed(before: int, after: int, every: int) -> int:
     return after // every - before // every
 
 
-def make_world(config: TrainConfig, num_envs: int):
+def make_world(config: TrainConfig, num_envs: int) -> BatchedWorld:
     return make_batch(resolve_env_id(config.env), num_envs)
+
+
+def discrete_actions(world: BatchedWorld) -> int:
+    """The number of actions of a world a Q-learner can act in (``Discrete`` actions only)."""
+    space = world.action_space
+    if not isinstance(space, gym.spaces.Discrete):
+        raise ValueError(
+            f"a Q-learning agent needs discrete actions; this world's are {space} "
+            "(a continuous world needs an actor-critic learner)"
+        )
+    return int(space.n)
 
 
 def to_tensor(x: np.ndarray) -> torch.Tensor:
@@ -73,6 +85,7 @@ class BaseTrainer(abc.ABC):
         torch.manual_seed(c.seed)
         self.rng = np.random.default_rng(c.seed)
         self.world = make_world(c, c.num_envs)
+        self.n_actions = discrete_actions(self.world)
         self.agent = self.make_agent()
         self.optimizer = torch.optim.Adam(
             self.parameters(), lr=c.lr, eps=c.adam_eps, betas=c.adam_betas, fused=True
@@ -147,7 +160,7 @@ class BaseTrainer(abc.ABC):
     def act(self, obs: np.ndarray, conditions, eps: float) -> np.ndarray:
         greedy = self.agent.q_values(obs, conditions).argmax(1).numpy()
         explore = self.rng.random(len(obs)) < eps
-        random = self.rng.integers(0, self.world.n_actions, size=len(obs))
+        random = self.rng.integers(0, self.n_actions, size=len(obs))
         return np.where(explore, random, greedy)
 
     def step(self) -> None:

@@ -56,7 +56,7 @@ class FormulaTrainer(BaseTrainer):
 
     def make_agent(self) -> FormulaAgent:
         w = self.world
-        return FormulaAgent(self.config, w.observation_shape, w.n_actions, w.propositions)
+        return FormulaAgent(self.config, w.observation_shape, self.n_actions, w.propositions)
 
     def make_buffer(self) -> FormulaReplay:
         w = self.world

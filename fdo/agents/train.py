@@ -38,7 +38,7 @@ class Trainer(BaseTrainer):
 
     def make_agent(self) -> Agent:
         w = self.world
-        agent = Agent(self.config, w.observation_shape, w.n_actions, w.propositions)
+        agent = Agent(self.config, w.observation_shape, self.n_actions, w.propositions)
         self.space = agent.space
         return agent
 

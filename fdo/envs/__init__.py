@@ -16,7 +16,8 @@ from fdo.envs.core import (
 )
 from fdo.envs.letter import BatchedLetterWorld, LetterEnv, letter_layout
 from fdo.envs.oracle import OracleResult, myopic_steps, optimal_steps, optimal_steps_batch
-from fdo.envs.registry import ENV_SPECS, ENV_ALIASES, make_batch, register_envs, resolve_env_id
+from fdo.envs.protocol import BatchedWorld, ExactWorld
+from fdo.envs.registry import ENV_ALIASES, ENV_SPECS, make_batch, register_envs, resolve_env_id
 from fdo.envs.room import BatchedRoomWorld, RoomEnv, room_layout
 from fdo.envs.task import TaskEnv, make_task_env
 
@@ -32,6 +33,8 @@ __all__ = [
     "UP",
     "BatchedGridWorld",
     "BatchedLetterWorld",
+    "BatchedWorld",
+    "ExactWorld",
     "BatchedRoomWorld",
     "Layout",
     "OracleResult",

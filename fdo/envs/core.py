@@ -18,6 +18,7 @@ import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+import gymnasium as gym
 import numpy as np
 
 from fdo.envs import render
@@ -244,6 +245,14 @@ class BatchedGridWorld(abc.ABC):
         self._state = self._offset.copy()
         self._layouts: list[Layout | None] = [None] * B
         self._fixed: list[Layout] | None = None
+
+    @property
+    def observation_space(self) -> gym.spaces.Box:
+        return gym.spaces.Box(0, 1, self.observation_shape, dtype=np.uint8)
+
+    @property
+    def action_space(self) -> gym.spaces.Discrete:
+        return gym.spaces.Discrete(self.n_actions)
 
     @property
     def letter_channels(self) -> tuple[int, ...]:

@@ -11,15 +11,17 @@ from typing import Any
 
 import gymnasium as gym
 
-from fdo.envs.core import BatchedGridWorld
 from fdo.envs.letter import BatchedLetterWorld
+from fdo.envs.protocol import BatchedWorld
 
 
 @dataclass(frozen=True)
 class EnvSpec:
     """How to build one registered world, batched (``world_cls``) or single (``entry_point``)."""
 
-    world_cls: type[BatchedGridWorld]
+    world_cls: type[BatchedWorld]
+    """Any class with the world protocol of ``fdo.envs.protocol``, built as
+    ``world_cls(num_envs=..., max_episode_steps=..., **kwargs)``."""
     entry_point: str
     kwargs: dict[str, Any] = field(default_factory=dict)
     max_episode_steps: int = 75
@@ -83,7 +85,7 @@ def resolve_env_id(name_or_id: str) -> str:
     raise ValueError(f"unknown environment {name_or_id!r}; known: {known}")
 
 
-def make_batch(env_id: str, num_envs: int, **overrides: Any) -> BatchedGridWorld:
+def make_batch(env_id: str, num_envs: int, **overrides: Any) -> BatchedWorld:
     """A batch of ``num_envs`` worlds of ``env_id`` (or preset name); ``overrides`` replace the
     registered constructor arguments (including ``max_episode_steps``). Call ``reset`` next."""
     spec = ENV_SPECS[resolve_env_id(env_id)]

@@ -1,0 +1,93 @@
+"""The world seam: what learners, the planner and the evaluation ask of a world.
+
+A world is a batch of ``num_envs`` independent copies stepped together (state along axis 0).
+Everything above ``fdo.envs`` speaks to `BatchedWorld`; only the exact oracle (optimality
+scores, the planner's kappa calibration, Figure 10's value maps) needs `ExactWorld`, which a
+continuous world (MuJoCo, Box actions) does not provide. `BatchedGridWorld` implements both.
+
+Labels are the link to the logic: ``step`` returns, per env, the index into ``propositions``
+of the symbol that holds after the step, or -1 for none (at most one symbol per step, as in
+the grid worlds and the peers' zone worlds). See docs/envs.md, "Adding a world".
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Protocol, runtime_checkable
+
+import gymnasium as gym
+import numpy as np
+
+
+@runtime_checkable
+class BatchedWorld(Protocol):
+    num_envs: int
+    propositions: tuple[str, ...]
+    """The world's symbols; a task formula may use these names only."""
+    observation_shape: tuple[int, ...]
+    """Shape of one env's observation (``observe()`` returns ``(num_envs, *shape)``)."""
+    binary_observations: bool
+    """Observations are 0/1 (replay stores them as bits); False for any other values."""
+    max_episode_steps: int
+    """Advice for the task layer and the learners, which end episodes; the batch never does."""
+
+    @property
+    def observation_space(self) -> gym.Space:
+        """One env's observation space."""
+
+    @property
+    def action_space(self) -> gym.Space:
+        """One env's action space (``Discrete`` in the grid worlds, ``Box`` for robots)."""
+
+    def reset(self, seed: int | None = None) -> np.ndarray:
+        """New episodes in every env, all randomness from ``seed``; the observations."""
+
+    def reset_where(self, mask: np.ndarray) -> np.ndarray:
+        """New episodes in the envs of ``mask``; the observations of all envs."""
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Act in every env: (observations, labels (num_envs,) int, -1 for no symbol)."""
+
+    def observe(self) -> np.ndarray: ...
+
+    def labels(self) -> np.ndarray:
+        """The label of every env's current state."""
+
+    def state_dict(self) -> dict:
+        """Everything that fixes the batch's future, as plain data (a training checkpoint)."""
+
+    def load_state_dict(self, state: dict) -> None: ...
+
+    def render_rgb(self, b: int = 0) -> np.ndarray:
+        """A picture of env ``b`` (for episode GIFs)."""
+
+
+@runtime_checkable
+class ExactWorld(BatchedWorld, Protocol):
+    """A world whose every env, once its layout is fixed, is a finite deterministic MDP."""
+
+    n_actions: int
+
+    def reset(self, seed: int | None = None, layouts: Sequence | None = None) -> np.ndarray:
+        """As `BatchedWorld.reset`, or on the given fixed layouts (one per env)."""
+
+    def get_layout(self, b: int):
+        """What fixes env ``b``'s instance, to re-create an episode exactly."""
+
+    def tabular(self, b: int):
+        """Env ``b``'s MDP as a `fdo.envs.core.TabularModel`, for the exact oracle."""
+
+
+def describe_mismatch(world: BatchedWorld, obs_shape, propositions) -> str | None:
+    """Why an agent built for ``obs_shape`` and ``propositions`` cannot act in ``world``
+    (None if it can)."""
+    problems = []
+    if tuple(world.observation_shape) != tuple(obs_shape):
+        problems.append(
+            f"observations {tuple(world.observation_shape)} there, {tuple(obs_shape)} here"
+        )
+    if tuple(world.propositions) != tuple(propositions):
+        problems.append(
+            f"propositions {','.join(world.propositions)} there, {','.join(propositions)} here"
+        )
+    return "; ".join(problems) or None
