@@ -22,8 +22,7 @@ import torch
 from fdo.agents import load_agent
 from fdo.envs import make_batch, resolve_env_id
 from fdo.envs.core import reachable
-from fdo.envs.oracle import optimal_steps
-from fdo.viz.heatmap import sequence_return
+from fdo.envs.oracle import optimal_steps, sequence_return
 
 
 def spearman(a: np.ndarray, b: np.ndarray) -> float:

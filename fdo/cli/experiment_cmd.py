@@ -134,7 +134,7 @@ def _fig10(checkpoint: Path | None, out: Path, seed: int) -> None:
     if checkpoint is None:
         raise typer.BadParameter("fig10 draws a trained agent: give --checkpoint PATH")
     from fdo.agents import load_agent
-    from fdo.viz.heatmap import figure10
+    from fdo.evaluate.fig10 import figure10
 
     try:
         agent = load_agent(checkpoint)

@@ -13,6 +13,8 @@ if TYPE_CHECKING:
 KEY_CHARS = ("$", "%")  # green, yellow key
 LOCK_CHARS = ("G", "Y")  # green, yellow lock
 AGENT_CHAR = "@"
+WALL_CHAR = "#"
+EMPTY_CHAR = "."
 
 _BACKGROUND = (245, 245, 245)
 _GRID = (210, 210, 210)
@@ -46,15 +48,21 @@ def _glyph(ch: str) -> np.ndarray:
     return np.array([[c == "#" for c in row] for row in rows], dtype=bool)
 
 
-def ansi(layout: Layout, agent: Cell, held: tuple[bool, bool], propositions: Sequence[str]) -> str:
-    """One character per cell (see `Layout.from_text`), plus a legend line for long names."""
+def text_rows(
+    layout: Layout,
+    propositions: Sequence[str],
+    agent: Cell | None = None,
+    held: tuple[bool, bool] = (False, False),
+) -> list[str]:
+    """One character per cell (see `Layout.from_text`): walls, letters, locks, the keys not
+    held and the agent; without ``agent`` the bare layout (a value heat map's)."""
     letters = layout.letter_array()
     walls = layout.wall_array()
     rows = []
     for r in range(letters.shape[0]):
         row = []
         for c in range(letters.shape[1]):
-            ch = "#" if walls[r, c] else "."
+            ch = WALL_CHAR if walls[r, c] else EMPTY_CHAR
             if letters[r, c] >= 0:
                 ch = propositions[letters[r, c]][0]
             for i in range(2):
@@ -66,7 +74,13 @@ def ansi(layout: Layout, agent: Cell, held: tuple[bool, bool], propositions: Seq
                 ch = AGENT_CHAR
             row.append(ch)
         rows.append("".join(row))
-    under = int(letters[agent])
+    return rows
+
+
+def ansi(layout: Layout, agent: Cell, held: tuple[bool, bool], propositions: Sequence[str]) -> str:
+    """One character per cell (`text_rows`), plus a legend line for long names."""
+    rows = text_rows(layout, propositions, agent, held)
+    under = int(layout.letter_array()[agent])
     notes = []
     if any(len(p) > 1 for p in propositions):
         notes.append(" ".join(f"{p[0]}={p}" for p in propositions))

@@ -1,11 +1,14 @@
 """The exact optimum: hand-made layouts with known answers and a brute force on tiny grids."""
 
+import dataclasses
 import itertools
 
 import numpy as np
 import pytest
 
+import fdo.envs.oracle as oracle
 from fdo.envs import BatchedLetterWorld, BatchedRoomWorld, Layout, make_batch
+from fdo.envs.core import reachable
 from fdo.envs.oracle import myopic_steps, optimal_steps, optimal_steps_batch
 from fdo.logic import TRUE, parse, progress, sample_dnf, satisfies
 
@@ -136,3 +139,71 @@ def test_batch_helper():
         assert res.steps is not None and res.steps > 0
     with pytest.raises(ValueError):
         optimal_steps_batch(world, ["a"])
+
+
+# ---------------------------------------------------------- the solver's other faces
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_sequence_through_minimum_is_sequence_steps(seed):
+    world = make_batch("room", 1)  # walls, a lock, unreachable states
+    world.reset(seed=seed)
+    model = world.tabular(0)
+    for seq in ("c", "a ; b ; c", "b ; a"):
+        matches = [model.label == world.propositions.index(x) for x in seq.split(" ; ")]
+        through = oracle.sequence_through(model.next_state, matches)
+        assert np.array_equal(through.min(axis=1), oracle.sequence_steps(model.next_state, matches))
+
+
+@pytest.mark.parametrize("env", ["letter", "room"])
+def test_sequence_steps_are_the_oracle_of_the_sequence_task_from_every_state(env):
+    rng = np.random.default_rng(0)
+    world = make_batch(env, 1)
+    world.reset(seed=4)
+    model = world.tabular(0)
+    entry = oracle.entry_steps(model.next_state)
+    starts = np.flatnonzero(reachable(model.next_state, model.start))
+    for _ in range(3):
+        seq = rng.integers(0, len(model.propositions), size=3)  # repeats included
+        steps = oracle.sequence_steps(model.next_state, [model.label == i for i in seq], entry)
+        task = " ; ".join(model.propositions[i] for i in seq)
+        for s in rng.choice(starts, size=12, replace=False):
+            res = optimal_steps(dataclasses.replace(model, start=int(s)), task, 200)
+            assert steps[s] == (np.inf if res.steps is None else res.steps), (task, s)
+
+
+def test_entry_steps_count_the_way_back():
+    world = BatchedLetterWorld(num_envs=1, n=3, m=1, k=1)
+    world.reset(layouts=[Layout.from_text(["@..", "...", "..a"], world.propositions)])
+    entry = oracle.entry_steps(world.tabular(0).next_state)
+    assert (np.diag(entry) == 2).all(), "on a 3x3 torus: a step off and a step back"
+    assert set(np.unique(entry)) == {1.0, 2.0}
+    world = make_batch("room", 1)
+    world.reset(seed=0)
+    model = world.tabular(0)
+    corner = int(np.flatnonzero((model.positions == 1).all(axis=1))[0])  # cell (1, 1), no key
+    assert oracle.entry_steps(model.next_state)[corner, corner] == 1, "into the wall and stay"
+
+
+def test_sequence_return_is_the_discounted_sum():
+    g, c, rf = 0.9, 0.01, 1.0
+    assert oracle.sequence_return(1, g, c, rf) == pytest.approx(rf - c)
+    three = -c - g * c - g**2 * c + g**2 * rf
+    assert oracle.sequence_return(np.array([3.0, np.inf]), g, c, rf)[0] == pytest.approx(three)
+    assert np.isnan(oracle.sequence_return(np.array([3.0, np.inf]), g, c, rf)[1])
+    assert oracle.sequence_return(4, 1.0, c, rf) == pytest.approx(rf - 4 * c)
+
+
+def test_discounted_return_takes_numbers_arrays_and_tensors():
+    import torch
+
+    g, c, rf = 0.99, 0.01, 1.0
+    steps = np.array([1.0, 2.0, 7.0])
+    expected = [sum(-c * g**j for j in range(int(n))) + g ** (n - 1) * rf for n in steps]
+    assert oracle.discounted_return(steps, g, c, rf) == pytest.approx(expected)
+    assert oracle.discounted_return(2, g, c, rf) == pytest.approx(expected[1])
+    tensor = oracle.discounted_return(torch.tensor(steps), g, c, rf)
+    assert isinstance(tensor, torch.Tensor) and tensor.numpy() == pytest.approx(expected)
+    assert np.array_equal(
+        oracle.sequence_return(steps, g, c, rf), oracle.discounted_return(steps, g, c, rf)
+    )
