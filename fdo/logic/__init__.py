@@ -7,11 +7,13 @@ where it is silent. Everything here is pure Python over immutable, hashable form
 from fdo.logic.decomposition import decompose, depth
 from fdo.logic.formula import (
     FALSE,
+    MAX_NESTING,
     TRUE,
     AnyOf,
     Choice,
     Constant,
     Formula,
+    FormulaError,
     Literal,
     LiteralLike,
     Reach,
@@ -20,12 +22,13 @@ from fdo.logic.formula import (
     any_of,
     choice,
     literals,
+    nesting,
     propositions,
     seq,
     size,
 )
 from fdo.logic.ltlf import to_ltlf
-from fdo.logic.parser import FormulaError, parse
+from fdo.logic.parser import parse
 from fdo.logic.progression import implies, progress, simplify, unsafe_symbols
 from fdo.logic.sampling import (
     P_NEGATED,
@@ -57,6 +60,7 @@ def clear_caches() -> None:
 
 __all__ = [
     "FALSE",
+    "MAX_NESTING",
     "P_NEGATED",
     "TRUE",
     "AnyOf",
@@ -78,6 +82,7 @@ __all__ = [
     "implies",
     "is_family",
     "literals",
+    "nesting",
     "parse",
     "progress",
     "propositions",

@@ -35,9 +35,18 @@ def _sequences(formula: Formula) -> tuple[tuple[Literal, ...], ...]:
         return tuple(dict.fromkeys(paths))
     if isinstance(formula, Sequence):
         paths: tuple[tuple[Literal, ...], ...] = ((),)
+        tail: list[Literal] = []  # steps with one sequence, not yet appended to every path
         for step in formula.steps:
-            paths = tuple(dict.fromkeys(a + b for a in paths for b in _sequences(step)))
-        return paths
+            step_paths = _sequences(step)
+            if len(step_paths) == 1:  # distinct paths stay distinct: no need to deduplicate
+                tail.extend(step_paths[0])
+                continue
+            if tail:
+                rest, tail = tuple(tail), []
+                paths = tuple(a + rest for a in paths)
+            paths = tuple(dict.fromkeys(a + b for a in paths for b in step_paths))
+        rest = tuple(tail)
+        return tuple(a + rest for a in paths) if rest else paths
     raise TypeError(f"not a formula: {formula!r}")
 
 

@@ -21,11 +21,41 @@ from __future__ import annotations
 
 import re
 from collections.abc import Iterable, Set
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 _NAME = re.compile(r"[a-z_][a-z0-9_]*")
 RESERVED_NAMES = frozenset({"true", "false"})
+
+MAX_NESTING = 32
+"""The deepest that sequences may nest inside one another (see :func:`nesting`).
+
+Printing, hashing, progression, decomposition, satisfaction and the LTLf translation recurse
+once per level of nesting, printing being the greediest at about 10 Python frames per level, so
+at this limit every function of the package stays under about a third of Python's default
+recursion limit of 1000. Tasks in practice nest 1 to 3 deep. Long flat chains (``a ; b ; …``,
+``a | b | …``) are not nested and have no length limit."""
+
+
+class FormulaError(ValueError):
+    """A formula that does not parse, or nests deeper than :data:`MAX_NESTING`.
+
+    ``position`` is a 0-based index into ``text``; both are ``None`` for a formula built in code
+    rather than parsed. ``message`` is the description without the position.
+    """
+
+    def __init__(self, message: str, position: int | None = None, text: str | None = None) -> None:
+        super().__init__(message if position is None else f"{message} (at position {position})")
+        self.message = message
+        self.position = position
+        self.text = text
+
+
+def _too_deep() -> FormulaError:
+    return FormulaError(
+        f"formula nested too deeply: sequences nest more than MAX_NESTING = {MAX_NESTING} levels "
+        "(each step of a sequence that is a choice of sequences adds a level)"
+    )
 
 
 def _check_name(name: str) -> None:
@@ -112,6 +142,7 @@ class Formula:
     """Base class of TTL formulas. Subclasses are frozen dataclasses."""
 
     __slots__ = ()
+    _nesting = 0  # see nesting(); Sequence and Choice store their own
 
 
 @dataclass(frozen=True, slots=True)
@@ -169,14 +200,23 @@ class Sequence(Formula):
     """``s1 ; s2 ; …``: each step completes strictly after the previous one."""
 
     steps: tuple[Formula, ...]
+    _nesting: int = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        if len(self.steps) < 2 or not all(
-            isinstance(s, Reach | Until | Choice) for s in self.steps
-        ):
+        deepest = 0
+        for step in self.steps:  # one pass: check the types, find the deepest step
+            if not isinstance(step, _STEP_TYPES):
+                deepest = -1
+                break
+            if step._nesting > deepest:
+                deepest = step._nesting
+        if len(self.steps) < 2 or deepest < 0:
             raise ValueError(
                 "Sequence needs two or more Reach/Until/Choice steps; use seq() to build one"
             )
+        if deepest >= MAX_NESTING:
+            raise _too_deep()
+        object.__setattr__(self, "_nesting", deepest + 1)
 
     def __str__(self) -> str:
         return " ; ".join(map(_step_text, self.steps))
@@ -196,19 +236,43 @@ class Choice(Formula):
     """``o1 | o2 | …``: any one option completes. Options are kept sorted by printed form."""
 
     options: tuple[Formula, ...]
+    _nesting: int = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        options = tuple(sorted(set(self.options), key=_text))
-        if len(options) < 2 or not all(isinstance(o, Reach | Until | Sequence) for o in options):
+        deepest, reaches = 0, 0
+        for option in self.options:  # one pass: check the types, count reaches, find the deepest
+            if not isinstance(option, _OPTION_TYPES):
+                deepest = -1
+                break
+            if option._nesting > deepest:
+                deepest = option._nesting
+            reaches += isinstance(option, Reach)
+        options = tuple(sorted(set(self.options), key=_text)) if deepest >= 0 else ()
+        if len(options) < 2:
             raise ValueError(
                 "Choice needs two or more Reach/Until/Sequence options; use choice() to build one"
             )
-        if sum(isinstance(o, Reach) for o in options) > 1:
+        if reaches > 1 and sum(isinstance(o, Reach) for o in options) > 1:
             raise ValueError("a Choice holds at most one Reach option; use choice() to merge them")
         object.__setattr__(self, "options", options)
+        object.__setattr__(self, "_nesting", deepest)
 
     def __str__(self) -> str:
         return " | ".join(map(_option_text, self.options))
+
+
+_STEP_TYPES = (Reach, Until, Choice)
+_OPTION_TYPES = (Reach, Until, Sequence)
+
+
+def nesting(formula: Formula) -> int:
+    """How deep sequences nest in ``formula``: 0 for a literal, an until or a constant, and one
+    more than its deepest step for a sequence (``a ; b`` is 1, ``a ; (b | c ; d)`` is 2); a
+    choice nests as deep as its deepest option. Never above :data:`MAX_NESTING`; progression
+    never increases it."""
+    if not isinstance(formula, Formula):
+        raise TypeError(f"expected a Formula, got {formula!r}")
+    return formula._nesting
 
 
 def as_formula(part: Formula | LiteralLike) -> Formula:
@@ -224,6 +288,7 @@ def seq(*parts: Formula | LiteralLike) -> Formula:
     """The sequence of ``parts``, flattened. ``TRUE`` steps vanish, a ``FALSE`` step is fatal.
 
     ``seq(*literals)`` turns a subgoal sequence from :func:`fdo.logic.decompose` into a task.
+    Raises :class:`FormulaError` if the result would nest deeper than :data:`MAX_NESTING`.
     """
     steps: list[Formula] = []
     for part in map(as_formula, parts):

@@ -33,9 +33,18 @@ def _paths(formula: Formula) -> tuple[_Path, ...]:
     if isinstance(formula, Choice):
         return tuple(p for option in formula.options for p in _paths(option))
     paths: tuple[_Path, ...] = ((),)
+    tail: list = []  # steps with one path, not yet appended to every path (long chains)
     for step in formula.steps:
-        paths = tuple(a + b for a in paths for b in _paths(step))
-    return paths
+        step_paths = _paths(step)
+        if len(step_paths) == 1:
+            tail.extend(step_paths[0])
+            continue
+        if tail:
+            rest, tail = tuple(tail), []
+            paths = tuple(a + rest for a in paths)
+        paths = tuple(a + b for a in paths for b in step_paths)
+    rest = tuple(tail)
+    return tuple(a + rest for a in paths) if rest else paths
 
 
 def _disjunction(terms: list[str]) -> str:
@@ -69,10 +78,11 @@ def to_ltlf(formula: Formula, propositions: Iterable[str]) -> str:
         return _disjunction([("!" if lit.negated else "") + lit.name for lit in literals(literal)])
 
     def chain(path: _Path) -> str:
-        text = ""
-        for held, goal in reversed(path):
-            body = ev(goal) if not text else f"({ev(goal)} & X({text}))"
-            text = f"(F {body})" if held is None else f"({hold(held)} U {body})"
-        return text
+        # (h1 U (e1 & X((h2 U e2)))), written front to back: a long chain is not re-copied
+        parts = []
+        for k, (held, goal) in enumerate(path):
+            body = ev(goal) if k == len(path) - 1 else f"({ev(goal)} & X("
+            parts.append(f"(F {body}" if held is None else f"({hold(held)} U {body}")
+        return "".join(parts) + ")" + ")))" * (len(path) - 1)
 
     return " | ".join(chain(p) for p in _paths(formula))

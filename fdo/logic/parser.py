@@ -13,6 +13,7 @@ from fdo.logic.formula import (
     FALSE,
     TRUE,
     Formula,
+    FormulaError,
     Literal,
     Reach,
     Until,
@@ -36,15 +37,6 @@ _NAME_START = set("abcdefghijklmnopqrstuvwxyz_")
 _NAME_PART = _NAME_START | set("0123456789")
 _OPERAND = "a proposition, '!' or '('"
 _LITERAL_OPERAND = "a literal (a proposition, its negation, or a parenthesised disjunction of them)"
-
-
-class FormulaError(ValueError):
-    """A formula text that does not parse. ``position`` is a 0-based index into ``text``."""
-
-    def __init__(self, message: str, position: int, text: str) -> None:
-        super().__init__(f"{message} (at position {position})")
-        self.position = position
-        self.text = text
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,98 +73,125 @@ def _found(token: _Token) -> str:
     return "the end of the text" if token.kind == "end" else repr(token.text)
 
 
+class _Group:
+    """An open ``(``, or the whole text: the options and the steps of the current option read so
+    far, and a left operand of ``U`` waiting for its right one."""
+
+    __slots__ = ("open", "option_start", "options", "steps", "until")
+
+    def __init__(self, open_position: int, option_start: int) -> None:
+        self.open = open_position  # position of the '(', or -1 for the whole text
+        self.option_start = option_start
+        self.options: list[Formula] = []
+        self.steps: list[Formula] = []
+        self.until: Reach | None = None
+
+
 class _Parser:
+    """Operator precedence with an explicit stack of open groups instead of recursion, so that
+    parentheses nest as deep as the text does; the formula built is capped by MAX_NESTING."""
+
     def __init__(self, text: str) -> None:
         self.text = text
         self.tokens = _tokenize(text)
-        self.index = 0
-
-    @property
-    def token(self) -> _Token:
-        return self.tokens[self.index]
 
     def error(self, message: str, position: int) -> FormulaError:
         return FormulaError(message, position, self.text)
 
-    def advance(self) -> _Token:
-        token = self.token
-        self.index += 1
-        return token
-
     def parse(self) -> Formula:
-        names = [t for t in self.tokens if t.kind == "name"]
-        if len(self.tokens) == 2 and names and names[0].text in ("true", "false"):
-            return TRUE if names[0].text == "true" else FALSE
-        formula = self.choice()
-        if self.token.kind != "end":
-            if self.token.kind == ")":
-                raise self.error("unbalanced ')': no '(' is open", self.token.position)
-            raise self.error(
-                f"expected ';', '|' or the end of the text, found {_found(self.token)}",
-                self.token.position,
-            )
-        return formula
-
-    def choice(self) -> Formula:
-        options = [self.sequence()]
-        while self.token.kind == "|":
-            self.advance()
-            options.append(self.sequence())
-        return choice(*options)
-
-    def sequence(self) -> Formula:
-        steps = [self.until()]
-        while self.token.kind == ";":
-            self.advance()
-            steps.append(self.until())
-        return seq(*steps)
-
-    def until(self) -> Formula:
-        start = self.token.position
-        left = self.unary()
-        if self.token.kind != "U":
-            return left
-        if not isinstance(left, Reach):
-            raise self.error(f"the left operand of 'U' must be {_LITERAL_OPERAND}", start)
-        self.advance()
-        start = self.token.position
-        right = self.unary()
-        if not isinstance(right, Reach):
-            raise self.error(f"the right operand of 'U' must be {_LITERAL_OPERAND}", start)
-        if self.token.kind == "U":
-            raise self.error(
-                "'U' cannot be chained: its left operand would be an until, not a literal",
-                self.token.position,
-            )
-        return Until(left.goal, right.goal)
-
-    def unary(self) -> Formula:
-        token = self.advance()
-        if token.kind == "name":
-            return Reach(self.literal(token, negated=False))
-        if token.kind == "!":
-            name = self.advance()
-            if name.kind != "name":
+        tokens = self.tokens
+        if len(tokens) == 2 and tokens[0].kind == "name" and tokens[0].text in ("true", "false"):
+            return TRUE if tokens[0].text == "true" else FALSE
+        stack = [_Group(-1, 0)]
+        i = 0
+        while True:
+            # an operand: a literal, or '(' opening a group
+            token = tokens[i]
+            i += 1
+            if token.kind == "(":
+                stack.append(_Group(token.position, tokens[i].position))
+                continue
+            if token.kind == "name":
+                atom: Formula = Reach(self.literal(token, negated=False))
+            elif token.kind == "!":
+                name = tokens[i]
+                i += 1
+                if name.kind != "name":
+                    raise self.error(
+                        f"expected a proposition after '!', found {_found(name)}", name.position
+                    )
+                atom = Reach(self.literal(name, negated=True))
+            elif token.kind == "U":
                 raise self.error(
-                    f"expected a proposition after '!', found {_found(name)}", name.position
+                    f"'U' is the until operator, not a proposition; expected {_OPERAND}",
+                    token.position,
                 )
-            return Reach(self.literal(name, negated=True))
-        if token.kind == "(":
-            inner = self.choice()
-            if self.token.kind != ")":
+            else:
+                raise self.error(f"expected {_OPERAND}, found {_found(token)}", token.position)
+            start = token.position
+            # the atom is complete; closing groups makes their contents atoms of their parents
+            while True:
+                group = stack[-1]
+                token = tokens[i]
+                if group.until is not None:
+                    if not isinstance(atom, Reach):
+                        raise self.error(
+                            f"the right operand of 'U' must be {_LITERAL_OPERAND}", start
+                        )
+                    atom = Until(group.until.goal, atom.goal)
+                    group.until = None
+                    if token.kind == "U":
+                        raise self.error(
+                            "'U' cannot be chained: its left operand would be an until, "
+                            "not a literal",
+                            token.position,
+                        )
+                elif token.kind == "U":
+                    if not isinstance(atom, Reach):
+                        raise self.error(
+                            f"the left operand of 'U' must be {_LITERAL_OPERAND}", start
+                        )
+                    group.until = atom
+                    i += 1
+                    break
+                group.steps.append(atom)
+                i += 1
+                if token.kind == ";":
+                    break
+                if token.kind == "|":
+                    group.options.append(self.sequence(group))
+                    group.steps = []
+                    group.option_start = tokens[i].position
+                    break
+                if token.kind == ")" and len(stack) > 1:
+                    stack.pop()
+                    atom, start = self.close(group), group.open
+                    continue
+                if token.kind == "end" and len(stack) == 1:
+                    return self.close(group)
+                if token.kind == ")":
+                    raise self.error("unbalanced ')': no '(' is open", token.position)
+                if len(stack) > 1:
+                    raise self.error(
+                        f"expected ')' to close the '(' at position {group.open}, "
+                        f"found {_found(token)}",
+                        token.position,
+                    )
                 raise self.error(
-                    f"expected ')' to close the '(' at position {token.position}, "
-                    f"found {_found(self.token)}",
-                    self.token.position,
+                    f"expected ';', '|' or the end of the text, found {_found(token)}",
+                    token.position,
                 )
-            self.advance()
-            return inner
-        if token.kind == "U":
-            raise self.error(
-                f"'U' is the until operator, not a proposition; expected {_OPERAND}",
-                token.position,
-            )
-        raise self.error(f"expected {_OPERAND}, found {_found(token)}", token.position)
+
+    def sequence(self, group: _Group) -> Formula:
+        """The current option of ``group``; a too deep one is reported where it starts."""
+        try:
+            return seq(*group.steps)
+        except FormulaError as error:
+            raise self.error(error.message, group.option_start) from None
+
+    def close(self, group: _Group) -> Formula:
+        last = self.sequence(group)
+        return choice(*group.options, last) if group.options else last
 
     def literal(self, token: _Token, negated: bool) -> Literal:
         if token.text in ("true", "false"):
@@ -186,7 +205,9 @@ class _Parser:
 def parse(text: str) -> Formula:
     """Parse a TTL formula, e.g. ``"(!a U (b | c)) ; e ; (!f U g)"``.
 
-    Raises :class:`FormulaError` naming the position and what was expected.
+    Raises :class:`FormulaError` naming the position and what was expected, also for a formula
+    whose sequences nest deeper than :data:`~fdo.logic.formula.MAX_NESTING` (parentheses alone
+    may nest any depth: ``((a))`` is ``a``).
     """
     if not isinstance(text, str):
         raise TypeError(f"parse() needs a str, got {type(text).__name__}")

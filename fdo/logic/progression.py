@@ -13,7 +13,7 @@ satisfying traces of another option is dropped (see :func:`implies`). This turns
 from __future__ import annotations
 
 from collections.abc import Iterable
-from functools import cache, lru_cache
+from functools import lru_cache
 
 from fdo.logic.formula import (
     FALSE,
@@ -163,20 +163,34 @@ def implies(phi: Formula, psi: Formula) -> bool:
         return False
     if isinstance(phi, Choice):
         return all(implies(o, psi) for o in phi.options)
-    p, q = _steps(phi), _steps(psi)
-
-    @cache
-    def embeds(r: int, i: int, aligned: bool) -> bool:
-        # q[r:] embeds into p[i:]; aligned: q[r] would start when p[i] starts
-        if r == len(q):
-            return True
-        return any(
-            _same_time_implies(p[k], q[r])
-            and ((aligned and k == i) or _start_free(q[r]))
-            and embeds(r + 1, k + 1, True)
-            for k in range(i, len(p) - (len(q) - r) + 1)
-        )
-
-    if embeds(0, 0, True):
+    if _embeds(_steps(phi), _steps(psi)):
         return True
     return isinstance(psi, Choice) and any(implies(phi, o) for o in psi.options)
+
+
+def _embeds(p: tuple[Formula, ...], q: tuple[Formula, ...]) -> bool:
+    """Whether ``q`` embeds in order into ``p`` (see :func:`implies`): ``q[r]`` matched with a
+    ``p[k]`` that implies it at the same time, where ``k`` is the next free step of ``p`` unless
+    ``q[r]`` is start-free. A depth-first search with an explicit stack, since chains may be far
+    longer than Python's recursion limit; ``failed`` holds the ``(r, i)`` that cannot embed."""
+    n, m = len(p), len(q)
+    failed: set[tuple[int, int]] = set()
+    stack = [[0, 0, 0]]  # q[r:] into p[i:], trying p[k] next for q[r]
+    while stack:
+        frame = stack[-1]
+        r, i, k = frame
+        step = q[r]
+        last = n - (m - r) if _start_free(step) else min(i, n - (m - r))
+        while k <= last:
+            if (r + 1, k + 1) not in failed and _same_time_implies(p[k], step):
+                break
+            k += 1
+        if k > last:
+            failed.add((r, i))
+            stack.pop()
+            continue
+        if r + 1 == m:
+            return True
+        frame[2] = k + 1
+        stack.append([r + 1, k + 1, k + 1])
+    return False
