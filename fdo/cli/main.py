@@ -5,6 +5,7 @@ from __future__ import annotations
 import typer
 
 from fdo.cli import (
+    convert_cmd,
     demo_cmd,
     eval_cmd,
     experiment_cmd,
@@ -30,6 +31,7 @@ app.command("solve")(solve_cmd.solve)
 app.command("demo")(demo_cmd.demo)
 app.command("experiment")(experiment_cmd.experiment)
 app.command("plot")(plot_cmd.plot)
+app.command("convert")(convert_cmd.convert)
 
 if __name__ == "__main__":
     app()

@@ -184,6 +184,13 @@ def test_a_legacy_pickled_checkpoint_is_refused_then_converts_on_trust(tmp_path)
     with pytest.raises(CheckpointError, match="trust"):
         convert_legacy_checkpoint(legacy, tmp_path / "new.pt")
     assert convert_legacy_checkpoint(legacy, tmp_path / "new.pt", trust=True)
+    cli = [sys.executable, "-m", "fdo.cli.main", "convert", str(legacy), str(tmp_path / "c.pt")]
+    refused = subprocess.run(cli, capture_output=True, text=True, timeout=120)
+    assert refused.returncode == 2 and "--trust" in refused.stderr
+    assert not (tmp_path / "c.pt").exists()
+    done = subprocess.run([*cli, "--trust"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    load_trainer(tmp_path / "c.pt")
     resumed = load_trainer(tmp_path / "new.pt")
     run(t, 1600)
     run(resumed, 1600)
