@@ -64,7 +64,7 @@ def epsilon(checkpoint: str, env: str, tasks: str, epsilons: str, episodes: int,
     agent = load_agent(checkpoint)
     for eps in map(float, epsilons.split(",")):
         rng = np.random.default_rng(seed)
-        zero_shot.make_policy = lambda a, kappa=None, eps=eps, rng=rng, **_: EpsilonFormulaPolicy(
+        zero_shot.make_policy = lambda a, planner=None, eps=eps, rng=rng: EpsilonFormulaPolicy(
             a, eps, rng
         )
         records = zero_shot.evaluate(agent, env, tasks, episodes=episodes, seed=seed)

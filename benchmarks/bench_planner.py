@@ -12,7 +12,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
@@ -24,18 +23,55 @@ from fdo.envs import Layout, make_batch, resolve_env_id
 from fdo.envs.oracle import myopic_steps, optimal_steps
 from fdo.envs.scenarios import SCENARIOS
 from fdo.evaluate import evaluate, summarize
-from fdo.evaluate.zero_shot import make_policy, run_episodes
+from fdo.evaluate import zero_shot as zero_shot_module
+from fdo.evaluate.zero_shot import eval_settings, make_policy, run_episodes, write_records
 from fdo.logic import parse
-from fdo.planner import OptionPlanner
+from fdo.planner import OptionPlanner, PlannerConfig
 from fdo.planner.safety import calibrate_kappa
 
 
+class HorizonPlanner(OptionPlanner):
+    """The MPC planner with each option conditioned on only the first ``future_horizon``
+    subgoals after its own (0: the options run myopically) while V still ranks whole sequences:
+    a probe of how much the options use their future (docs/benchmarks.md)."""
+
+    def __init__(self, agent, config: PlannerConfig | None = None, future_horizon: int = 0):
+        if future_horizon < 0:
+            raise ValueError(f"future_horizon must be >= 0, got {future_horizon}")
+        super().__init__(agent, config)
+        self.future_horizon = future_horizon
+
+    def option_sequence(self, plan):
+        return plan[: 1 + self.future_horizon]
+
+
+def policy(agent, planner: PlannerConfig | None, future_horizon: int | None):
+    if future_horizon is None:
+        return make_policy(agent, planner)
+    return HorizonPlanner(agent, planner, future_horizon)
+
+
 def zero_shot(
-    agent, env_id: str, episodes: int, seed: int, out: Path | None, planner: dict | None = None
+    agent,
+    env_id: str,
+    episodes: int,
+    seed: int,
+    out: Path | None,
+    planner: PlannerConfig | None = None,
+    future_horizon: int | None = None,
+    checkpoint: Path | None = None,
 ) -> None:
     for family in ("dnf", "recursive"):
         t = time.perf_counter()
-        records = evaluate(agent, env_id, family, episodes, seed, planner=planner)
+        if future_horizon is None:
+            records = evaluate(agent, env_id, family, episodes, seed, planner=planner)
+        else:
+            original = zero_shot_module.make_policy
+            zero_shot_module.make_policy = lambda a, p=None: HorizonPlanner(a, p, future_horizon)
+            try:
+                records = evaluate(agent, env_id, family, episodes, seed, planner=planner)
+            finally:
+                zero_shot_module.make_policy = original
         s = summarize(records)
         print(
             f"{family:9s} n={s.episodes} success {s.success[0]:.3f}±{s.success[1]:.3f}  "
@@ -45,7 +81,10 @@ def zero_shot(
         )
         if out:
             out.mkdir(parents=True, exist_ok=True)
-            (out / f"{family}.json").write_text(json.dumps([r.to_json() for r in records]))
+            settings = eval_settings(agent, checkpoint, env_id, family, episodes, seed, planner)
+            if future_horizon is not None:
+                settings["future_horizon"] = future_horizon
+            write_records(out / f"{family}.json", settings, records)
 
 
 def scenario_variants(layout: Layout) -> list[Layout]:
@@ -70,7 +109,9 @@ def scenario_variants(layout: Layout) -> list[Layout]:
     return out
 
 
-def scenario(agent, env_id: str, planner: dict | None = None) -> None:
+def scenario(
+    agent, env_id: str, planner: PlannerConfig | None = None, future_horizon: int | None = None
+) -> None:
     name = "figure1" if "Room" in env_id else "figure2"
     sc = SCENARIOS[name]
     letters = agent.space.propositions
@@ -79,9 +120,10 @@ def scenario(agent, env_id: str, planner: dict | None = None) -> None:
     for old, new in sorted(mapping.items(), key=lambda kv: -len(kv[0])):
         task = task.replace(old, new)
     layouts = [sc.layout] if "Room" in env_id else scenario_variants(sc.layout)
-    policy = make_policy(agent, **(planner or {}))
     tasks = [parse(task)] * len(layouts)
-    steps, success, history = run_episodes(agent, env_id, layouts, tasks, policy)
+    steps, success, history = run_episodes(
+        agent, env_id, layouts, tasks, policy(agent, planner, future_horizon)
+    )
     plans = " | ".join(" -> ".join(map(str, p.sequence)) for p in history[0])
     optimal = float(np.mean(success & (steps == sc.optimal_steps)))
     print(
@@ -92,7 +134,12 @@ def scenario(agent, env_id: str, planner: dict | None = None) -> None:
 
 
 def myopic_traps(
-    agent, env_id: str, episodes: int = 300, seed: int = 11, planner: dict | None = None
+    agent,
+    env_id: str,
+    episodes: int = 300,
+    seed: int = 11,
+    planner: PlannerConfig | None = None,
+    future_horizon: int | None = None,
 ) -> None:
     """In-distribution myopia test: random layouts and tasks ``x ; y ; z`` (distinct letters) on
     which reaching each subgoal by its own shortest path (the myopic plan) is strictly longer
@@ -113,7 +160,7 @@ def myopic_traps(
             opt.append(o)
             myo.append(m)
     steps, success, _ = run_episodes(
-        agent, env_id, layouts, tasks, make_policy(agent, **(planner or {}))
+        agent, env_id, layouts, tasks, policy(agent, planner, future_horizon)
     )
     opt, myo = np.array(opt), np.array(myo)
     ok = success
@@ -163,9 +210,13 @@ if __name__ == "__main__":
     p.add_argument("--json-dir", type=Path, default=None)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--future-horizon", type=int, default=None, help="options see h subgoals ahead")
-    p.add_argument("--replan-every-step", action="store_true")
-    p.add_argument("--score", default="v", help="what ranks sequences: v, q or mean")
+    p.add_argument("--score", default=None, help="what ranks sequences: v, q or mean")
     p.add_argument("--symmetric", action="store_true", help="average critics over 8 views")
+    p.add_argument(
+        "--paper-planner",
+        action="store_true",
+        help="ignore the planner settings stored with the agent (PlannerConfig defaults)",
+    )
     a = p.parse_args()
     torch.set_num_threads(a.threads)
     agent = load_agent(a.checkpoint)
@@ -174,17 +225,16 @@ if __name__ == "__main__":
         agent.kappa = calibrate_kappa(agent, env_id)[0]
     print(f"kappa in use: {getattr(agent, 'kappa', None)}")
     print(f"{a.checkpoint}: {agent.config.method} on {env_id}")
-    planner = {}
-    if a.future_horizon is not None:
-        planner["future_horizon"] = a.future_horizon
-    if a.replan_every_step:
-        planner["replan_every_step"] = True
-    if a.score != "v":
-        planner["score"] = a.score
+    given = {}
+    if a.score is not None:
+        given["score"] = a.score
     if a.symmetric:
-        planner["symmetric"] = True
-    zero_shot(agent, env_id, a.episodes, a.seed, a.json_dir, planner)
-    scenario(agent, env_id, planner)
+        given["symmetric"] = True
+    planner = PlannerConfig(**given) if a.paper_planner else PlannerConfig.for_agent(agent, **given)
+    print(f"planner: {planner.describe()}")
+    h = a.future_horizon
+    zero_shot(agent, env_id, a.episodes, a.seed, a.json_dir, planner, h, a.checkpoint)
+    scenario(agent, env_id, planner, h)
     if "Room" not in env_id:
-        myopic_traps(agent, env_id, planner=planner)
+        myopic_traps(agent, env_id, planner=planner, future_horizon=h)
     kappa_accuracy(agent, env_id)

@@ -6,20 +6,21 @@
     done; done
     .venv/bin/python benchmarks/final_table.py runs/fig5
 
-Reads ``RUN_DIR/<world>/<method>/seed<k>/final-<tasks>.json`` (``fdo eval --json`` records) and
-prints per world, task family and method the mean over seeds of each seed's success, return and
-optimality, with the half-width of a 95% Student-t interval over seeds, and the episodes per seed.
+Reads ``RUN_DIR/<world>/<method>/seed<k>/final-<tasks>.json`` (``fdo eval --json`` files, with
+or without their settings) and prints per world, task family and method the mean over seeds of
+each seed's success, return and optimality, with the half-width of a 95% Student-t interval over
+seeds, and the episodes per seed.
 """
 
 from __future__ import annotations
 
-import json
 import sys
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
+from fdo.evaluate.zero_shot import load_records
 from fdo.viz.curves import mean_ci_over_seeds
 
 
@@ -28,7 +29,7 @@ def main(run_dir: str) -> None:
     for path in sorted(Path(run_dir).glob("*/*/seed*/final-*.json")):
         world, method = path.parts[-4], path.parts[-3]
         family = path.stem.removeprefix("final-")
-        records = json.loads(path.read_text())
+        records = load_records(path)[1]
         cells[(world, family, method)].append(
             {
                 m: np.mean([float(r[m]) for r in records])

@@ -3,23 +3,24 @@
     .venv/bin/python benchmarks/paired.py A1.json:B1.json [A2.json:B2.json ...]
 
 Each pair holds the per-episode records of method A and method B on the same episodes (same
-evaluation seed, hence the same layouts and tasks, checked). Prints, per metric, the mean of
-A - B over all episodes of all pairs with a 95% confidence half-width (normal approximation,
-``fdo.evaluate.zero_shot.mean_ci`` as in ``fdo eval``), and the same per pair (one per seed).
+evaluation seed, hence the same layouts and tasks, checked); files of either shape are read,
+``{"settings": ..., "episodes": [...]}`` or (written before settings were recorded) a bare list.
+Prints, per metric, the mean of A - B over all episodes of all pairs with a 95% confidence
+half-width (normal approximation, ``fdo.evaluate.zero_shot.mean_ci`` as in ``fdo eval``), and
+the same per pair (one per seed).
 """
 
 from __future__ import annotations
 
-import json
 import sys
 
 import numpy as np
 
-from fdo.evaluate.zero_shot import mean_ci
+from fdo.evaluate.zero_shot import load_records, mean_ci
 
 
 def load(path: str) -> list[dict]:
-    return json.loads(open(path).read())
+    return load_records(path)[1]
 
 
 def main(pairs: list[str]) -> None:

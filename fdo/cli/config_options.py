@@ -38,7 +38,12 @@ def _cli_type(tp):
     return tp
 
 
-def config_parameters(cls, skip: set[str]) -> list[inspect.Parameter]:
+def config_parameters(
+    cls, skip: set[str], minimum: dict[str, int] | None = None
+) -> list[inspect.Parameter]:
+    """One keyword-only typer option per field of ``cls`` not in ``skip``, default None (not
+    given); ``minimum`` bounds some numeric fields at the command line (``min=``)."""
+    minimum = minimum or {}
     docs = field_docs(cls)
     hints = typing.get_type_hints(cls)
     params = []
@@ -51,7 +56,12 @@ def config_parameters(cls, skip: set[str]) -> list[inspect.Parameter]:
                 f.name,
                 inspect.Parameter.KEYWORD_ONLY,
                 annotation=typing.Optional[tp],  # noqa: UP045 (tp is a runtime value)
-                default=typer.Option(None, help=docs.get(f.name, ""), rich_help_panel="Config"),
+                default=typer.Option(
+                    None,
+                    help=docs.get(f.name, ""),
+                    rich_help_panel="Config",
+                    **({"min": minimum[f.name]} if f.name in minimum else {}),
+                ),
             )
         )
     return params

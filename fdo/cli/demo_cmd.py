@@ -8,45 +8,59 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from fdo.cli.common import check_writable, fail
+from fdo.cli.planner_options import describe_planner, resolve_planner, with_planner_options
 
+
+@with_planner_options
 def demo(
     checkpoint: Path = typer.Option(Path("checkpoints/letter.pt"), help="agent to run"),
     episodes: int = typer.Option(8, min=1, help="unseen tasks, each on a fresh layout"),
     tasks: str = typer.Option("recursive", help="'dnf', 'recursive' or a formula"),
-    seed: int = typer.Option(2024, help="seed of the layouts and tasks"),
+    seed: int = typer.Option(2024, min=0, help="seed of the layouts and tasks"),
+    env: str | None = typer.Option(None, help="world (default: the one trained on)"),
     out: Path = typer.Option(Path("demo"), help="folder for the picture and animation"),
+    planner: dict | None = None,
 ) -> None:
     """Solve unseen tasks zero-shot; print agent steps vs. optimal steps; draw one episode."""
     import imageio.v2 as imageio
 
     from fdo.agents import load_agent
-    from fdo.envs import make_batch, resolve_env_id
+    from fdo.envs import make_batch
     from fdo.evaluate import summarize
     from fdo.evaluate.zero_shot import (
         EpisodeRecord,
         draw_episode,
         episode_seed,
+        make_policy,
         propositions_of,
+        resolve_world,
         run_episodes,
         task_sampler,
     )
+    from fdo.logic import FormulaError
     from fdo.viz import draw_path
 
+    check_writable(out, directory=True)
+    seeds = [episode_seed(seed, i) for i in range(episodes)]
     try:
         agent = load_agent(checkpoint)
-    except (FileNotFoundError, ValueError) as err:
-        typer.echo(f"error: {err}", err=True)
-        raise typer.Exit(2) from None
-    env_id = resolve_env_id(agent.config.env)
-    sample = task_sampler(tasks, propositions_of(agent))
-    seeds = [episode_seed(seed, i) for i in range(episodes)]
-    drawn = [draw_episode(env_id, s, sample) for s in seeds]
+        env_id = resolve_world(agent, env, str(checkpoint))
+        config = resolve_planner(agent, planner or {})
+        policy = make_policy(agent, config)
+        sample = task_sampler(tasks, propositions_of(agent), env_id)
+        drawn = [draw_episode(env_id, s, sample) for s in seeds]
+    except FormulaError as err:
+        fail(f"bad task formula: {err}")
+    except (FileNotFoundError, ValueError, RuntimeError) as err:
+        fail(str(err))
     frames, cells = [], []
     steps, success, history = run_episodes(
         agent,
         env_id,
         [d[0] for d in drawn],
         [d[1] for d in drawn],
+        planner=policy,
         frames=frames,
         cells=cells,
         seeds=seeds,
@@ -72,6 +86,7 @@ def demo(
     console.print(table)
     summary = summarize(records)
     console.print(f"success {summary.success[0]:.2f}, mean optimality {summary.optimality[0]:.2f}")
+    console.print(f"planner: {describe_planner(agent, config)}")
     out.mkdir(parents=True, exist_ok=True)
     world = make_batch(env_id, 1)
     world.reset(layouts=[drawn[0][0]])

@@ -2,21 +2,17 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import typer
 from rich.console import Console
 from rich.table import Table
 
-from fdo.cli.planner_options import (
-    kappa_option,
-    planner_settings,
-    score_option,
-    symmetric_option,
-)
+from fdo.cli.common import check_writable, fail
+from fdo.cli.planner_options import describe_planner, resolve_planner, with_planner_options
 
 
+@with_planner_options
 def eval(
     checkpoint: Path = typer.Option(..., help="agent.pt or checkpoint.pt"),
     tasks: str = typer.Option(
@@ -25,32 +21,32 @@ def eval(
         'e.g. long:6), or a formula such as "a ; (b | c)"',
     ),
     episodes: int = typer.Option(100, min=1, help="episodes (each a fresh layout)"),
-    seed: int = typer.Option(0, help="evaluation seed: fixes every layout and task"),
+    seed: int = typer.Option(0, min=0, help="evaluation seed: fixes every layout and task"),
     env: str | None = typer.Option(None, help="world to evaluate in (default: the one trained on)"),
     json_out: Path | None = typer.Option(
-        None, "--json", help="write every episode as a JSON record"
+        None,
+        "--json",
+        help="write the settings and every episode as JSON ({settings, episodes}); "
+        "fdo solve --replay runs any of its episodes again",
     ),
-    kappa: float | None = kappa_option(),
-    score: str = score_option(),
-    symmetric: bool = symmetric_option(),
+    planner: dict | None = None,
 ) -> None:
     """Evaluate with the MPC option planner; print success, return, steps and optimality."""
     from fdo.agents import load_agent
-    from fdo.envs import resolve_env_id
     from fdo.evaluate import evaluate, summarize
+    from fdo.evaluate.zero_shot import eval_settings, resolve_world, write_records
     from fdo.logic import FormulaError
 
+    check_writable(json_out)
     try:
         agent = load_agent(checkpoint)
-        env_id = resolve_env_id(env or agent.config.env)
-        planner = planner_settings(score, symmetric)
-        records = evaluate(agent, env_id, tasks, episodes, seed, kappa=kappa, planner=planner)
+        env_id = resolve_world(agent, env, str(checkpoint))
+        config = resolve_planner(agent, planner or {})
+        records = evaluate(agent, env_id, tasks, episodes, seed, planner=config)
     except FormulaError as err:
-        typer.echo(f"error: bad task formula: {err}", err=True)
-        raise typer.Exit(2) from None
+        fail(f"bad task formula: {err}")
     except (FileNotFoundError, ValueError) as err:
-        typer.echo(f"error: {err}", err=True)
-        raise typer.Exit(2) from None
+        fail(str(err))
     s = summarize(records)
     table = Table(
         title=f"{agent.config.method} on {env_id}: {tasks} ({episodes} episodes, seed {seed})"
@@ -65,7 +61,9 @@ def eval(
     ]:
         table.add_row(name, f"{mean:.3f}", f"±{ci:.3f}")
     Console().print(table)
+    typer.echo(f"planner: {describe_planner(agent, config)}")
     if json_out:
         json_out.parent.mkdir(parents=True, exist_ok=True)
-        json_out.write_text(json.dumps([r.to_json() for r in records], indent=1) + "\n")
-        typer.echo(f"wrote {len(records)} episodes to {json_out}")
+        settings = eval_settings(agent, checkpoint, env_id, tasks, episodes, seed, config)
+        write_records(json_out, settings, records)
+        typer.echo(f"wrote {len(records)} episodes and their settings to {json_out}")

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import typer
 
+from fdo.cli.common import check_writable
 from fdo.cli.config_options import comma_names
 
 
@@ -69,12 +70,13 @@ def experiment(
         [], "--set", help="config field for every run, KEY=VALUE (repeatable)"
     ),
     checkpoint: Path | None = typer.Option(None, help="fig10: the trained agent to draw"),
-    seed: int = typer.Option(0, help="fig10: seed of the layout draw"),
+    seed: int = typer.Option(0, min=0, help="fig10: seed of the layout draw"),
 ) -> None:
     """Run a grid; finished runs are skipped, interrupted ones resume from their checkpoint.
     ``fig10`` instead draws heat maps of one option's value under different futures from
     ``--checkpoint`` (fig10.png, fig10.svg, fig10.json in OUT)."""
     if name == "fig10":
+        check_writable(out or Path("runs/fig10"), directory=True)
         _fig10(checkpoint, out or Path("runs/fig10"), seed)
         return
     from fdo.evaluate.experiments import GRIDS, Terminated, run_grid
@@ -85,6 +87,7 @@ def experiment(
     if out is None:
         raise typer.BadParameter("--out is required for a training grid")
     chosen_seeds = _seeds(seeds)
+    check_writable(out, directory=True)
     grid = GRIDS[name]
     typer.echo(f"{name}: {grid.description} -> {out}")
 

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 
+from fdo.cli.common import check_writable, fail
 from fdo.cli.config_options import comma_names
 
 
@@ -24,10 +25,10 @@ def plot(
     (PNG and SVG), and results.md with the final success, return and optimality (95% CI)."""
     from fdo.viz.curves import plot_grid
 
+    check_writable(out or run_dir, directory=True)
     try:
         written = plot_grid(run_dir, out, at, comma_names(envs))
     except (FileNotFoundError, ValueError) as err:
-        typer.echo(f"error: {err}", err=True)
-        raise typer.Exit(2) from None
+        fail(str(err))
     for path in written:
         typer.echo(f"wrote {path}")

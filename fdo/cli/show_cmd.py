@@ -8,12 +8,14 @@ from typing import Annotated
 import imageio.v3 as iio
 import typer
 
+from fdo.cli.common import check_writable, fail
+
 
 def show(
     env: Annotated[str, typer.Option(help="Env id or preset name (letter, room, ...).")] = (
         "fdo/Letter-v0"
     ),
-    seed: Annotated[int, typer.Option(help="Seed of the random layout.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the random layout.")] = 0,
     out: Annotated[Path, typer.Option(help="Where to write the PNG.")] = Path("layout.png"),
     scenario: Annotated[
         str | None, typer.Option(help="A paper scenario (figure1, figure2) instead of --env.")
@@ -22,6 +24,10 @@ def show(
     """Render a layout to a PNG and print it as text, with the optimum for a scenario."""
     from fdo.envs import make_batch
     from fdo.envs.scenarios import SCENARIOS
+
+    check_writable(out)
+    if out.suffix.lower() != ".png":
+        fail(f"cannot write {out}: --out takes a .png file")
 
     if scenario is not None:
         if scenario not in SCENARIOS:

@@ -1,4 +1,5 @@
-"""``fdo solve``: one episode of one task, drawn, with the planner's choice at every re-plan."""
+"""``fdo solve``: one episode of one task, drawn, with the planner's choice at every re-plan; or
+one episode of an ``fdo eval --json`` file run again with the settings it ran with."""
 
 from __future__ import annotations
 
@@ -6,51 +7,96 @@ from pathlib import Path
 
 import typer
 
-from fdo.cli.planner_options import (
-    kappa_option,
-    planner_settings,
-    score_option,
-    symmetric_option,
-)
+from fdo.cli.common import check_writable, fail
+from fdo.cli.planner_options import describe_planner, with_planner_options
 
 
+def _replayed(replay: Path, index: int) -> tuple[dict, dict]:
+    """(settings, record) of episode ``index`` of an eval file; settings are {} in old files."""
+    from fdo.evaluate.zero_shot import load_records
+
+    try:
+        settings, records = load_records(replay)
+    except (OSError, ValueError) as err:
+        fail(f"cannot replay {replay}: {getattr(err, 'strerror', None) or err}")
+    if not records:
+        fail(f"cannot replay {replay}: it holds no episodes")
+    if index >= len(records):
+        fail(f"--record {index}: {replay} holds episodes 0 to {len(records) - 1}")
+    record = records[index]
+    if not isinstance(record, dict) or not {"task", "seed"} <= set(record):
+        fail(f"cannot replay {replay}: episode {index} has no task and seed")
+    return settings or {}, record
+
+
+@with_planner_options
 def solve(
-    checkpoint: Path = typer.Option(..., help="agent.pt or checkpoint.pt"),
-    task: str = typer.Option(..., help='formula, e.g. "a ; (b | c)"'),
-    seed: int = typer.Option(0, help="layout seed"),
+    checkpoint: Path | None = typer.Option(
+        None, help="agent.pt or checkpoint.pt (with --replay: default the file's)"
+    ),
+    task: str | None = typer.Option(
+        None, help='formula, e.g. "a ; (b | c)" (with --replay: default the episode\'s)'
+    ),
+    seed: int | None = typer.Option(
+        None, min=0, help="episode seed: fixes the layout (default 0; with --replay the episode's)"
+    ),
     env: str | None = typer.Option(None, help="world (default: the one trained on)"),
     gif: Path | None = typer.Option(None, help="write the episode as an animated GIF"),
-    kappa: float | None = kappa_option(),
-    score: str = score_option(),
-    symmetric: bool = symmetric_option(),
+    replay: Path | None = typer.Option(
+        None,
+        help="an fdo eval --json file: run one of its episodes again with the checkpoint, world "
+        "and planner settings it ran with (flags given here win)",
+    ),
+    record: int = typer.Option(0, min=0, help="with --replay: which episode (0 = the first)"),
+    planner: dict | None = None,
 ) -> None:
     """Solve one task zero-shot and show how (subgoal sequence chosen at each re-plan)."""
     import imageio.v2 as imageio
 
     from fdo.agents import load_agent
-    from fdo.envs import make_batch, resolve_env_id
+    from fdo.envs import make_batch
     from fdo.evaluate.zero_shot import (
         draw_episode,
         make_policy,
         propositions_of,
+        resolve_world,
         run_episodes,
         task_sampler,
     )
     from fdo.logic import FormulaError
+    from fdo.planner import PlannerConfig
 
+    check_writable(gif)
+    settings, episode = _replayed(replay, record) if replay is not None else ({}, None)
+    if checkpoint is None:
+        if not settings.get("checkpoint"):
+            where = f"{replay} records none" if replay is not None else "give --checkpoint PATH"
+            fail(f"which agent? {where}")
+        checkpoint = Path(settings["checkpoint"])
+    if task is None:
+        if episode is None:
+            fail("give --task FORMULA, or --replay an fdo eval --json file")
+        task = str(episode["task"])
+    if seed is None:
+        seed = int(episode["seed"]) if episode is not None else 0
     try:
         agent = load_agent(checkpoint)
-        env_id = resolve_env_id(env or agent.config.env)
-        layout, formula, optimum = draw_episode(
-            env_id, seed, task_sampler(task, propositions_of(agent))
+        env_id = resolve_world(agent, env or settings.get("env"), str(checkpoint))
+        stored = PlannerConfig.for_agent(agent).to_dict()
+        config = PlannerConfig.from_dict(
+            {**stored, **(settings.get("planner") or {}), **(planner or {})}
         )
-        policy = make_policy(agent, kappa=kappa, **planner_settings(score, symmetric))
+        layout, formula, optimum = draw_episode(
+            env_id, seed, task_sampler(task, propositions_of(agent), env_id)
+        )
+        policy = make_policy(agent, config)
     except FormulaError as err:
-        typer.echo(f"error: bad task formula: {err}", err=True)
-        raise typer.Exit(2) from None
+        fail(f"bad task formula: {err}")
     except (FileNotFoundError, ValueError, RuntimeError) as err:
-        typer.echo(f"error: {err}", err=True)
-        raise typer.Exit(2) from None
+        fail(str(err))
+    if episode is not None:
+        typer.echo(f"replaying episode {record} of {replay}: task {task}, seed {seed}")
+    typer.echo(f"{checkpoint} on {env_id}; planner: {describe_planner(agent, config)}")
     world = make_batch(env_id, 1)
     world.reset(layouts=[layout])
     typer.echo(world.render_ansi(0))
@@ -63,6 +109,13 @@ def solve(
         typer.echo(f"step {plan.step:3d}  task {plan.formula}  plan {seq}  V={plan.value:.3f}")
     verdict = "solved" if success[0] else "FAILED"
     typer.echo(f"{verdict} in {int(steps[0])} steps (optimum {optimum})")
+    if episode is not None and "steps" in episode and "success" in episode:
+        then = "solved" if episode["success"] else "FAILED"
+        same = (bool(episode["success"]), int(episode["steps"])) == (bool(success[0]), steps[0])
+        typer.echo(
+            f"the evaluation: {then} in {episode['steps']} steps"
+            + ("" if same else " (a different result: other settings or code)")
+        )
     if gif:
         gif.parent.mkdir(parents=True, exist_ok=True)
         imageio.mimsave(gif, frames, duration=0.25, loop=0)

@@ -4,25 +4,28 @@ baselines, their greedy formula-conditioned policy), each episode scored against
 optimum (``fdo.envs.oracle``).
 
 Every episode has its own seed, from which both its layout and (for sampled families) its task
-are drawn, so any single episode can be replayed with ``fdo solve --seed``. A drawn (layout,
-task) pair that no agent could finish within the episode limit (the oracle says so) is redrawn:
-such episodes would measure the layout generator, not the agent.
+are drawn, so any single episode can be replayed with ``fdo solve --seed``, or straight from the
+``fdo eval --json`` file, which records the settings it ran with (``fdo solve --replay``). A
+drawn (layout, task) pair that no agent could finish within the episode limit (the oracle says
+so) is redrawn: such episodes would measure the layout generator, not the agent.
 """
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
 from fdo.agents.agent import Agent
 from fdo.agents.formula_agent import FormulaAgent, FormulaPolicy
-from fdo.envs import make_batch
+from fdo.envs import make_batch, resolve_env_id
 from fdo.envs.oracle import optimal_steps
-from fdo.logic import FALSE, TRUE, Formula, family_sampler, is_family, parse
-from fdo.planner import OptionPlanner
+from fdo.logic import FALSE, TRUE, Formula, family_sampler, is_family, parse, propositions
+from fdo.planner import OptionPlanner, PlannerConfig
 
 
 @dataclass
@@ -74,17 +77,26 @@ def summarize(records: list[EpisodeRecord]) -> Summary:
 
 
 def task_sampler(
-    tasks: str, propositions: tuple[str, ...]
+    tasks: str, props: tuple[str, ...], world: str | None = None
 ) -> Callable[[np.random.Generator], Formula]:
     """A task family, 'dnf', 'recursive' or 'long:D' (``fdo.logic.family_sampler``), or a formula
-    in the text syntax. Checked now, so that errors surface early: a malformed family or a
-    ``long:D`` deeper than the propositions raises ``ValueError``, a bad formula
-    ``FormulaError``."""
+    in the text syntax over the propositions ``props`` (of the world ``world``, named in errors).
+    Checked now, so that errors surface early: a malformed family, a ``long:D`` deeper than the
+    propositions or a formula naming a symbol the world does not have raises ``ValueError``, a
+    formula that does not parse ``FormulaError``."""
     if is_family(tasks):
         draw = family_sampler(tasks)
-        draw(np.random.default_rng(0), propositions)  # raises if the vocabulary cannot carry it
-        return lambda rng: draw(rng, propositions)
+        draw(np.random.default_rng(0), props)  # raises if the vocabulary cannot carry it
+        return lambda rng: draw(rng, props)
     formula = parse(tasks)
+    unknown = sorted(propositions(formula) - set(props))
+    if unknown:
+        names = ", ".join(repr(u) for u in unknown)
+        where = world or "this world"
+        raise ValueError(
+            f"task {tasks!r} names {names}, not a proposition of {where} "
+            f"(its propositions: {', '.join(props)})"
+        )
     return lambda rng: formula
 
 
@@ -107,15 +119,56 @@ def draw_episode(env_id: str, episode_seed_: int, sample: Callable, max_tries: i
     )
 
 
-def make_policy(agent: Agent | FormulaAgent, kappa: float | None = None, **planner):
-    """How an agent executes tasks: the MPC option planner (Algorithm 2) for option agents,
-    greedy Q(s, a; task) for the formula-conditioned baselines. ``planner`` holds options of
-    ``OptionPlanner`` (e.g. ``future_horizon``); the baselines have no planner to set."""
+def make_policy(agent: Agent | FormulaAgent, planner: PlannerConfig | None = None):
+    """How an agent executes tasks: the MPC option planner (Algorithm 2) with the settings
+    ``planner`` (None: ``PlannerConfig()``) for option agents, greedy Q(s, a; task) for the
+    formula-conditioned baselines, which have no planner to set."""
+    planner = PlannerConfig() if planner is None else planner
     if isinstance(agent, FormulaAgent):
-        if planner:
-            raise ValueError(f"planner options {sorted(planner)} need an option agent")
+        if planner != PlannerConfig():
+            changed = ", ".join(sorted(planner.changes()))
+            raise ValueError(
+                f"planner settings ({changed}) need an option agent; "
+                f"{agent.config.method} executes tasks with its greedy Q(s, a; task)"
+            )
         return FormulaPolicy(agent)
-    return OptionPlanner(agent, kappa=kappa, **planner)
+    return OptionPlanner(agent, planner)
+
+
+def check_world(agent: Agent | FormulaAgent, env_id: str, name: str = "the agent") -> None:
+    """Refuse (``ValueError``) a world whose observations, actions or propositions are not the
+    ones the agent (called ``name`` in the message, e.g. its checkpoint) was trained on, naming
+    both worlds: the critics would read another picture and the subgoals other letters."""
+    world = make_batch(env_id, 1)
+    mine = (tuple(agent.obs_shape), int(agent.n_actions), tuple(propositions_of(agent)))
+    theirs = (tuple(world.observation_shape), int(world.n_actions), tuple(world.propositions))
+    if mine == theirs:
+        return
+    try:
+        trained = resolve_env_id(agent.config.env)
+    except ValueError:
+        trained = agent.config.env
+
+    def says(shape, actions, props) -> str:
+        return (
+            f"observations {'x'.join(map(str, shape))}, {actions} actions, "
+            f"propositions {', '.join(props)}"
+        )
+
+    raise ValueError(
+        f"{name} was trained on {trained} ({says(*mine)}) and cannot act in "
+        f"{env_id} ({says(*theirs)})"
+    )
+
+
+def resolve_world(
+    agent: Agent | FormulaAgent, env: str | None = None, name: str = "the agent"
+) -> str:
+    """The registered id of the world to run ``agent`` in (default: the one it was trained on),
+    checked against the agent (``check_world``)."""
+    env_id = resolve_env_id(env or agent.config.env)
+    check_world(agent, env_id, name)
+    return env_id
 
 
 def propositions_of(agent: Agent | FormulaAgent) -> tuple[str, ...]:
@@ -136,6 +189,7 @@ def run_episodes(
 
     ``frames`` / ``cells``, if given, collect episode 0's pictures and agent cells; ``seeds``
     are the episodes' own seeds, for the policy's random draws."""
+    check_world(agent, env_id)
     world = make_batch(env_id, len(layouts))
     obs = world.reset(layouts=layouts)
     planner = planner or make_policy(agent)
@@ -169,10 +223,15 @@ def evaluate(
     episodes: int = 100,
     seed: int = 0,
     batch: int = 100,
-    kappa: float | None = None,
-    planner: dict | None = None,
+    planner: PlannerConfig | None = None,
 ) -> list[EpisodeRecord]:
-    sample = task_sampler(tasks, propositions_of(agent))
+    """``episodes`` episodes of ``tasks`` (a family or a formula, ``task_sampler``) in
+    ``env_id``, each drawn from its own seed of the evaluation ``seed``, run in batches of
+    ``batch`` with the planner settings ``planner`` (None: ``PlannerConfig()``, Algorithm 2's
+    planner; ``PlannerConfig.for_agent`` gives the agent's stored ones)."""
+    check_world(agent, env_id)
+    sample = task_sampler(tasks, propositions_of(agent), env_id)
+    make_policy(agent, planner)  # refuse settings the agent cannot take before drawing
     c = agent.config
     records: list[EpisodeRecord] = []
     for start in range(0, episodes, batch):
@@ -181,7 +240,7 @@ def evaluate(
         drawn = [draw_episode(env_id, s, sample) for s in seeds]
         layouts = [d[0] for d in drawn]
         formulas = [d[1] for d in drawn]
-        policy = make_policy(agent, kappa, **(planner or {}))
+        policy = make_policy(agent, planner)
         steps, success, _ = run_episodes(agent, env_id, layouts, formulas, policy, seeds=seeds)
         for i, (s, (_, formula, opt), n, ok) in enumerate(zip(seeds, drawn, steps, success)):
             ret = -c.step_cost * int(n) + (c.reward_final if ok else 0.0)
@@ -190,3 +249,54 @@ def evaluate(
                 EpisodeRecord(str(formula), s, bool(ok), int(n), int(opt), float(ret), outcome)
             )
     return records
+
+
+def eval_settings(
+    agent: Agent | FormulaAgent,
+    checkpoint: str | Path | None,
+    env_id: str,
+    tasks: str,
+    episodes: int,
+    seed: int,
+    planner: PlannerConfig | None,
+) -> dict:
+    """What an evaluation ran with, recorded beside its episodes (``write_records``), so that any
+    episode replays without retyping flags (``fdo solve --replay``)."""
+    from fdo import __version__
+
+    return {
+        "checkpoint": None if checkpoint is None else str(checkpoint),
+        "method": agent.config.method,
+        "env": env_id,
+        "tasks": tasks,
+        "episodes": episodes,
+        "seed": seed,
+        "planner": None
+        if isinstance(agent, FormulaAgent)
+        else (planner or PlannerConfig()).to_dict(),
+        "fdo": __version__,
+    }
+
+
+def write_records(path: str | Path, settings: dict, records: list[EpisodeRecord]) -> None:
+    """``{"settings": {...}, "episodes": [record, ...]}`` as JSON (``fdo eval --json``)."""
+    data = {"settings": settings, "episodes": [r.to_json() for r in records]}
+    Path(path).write_text(json.dumps(data, indent=1) + "\n")
+
+
+def load_records(path: str | Path) -> tuple[dict | None, list[dict]]:
+    """(settings, episode records) of an ``fdo eval --json`` file; settings are None in files
+    written before they were recorded (a bare list of records). ``ValueError`` if the file holds
+    neither shape."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path}: not a JSON file of evaluation records ({err})") from None
+    if isinstance(data, list):
+        return None, data
+    if isinstance(data, dict) and isinstance(data.get("episodes"), list):
+        settings = data.get("settings")
+        if settings is not None and not isinstance(settings, dict):
+            raise ValueError(f"{path}: 'settings' is no JSON object")
+        return settings, data["episodes"]
+    raise ValueError(f"{path}: neither a list of episode records nor {{settings, episodes}}")

@@ -22,11 +22,9 @@ import torch
 
 from fdo.agents.agent import Agent
 from fdo.logic import FALSE, TRUE, Formula, Literal, decompose, progress
+from fdo.planner.config import PlannerConfig
 from fdo.planner.safety import avoided_symbols, default_kappa, safe_actions
 from fdo.planner.symmetry import SymmetricCritic
-
-SCORES = ("v", "q", "mean")
-"""What can rank the candidate sequences (``OptionPlanner(score=...)``)."""
 
 
 @dataclass
@@ -54,57 +52,30 @@ def undominated(seqs: list[tuple[Literal, ...]]) -> list[tuple[Literal, ...]]:
 
 
 class OptionPlanner:
-    def __init__(
-        self,
-        agent: Agent,
-        kappa: float | None = None,
-        avoid_unsafe: bool = True,
-        avoid_setbacks: bool = True,
-        replan_every_step: bool = False,
-        break_loops: bool = True,
-        seed: int = 0,
-        future_horizon: int | None = None,
-        score: str = "v",
-        symmetric: bool = False,
-    ):
-        """``future_horizon``: how many subgoals after xi*[0] the option is conditioned on
-        (None: all of xi*[1:], Algorithm 2; 0: the option runs myopically while V still ranks
-        whole sequences), a probe of how much the options use their future.
+    """Algorithm 2 for a batch of episodes: ``reset`` with one task per episode, then ``act`` on
+    the observations and ``observe`` the labels of every step until ``done``."""
 
-        ``score``: what ranks the candidate sequences (line 5). ``"v"``: V(s; xi), as
-        Algorithm 2. ``"q"``: the first option's own estimate max_a Q_{xi[0]}(s, a; xi[1:]),
-        which eq. 4 trains towards the same multi-step return. ``"mean"``: the average of the
-        two, two estimates of one quantity with partly independent errors. Agents without V
-        (Option baseline, No-value ablation) rank by their Q whatever this says.
-
-        ``symmetric``: average every Q and V the planner reads over the 8 symmetries of the
-        grid view (`fdo.planner.symmetry`; not in the paper). The unsafe threshold stays the
-        one calibrated for the plain critic unless ``kappa`` is given."""
-        if future_horizon is not None and future_horizon < 0:
-            raise ValueError(f"future_horizon must be >= 0 or None, got {future_horizon}")
-        if score not in SCORES:
-            raise ValueError(f"score must be one of {', '.join(SCORES)}; got {score!r}")
-        self.score = score
-        self.critic = SymmetricCritic(agent) if symmetric else agent
-        self.future_horizon = future_horizon
+    def __init__(self, agent: Agent, config: PlannerConfig | None = None):
+        config = PlannerConfig() if config is None else config
+        if not isinstance(config, PlannerConfig):
+            raise TypeError(f"config must be a PlannerConfig, got {type(config).__name__}")
+        self.config = config
         self.agent = agent
-        self.replan_every_step = replan_every_step
-        self.break_loops = break_loops
-        self.seed = seed
+        self.critic = SymmetricCritic(agent) if config.symmetric else agent
         self.space = agent.space
         c = agent.config
+        kappa = config.kappa
         if kappa is None:  # fitted to this critic at the end of training, else the analytic one
             kappa = agent.kappa or default_kappa(c.gamma, c.step_cost, c.reward_final)
         self.kappa = kappa
-        self.avoid_unsafe = avoid_unsafe
-        self.avoid_setbacks = avoid_setbacks
+        """The unsafe-action threshold in use (``config.kappa`` or the agent's own)."""
 
     def reset(self, formulas: list[Formula], seeds: list[int] | None = None) -> None:
         """Start one episode per formula; ``seeds`` (one per episode) make the cycle-breaking
         draws of an episode independent of the batch it runs in."""
         self.formulas = list(formulas)
         seeds = range(len(formulas)) if seeds is None else seeds
-        self.rngs = [np.random.default_rng([self.seed, int(s)]) for s in seeds]
+        self.rngs = [np.random.default_rng([self.config.seed, int(s)]) for s in seeds]
         self.plans: list[tuple[Literal, ...] | None] = [None] * len(formulas)
         self.unsafe: list[list[int]] = [[] for _ in formulas]
         self.history: list[list[Plan]] = [[] for _ in formulas]
@@ -122,12 +93,14 @@ class OptionPlanner:
         return np.stack([self.space.encode(s, width) for s in seqs])
 
     def _values(self, obs: np.ndarray, seqs: np.ndarray) -> np.ndarray:
-        """The planner's score of each sequence (``score``); sequences are non-empty."""
-        v = self.critic.sequence_value(obs, seqs)
-        if self.score == "v" or self.agent.v is None:
-            return v.numpy()
+        """The planner's score of each sequence (``config.score``); sequences are non-empty."""
+        score = self.config.score
+        if score == "v" or self.agent.v is None:
+            return self.critic.sequence_value(obs, seqs).numpy()
         q = self.critic.q_values(obs, seqs).max(1).values
-        return (q if self.score == "q" else 0.5 * (v + q)).numpy()
+        if score == "q":  # V would go unused: skip its forward pass
+            return q.numpy()
+        return (0.5 * (self.critic.sequence_value(obs, seqs) + q)).numpy()
 
     @torch.no_grad()
     def _replan(self, obs: np.ndarray, envs: np.ndarray) -> None:
@@ -139,7 +112,9 @@ class OptionPlanner:
             self.unsafe[b] = [
                 self.space.index(Literal(q))
                 for q in sorted(
-                    avoided_symbols(self.formulas[b], self.space.propositions, self.avoid_setbacks)
+                    avoided_symbols(
+                        self.formulas[b], self.space.propositions, self.config.avoid_setbacks
+                    )
                 )
             ]
         if not cands:
@@ -166,10 +141,9 @@ class OptionPlanner:
         envs = [b for b in np.flatnonzero(live) if self.plans[b]]
         if not envs:
             return actions
-        cut = None if self.future_horizon is None else 1 + self.future_horizon
-        plans = [self.plans[b][:cut] for b in envs]
+        plans = [self.option_sequence(self.plans[b]) for b in envs]
         q = self.critic.q_values(obs[envs], self._encode(plans)).numpy()
-        if self.avoid_unsafe:
+        if self.config.avoid_unsafe:
             pairs = [(i, g) for i, b in enumerate(envs) for g in self.unsafe[b]]
             if pairs:
                 rows = np.array([i for i, _ in pairs])
@@ -182,10 +156,16 @@ class OptionPlanner:
                         q[i] = np.where(allowed, q[i], -np.inf)
                     else:
                         q[i] = -danger
-        if self.break_loops:
+        if self.config.break_loops:
             self._break_loops(obs, envs, q)
         actions[envs] = q.argmax(1)
         return actions
+
+    def option_sequence(self, plan: tuple[Literal, ...]) -> tuple[Literal, ...]:
+        """What the running option is conditioned on: the plan's first subgoal xi*[0], then its
+        future xi*[1:] (line 8). A subclass may change it (benchmarks/bench_planner.py cuts the
+        future to probe how much the options use it)."""
+        return plan
 
     def _break_loops(self, obs: np.ndarray, envs: list[int], q: np.ndarray) -> None:
         """A greedy policy in a deterministic world that comes back to the same observation with
@@ -212,6 +192,6 @@ class OptionPlanner:
                 continue
             symbols = frozenset() if label < 0 else frozenset((self.space.propositions[label],))
             g = progress(f, symbols)
-            if g != f or self.replan_every_step:
+            if g != f:
                 self.formulas[b] = g
                 self.needs_plan[b] = True

@@ -7,13 +7,15 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
+import fdo
 from fdo.agents import TrainConfig, preset
+from fdo.agents.run import train as run_training
 from fdo.agents.train import Trainer
 from fdo.cli.config_options import overrides
 from fdo.cli.main import app
-from fdo.agents.run import train as run_training
 from fdo.evaluate import evaluate, evaluate_trainer, summarize, task_sampler
 from fdo.logic import decompose, depth, parse
+from fdo.planner import PlannerConfig
 
 runner = CliRunner()
 
@@ -46,8 +48,21 @@ def test_records_are_scored_against_the_oracle(checkpoint):
             assert r.optimality == 0
     again = evaluate(agent, "fdo/Letter-v0", "dnf", episodes=12, seed=5, batch=12)
     assert [r.to_json() for r in again] == [r.to_json() for r in records], "seeded and batch-free"
-    s = summarize(records)
-    assert s.episodes == 12 and 0 <= s.success[0] <= 1
+    s = summarize(records)  # means and normal 95% half-widths of the records, worked out here
+    n = len(records)
+    for (mean, half), values in [
+        (s.success, [float(r.success) for r in records]),
+        (s.steps, [float(r.steps) for r in records]),
+        (s.optimality, [r.optimality for r in records]),
+        (s.episode_return, [r.episode_return for r in records]),
+    ]:
+        m = sum(values) / n
+        sd = (sum((v - m) ** 2 for v in values) / (n - 1)) ** 0.5
+        assert mean == pytest.approx(m) and half == pytest.approx(1.96 * sd / n**0.5)
+    assert s.episodes == 12
+    assert s.episode_return[0] == pytest.approx(
+        np.mean([-0.01 * r.steps + r.success for r in records])
+    ), "return: -c per step, R_F on success"
 
 
 def test_eval_command_writes_every_episode(checkpoint, tmp_path):
@@ -71,8 +86,18 @@ def test_eval_command_writes_every_episode(checkpoint, tmp_path):
     assert res.exit_code == 0, res.output
     assert "optimality" in res.output
     data = json.loads(out.read_text())
-    assert len(data) == 4
-    for rec in data:
+    assert data["settings"] == {
+        "checkpoint": str(checkpoint),
+        "method": "fdo",
+        "env": "fdo/Letter-v0",
+        "tasks": "a ; (b | c)",
+        "episodes": 4,
+        "seed": 2,
+        "planner": PlannerConfig().to_dict(),
+        "fdo": fdo.__version__,
+    }
+    assert len(data["episodes"]) == 4
+    for rec in data["episodes"]:
         assert {"task", "seed", "success", "steps", "optimal_steps", "return"} <= set(rec)
         assert rec["task"] == "a ; (b | c)"
 
@@ -134,7 +159,14 @@ def test_solve_replays_an_eval_episode_with_the_same_planner_options(tmp_path):
         + options,
     )
     assert res.exit_code == 0, res.output
-    for rec in json.loads(out.read_text()):
+    data = json.loads(out.read_text())
+    assert data["settings"]["planner"] == {
+        **PlannerConfig().to_dict(),
+        "score": "q",
+        "symmetric": True,
+        "kappa": 0.97,
+    }
+    for i, rec in enumerate(data["episodes"]):
         res = runner.invoke(
             app,
             ["solve", "--checkpoint", str(ckpt), "--task", rec["task"]]
@@ -143,6 +175,11 @@ def test_solve_replays_an_eval_episode_with_the_same_planner_options(tmp_path):
         )
         assert res.exit_code == 0, res.output
         assert f"in {rec['steps']} steps (optimum {rec['optimal_steps']})" in res.output
+        # the file holds the checkpoint, world and planner: no flag to retype
+        res = runner.invoke(app, ["solve", "--replay", str(out), "--record", str(i)])
+        assert res.exit_code == 0, res.output
+        assert f"in {rec['steps']} steps (optimum {rec['optimal_steps']})" in res.output
+        assert "score=q, symmetric=True" in res.output and "a different result" not in res.output
     res = runner.invoke(app, ["solve", "--checkpoint", str(ckpt), "--task", "a", "--score", "best"])
     assert res.exit_code == 2 and "score must be one of" in res.output
 

@@ -7,7 +7,7 @@ import torch
 from fdo.agents import preset
 from fdo.agents.agent import Agent
 from fdo.logic import FALSE, TRUE, Literal, parse
-from fdo.planner import OptionPlanner, default_kappa
+from fdo.planner import OptionPlanner, PlannerConfig, default_kappa
 from fdo.planner.safety import safe_actions
 
 PROPS = ("a", "b", "c", "d", "e")
@@ -81,8 +81,10 @@ def test_unsafe_actions_are_masked_with_a_fallback():
     planner = OptionPlanner(StubAgent(values={("e",): 1.0}, q_fn=q_fn))
     planner.reset([parse("!d U e")])
     assert planner.act(obs())[0] == 3  # best allowed action
+    planner = OptionPlanner(
+        StubAgent(values={("e",): 1.0}, q_fn=q_fn), PlannerConfig(avoid_unsafe=False)
+    )
     planner.reset([parse("!d U e")])
-    planner.avoid_unsafe = False
     assert planner.act(obs())[0] == 1
     planner.observe(np.array([3]))  # entering d falsifies the task
     assert planner.formulas[0] == FALSE and planner.done[0]
@@ -140,19 +142,28 @@ def test_setback_symbols_are_avoided():
 
 
 def test_cycles_are_broken_only_on_a_repeat():
-    planner = OptionPlanner(StubAgent(values={("a",): 1.0}), seed=0)
+    planner = OptionPlanner(StubAgent(values={("a",): 1.0}), PlannerConfig(seed=0))
     planner.reset([parse("a")])
     o = obs()
     first = planner.act(o)[0]
     assert first == 1  # the greedy action of the stub critic
     seen = {int(planner.act(o)[0]) for _ in range(40)}  # the same observation again and again
     assert len(seen) > 1, "a repeated (observation, task) pair must not repeat the same action"
-    planner = OptionPlanner(StubAgent(values={("a",): 1.0}), break_loops=False)
+    planner = OptionPlanner(StubAgent(values={("a",): 1.0}), PlannerConfig(break_loops=False))
     planner.reset([parse("a")])
     assert {int(planner.act(o)[0]) for _ in range(10)} == {1}
 
 
-def test_future_horizon_cuts_what_the_option_is_conditioned_on():
+def test_the_benchmarks_horizon_planner_cuts_what_the_option_is_conditioned_on():
+    """The future-horizon probe lives in benchmarks/bench_planner.py, on the planner's
+    ``option_sequence`` hook; the planner itself always conditions on the whole future."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_planner.py"
+    spec = importlib.util.spec_from_file_location("bench_planner", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
     seen = []
 
     class Recording(StubAgent):
@@ -161,15 +172,19 @@ def test_future_horizon_cuts_what_the_option_is_conditioned_on():
             return super().q_values(obs, sequences, target)
 
     agent = Recording(values={("a", "b", "c"): 0.9})
-    for horizon, width in ((None, 3), (1, 2), (0, 1)):
+    plain = PlannerConfig(avoid_unsafe=False)
+    for planner, width in (
+        (OptionPlanner(agent, plain), 3),
+        (bench.HorizonPlanner(agent, plain, future_horizon=1), 2),
+        (bench.HorizonPlanner(agent, plain, future_horizon=0), 1),
+    ):
         seen.clear()
-        planner = OptionPlanner(agent, future_horizon=horizon, avoid_unsafe=False)
         planner.reset([parse("a ; b ; c")])
         planner.act(obs())
         assert len(planner.plans[0]) == 3  # V still ranks the whole sequence
         assert seen[-1].shape[1] == width and seen[-1][0, 0] == agent.space.index(Literal("a"))
     with pytest.raises(ValueError, match="future_horizon"):
-        OptionPlanner(agent, future_horizon=-1)
+        bench.HorizonPlanner(agent, future_horizon=-1)
 
 
 @pytest.mark.parametrize("score, best", [("v", "b"), ("q", "c"), ("mean", "c")])
@@ -177,9 +192,9 @@ def test_score_chooses_what_ranks_the_sequences(score, best):
     # V prefers b a little; the first option's own critic prefers c by more.
     q = {1: np.array([0.0, 0.3, 0.0, 0.0]), 2: np.array([0.0, 0.9, 0.0, 0.0])}
     agent = StubAgent(values={("b",): 0.5, ("c",): 0.4}, q_fn=lambda goal: q[goal])
-    planner = OptionPlanner(agent, score=score)
+    planner = OptionPlanner(agent, PlannerConfig(score=score))
     planner.reset([parse("b | c")])
     planner.act(obs())
     assert [str(x) for x in planner.plans[0]] == [best]
     with pytest.raises(ValueError, match="score"):
-        OptionPlanner(agent, score="max")
+        PlannerConfig(score="max")
