@@ -10,7 +10,7 @@ from fdo.agents.checkpoint import load_trainer, save_trainer
 from fdo.agents.ltl_dqn import FormulaTrainer
 from fdo.cli.main import app
 from fdo.evaluate import evaluate, summarize
-from fdo.evaluate.zero_shot import draw_episode, episode_seed, task_sampler
+from fdo.evaluate.zero_shot import draw_episode, episode_seed, run_episodes, task_sampler
 from fdo.logic import FALSE, TRUE, depth
 
 
@@ -72,7 +72,14 @@ def test_each_baseline_trains_and_evaluates(method):
     for r in records:
         assert r.optimal_steps >= 1 and 1 <= r.steps <= 75
         assert r.steps >= r.optimal_steps or not r.success
-    assert 0 <= summarize(records).success[0] <= 1
+        # each episode ends one way: the task reached, falsified, or out of time at the limit
+        if r.success:
+            assert r.outcome == "success"
+        else:
+            assert r.outcome in ("falsified", "timeout")
+            assert r.outcome == "falsified" or r.steps == 75
+        assert r.episode_return == pytest.approx(-0.01 * r.steps + r.success)
+    assert summarize(records).success[0] == pytest.approx(np.mean([r.success for r in records]))
 
 
 @pytest.mark.parametrize("method", ["gcn-ltl", "gru-ltl"])
@@ -104,13 +111,25 @@ def test_rewards_and_episode_ends_follow_the_task_mdp():
 
 
 def test_training_tasks_are_not_the_evaluation_tasks():
+    """The training-task stream and the evaluation episodes' draws are independent even when the
+    training seed equals the evaluation seed: over thousands of draws they share no more tasks
+    than two unrelated streams do by chance (short formulas recur), far from the hundreds a
+    shared or shifted stream would give."""
     trainer = FormulaTrainer(tiny("gcn-ltl", seed=12345, learning_starts=10_000))
-    train_tasks = {str(trainer.draw_task()) for _ in range(20)}
-    sample = task_sampler("dnf", trainer.world.propositions)
-    eval_tasks = {
-        str(draw_episode("fdo/Letter-v0", episode_seed(12345, i), sample)[1]) for i in range(10)
-    }
-    assert len(train_tasks) == 20 and not train_tasks & eval_tasks
+    other = FormulaTrainer(tiny("gcn-ltl", seed=777, learning_starts=10_000))
+    train_tasks = [str(trainer.draw_task()) for _ in range(2000)]
+    control = {str(other.draw_task()) for _ in range(2000)}
+    eval_tasks = []
+    for family in trainer.config.eval_tasks:  # the families training draws from
+        sample = task_sampler(family, trainer.world.propositions)
+        eval_tasks += [
+            str(draw_episode("fdo/Letter-v0", episode_seed(12345, i), sample)[1])
+            for i in range(300)
+        ]
+    assert len(set(train_tasks)) > 1950 and len(set(eval_tasks)) > 580, "the draws vary"
+    shared = set(train_tasks) & set(eval_tasks)
+    by_chance = control & set(eval_tasks)
+    assert len(shared) <= 2 * len(by_chance) + 6, (shared, by_chance)
 
 
 def test_training_tasks_come_from_the_evaluation_families():
@@ -165,4 +184,11 @@ def test_train_and_eval_commands_run_a_baseline(tmp_path):
         app, ["solve", "--checkpoint", str(out / "agent.pt"), "--task", "a ; b", "--seed", "3"]
     )
     assert res.exit_code == 0, res.output
-    assert "solved in" in res.output or "FAILED in" in res.output
+    # the verdict of this very episode, run here through the library
+    agent = load_agent(out / "agent.pt")
+    layout, formula, optimum = draw_episode(
+        "fdo/Letter-v0", 3, task_sampler("a ; b", agent.propositions)
+    )
+    steps, success, _ = run_episodes(agent, "fdo/Letter-v0", [layout], [formula], seeds=[3])
+    verdict = "solved" if success[0] else "FAILED"
+    assert f"{verdict} in {steps[0]} steps (optimum {optimum})" in res.output

@@ -1,4 +1,25 @@
-"""The checkpoints the README runs load with this code and solve unseen tasks."""
+"""The checkpoints the README runs load with this code and still solve unseen tasks as well as
+they did: success and mean optimality (agent steps against the exact optimum) on fixed episodes.
+
+How many episodes. The test is deterministic (a fixed evaluation seed gives the same layouts and
+tasks), so it can only fail when the agent or the code executing it changed. It should then fail
+for a drop of 0.05 in mean optimality. Each threshold sits a little (delta, about 0.02) below
+the value measured here, so a drop of 0.05 shows as a measured drop of 0.05 give or take
+sd / sqrt(N), sd being the spread of per-episode optimality, and is caught when
+(0.05 - delta) / (sd / sqrt(N)) is large:
+
+  Letter  sd 0.05 (DNF) / 0.08-0.10 (Recursive), N = 200: SE 0.004 / 0.006, caught at z > 5;
+          a Letter episode costs about 6 ms, so 200 of each cost about 2 s.
+  Room    sd 0.11 (DNF, 400 episodes of seed 7) / 0.16-0.19 (Recursive), with the shipped
+          planner (symmetric critics, ranked by Q), an episode costs 0.5 s (DNF) and 1.1 s
+          (Recursive) of one core: N = 30 and 20 fit the ~40 s this file may take. DNF: SE 0.021,
+          z = 1.3 (caught 9 times in 10); Recursive: SE 0.04, a drop of 0.05 is caught 2 times in
+          3 and one of 0.1 19 times in 20 (its spread is mostly the rare failed episode).
+
+Measured on evaluation seed 99 (1 torch thread): Letter DNF 200 episodes success 1.000,
+optimality 0.989; Recursive 1.000 / 0.966. Room DNF 30: 1.000 / 0.993 (these 30 are easier than
+the 500-task mean, 0.950); Recursive 20: 1.000 / 0.932.
+"""
 
 from pathlib import Path
 
@@ -8,16 +29,35 @@ import torch
 from fdo.agents import load_agent
 from fdo.envs import resolve_env_id
 from fdo.evaluate import evaluate, summarize
+from fdo.planner import PlannerConfig
 
 ROOT = Path(__file__).resolve().parents[2]
+SEED = 99
+
+SHIPPED_PLANNER = {"letter": {}, "room": {"score": "q", "symmetric": True}}
+"""The planner settings each checkpoint is evaluated with in the README (and ships with)."""
 
 
-@pytest.mark.parametrize(("name", "least"), [("letter", 0.9), ("room", 0.8)])
-def test_shipped_checkpoint_solves_unseen_tasks(name, least):
+@pytest.mark.parametrize(
+    ("name", "tasks", "episodes", "success", "optimality"),
+    [
+        ("letter", "dnf", 200, 0.995, 0.97),  # measured 1.000 / 0.989
+        ("letter", "recursive", 200, 0.995, 0.945),  # measured 1.000 / 0.966
+        ("room", "dnf", 30, 0.96, 0.97),  # measured 1.000 / 0.993
+        ("room", "recursive", 20, 0.95, 0.90),  # measured 1.000 / 0.932
+    ],
+)
+def test_shipped_checkpoint_solves_unseen_tasks(name, tasks, episodes, success, optimality):
     torch.set_num_threads(1)
     agent = load_agent(ROOT / "checkpoints" / f"{name}.pt")
     assert agent.config.env.startswith(name)  # checkpoints are named after their world
     assert agent.kappa is not None  # calibrated when it was saved
+    stored = getattr(agent, "planner", None)
+    if stored is not None:  # the settings it ships with are the ones measured here
+        assert PlannerConfig.from_dict(stored) == PlannerConfig(**SHIPPED_PLANNER[name])
+    planner = PlannerConfig(**SHIPPED_PLANNER[name])
     env_id = resolve_env_id(agent.config.env)
-    s = summarize(evaluate(agent, env_id, "dnf", episodes=10, seed=99))
-    assert s.success[0] >= least
+    s = summarize(evaluate(agent, env_id, tasks, episodes=episodes, seed=SEED, planner=planner))
+    assert s.episodes == episodes
+    assert s.success[0] >= success, s
+    assert s.optimality[0] >= optimality, s
