@@ -30,6 +30,7 @@ def demo(
     from fdo.evaluate import summarize
     from fdo.evaluate.zero_shot import (
         EpisodeRecord,
+        UnsolvableTask,
         draw_episode,
         episode_seed,
         make_policy,
@@ -52,7 +53,7 @@ def demo(
         drawn = [draw_episode(env_id, s, sample) for s in seeds]
     except FormulaError as err:
         fail(f"bad task formula: {err}")
-    except (FileNotFoundError, ValueError, RuntimeError) as err:
+    except (FileNotFoundError, ValueError, UnsolvableTask) as err:
         fail(str(err))
     frames, cells = [], []
     steps, success, history = run_episodes(

@@ -34,7 +34,7 @@ def eval(
     """Evaluate with the MPC option planner; print success, return, steps and optimality."""
     from fdo.agents import load_agent
     from fdo.evaluate import evaluate, summarize
-    from fdo.evaluate.zero_shot import eval_settings, resolve_world, write_records
+    from fdo.evaluate.zero_shot import UnsolvableTask, eval_settings, resolve_world, write_records
     from fdo.logic import FormulaError
 
     check_writable(json_out)
@@ -45,7 +45,7 @@ def eval(
         records = evaluate(agent, env_id, tasks, episodes, seed, planner=config)
     except FormulaError as err:
         fail(f"bad task formula: {err}")
-    except (FileNotFoundError, ValueError) as err:
+    except (FileNotFoundError, ValueError, UnsolvableTask) as err:
         fail(str(err))
     s = summarize(records)
     table = Table(

@@ -56,6 +56,7 @@ def solve(
     from fdo.agents import load_agent
     from fdo.envs import make_batch
     from fdo.evaluate.zero_shot import (
+        UnsolvableTask,
         draw_episode,
         make_policy,
         propositions_of,
@@ -92,7 +93,7 @@ def solve(
         policy = make_policy(agent, config)
     except FormulaError as err:
         fail(f"bad task formula: {err}")
-    except (FileNotFoundError, ValueError, RuntimeError) as err:
+    except (FileNotFoundError, ValueError, UnsolvableTask) as err:
         fail(str(err))
     if episode is not None:
         typer.echo(f"replaying episode {record} of {replay}: task {task}, seed {seed}")

@@ -89,6 +89,9 @@ def task_sampler(
         draw(np.random.default_rng(0), props)  # raises if the vocabulary cannot carry it
         return lambda rng: draw(rng, props)
     formula = parse(tasks)
+    if formula in (TRUE, FALSE):
+        why = "holds before any step" if formula == TRUE else "can never be satisfied"
+        raise ValueError(f"task {tasks!r} {why}: nothing to evaluate")
     unknown = sorted(propositions(formula) - set(props))
     if unknown:
         names = ", ".join(repr(u) for u in unknown)
@@ -98,6 +101,10 @@ def task_sampler(
             f"(its propositions: {', '.join(props)})"
         )
     return lambda rng: formula
+
+
+class UnsolvableTask(RuntimeError):
+    """No drawn layout lets the task be done within the episode limit."""
 
 
 def episode_seed(seed: int, index: int) -> int:
@@ -114,8 +121,9 @@ def draw_episode(env_id: str, episode_seed_: int, sample: Callable, max_tries: i
         result = optimal_steps(world.tabular(0), formula, world.max_episode_steps)
         if result.steps is not None and formula != TRUE:
             return world.get_layout(0), formula, result.steps
-    raise RuntimeError(
-        f"no solvable layout for the task after {max_tries} draws (seed {episode_seed_})"
+    raise UnsolvableTask(
+        f"no layout of {max_tries} drawn (episode seed {episode_seed_}) lets the task "
+        f"{str(formula)!r} be done within {world.max_episode_steps} steps"
     )
 
 

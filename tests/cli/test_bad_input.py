@@ -48,6 +48,18 @@ def test_a_task_naming_a_symbol_the_world_lacks_is_refused(args, tmp_path):
     assert not (tmp_path / "demo").exists()
 
 
+@pytest.mark.parametrize(
+    "task, why",
+    [
+        ("true", "holds before any step"),
+        ("false", "can never be satisfied"),
+        (" ; ".join("abcde" * 16), "be done within 75 steps"),  # 80 letters, 75 steps
+    ],
+)
+def test_a_task_that_no_episode_can_run_is_refused(task, why):
+    refused(invoke("eval", "--checkpoint", LETTER, "--tasks", task, "--episodes", "1"), why)
+
+
 # ------------------------------------------------------------------ negative seeds
 OUT = "{out}"  # replaced by a path under tmp_path, which must stay unwritten
 

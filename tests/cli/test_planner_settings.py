@@ -8,7 +8,7 @@ import pytest
 
 from fdo.planner import PlannerConfig
 
-from .helpers import LETTER, invoke, refused
+from .helpers import LETTER, ROOM, invoke, refused
 
 SHIPPED = {"score": "q", "symmetric": True}  # what checkpoints/room.pt ships with
 
@@ -40,6 +40,16 @@ def evaluated(tmp_path, name, *flags):
     )
     assert res.exit_code == 0, res.output
     return res.output, out, json.loads(out.read_text())
+
+
+def test_the_shipped_room_agent_runs_with_the_planner_it_ships_with():
+    from fdo.agents import load_agent
+
+    assert PlannerConfig.for_agent(load_agent(ROOM)) == PlannerConfig(**SHIPPED)
+    res = invoke("solve", "--checkpoint", ROOM, "--task", "a", "--seed", "0")
+    assert res.exit_code == 0 and "planner: score=q, symmetric=True\n" in res.output, res.output
+    res = invoke("solve", "--checkpoint", ROOM, "--task", "a", "--score", "v", "--no-symmetric")
+    assert res.exit_code == 0 and "planner: defaults" in res.output, res.output
 
 
 def test_eval_takes_its_defaults_from_the_agent_and_records_them(tmp_path, stored):
