@@ -5,6 +5,7 @@ A learner is a subclass that says what differs (after Stable-Baselines3's ``Base
 one loop, one ``update`` per algorithm):
 
   make_agent / make_buffer   its nets and its memory (a replay ring, or a rollout)
+  make_episode_arrays        its own per-env episode arrays
   start_episodes             what an episode is conditioned on (a subgoal sequence, a task)
   conditions                 what the policy sees besides the observation, for every env
   record_step                what a step stores, and which episodes it ended
@@ -98,6 +99,7 @@ class BaseTrainer(abc.ABC):
         self.ep_obs = np.zeros((B, self.limit + 1, *self.world.observation_shape), dtype=np.uint8)
         self.ep_actions = np.zeros((B, self.limit), dtype=np.int64)
         self.ep_len = np.zeros(B, dtype=np.int64)
+        self.make_episode_arrays()
         self.obs = self.world.reset(seed=c.seed)
         self.start_episodes(np.ones(B, dtype=bool))
 
@@ -107,6 +109,9 @@ class BaseTrainer(abc.ABC):
 
     @abc.abstractmethod
     def make_buffer(self): ...
+
+    def make_episode_arrays(self) -> None:  # noqa: B027 (optional hook)
+        """A learner's own per-env episode arrays (``self.limit`` steps long)."""
 
     def make_curriculum(self) -> Curriculum:
         c = self.config

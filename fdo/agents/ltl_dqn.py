@@ -60,10 +60,12 @@ class FormulaTrainer(BaseTrainer):
 
     def make_buffer(self) -> FormulaReplay:
         w = self.world
-        self.ep_rewards = np.zeros((self.config.num_envs, w.max_episode_steps), dtype=np.float32)
         return FormulaReplay(
             self.config.buffer_size, w.observation_shape, packed=w.binary_observations
         )
+
+    def make_episode_arrays(self) -> None:
+        self.ep_rewards = np.zeros((self.config.num_envs, self.limit), dtype=np.float32)
 
     def make_curriculum(self) -> Curriculum:
         # One level that never advances: no curriculum (A.4); it keeps the success-rate log.

@@ -44,10 +44,6 @@ class Trainer(BaseTrainer):
 
     def make_buffer(self) -> EpisodeReplay:
         w = self.world
-        # Sequences are stored one column wider than the longest, so xi[1:] is never empty.
-        self.ep_seq = np.full((self.config.num_envs, self.config.max_level + 1), self.space.pad)
-        self.seq = self.ep_seq.copy()  # what remains of it
-        self.ep_labels = np.full((self.config.num_envs, w.max_episode_steps), -1, dtype=np.int64)
         return EpisodeReplay(
             self.config.buffer_size,
             w.observation_shape,
@@ -56,10 +52,17 @@ class Trainer(BaseTrainer):
             packed=w.binary_observations,
         )
 
+    def make_episode_arrays(self) -> None:
+        B, pad = self.config.num_envs, self.space.pad
+        self.ep_seq = np.full((B, self.width), pad, dtype=np.int64)  # xi of the episode
+        self.seq = self.ep_seq.copy()  # what remains of it
+        self.ep_labels = np.full((B, self.limit), -1, dtype=np.int64)
+
     @property
     def width(self) -> int:
-        """Columns of a stored subgoal sequence."""
-        return self.ep_seq.shape[1]
+        """Columns of a stored subgoal sequence: one more than the longest, so that xi[1:] is
+        never empty."""
+        return self.config.max_level + 1
 
     # ------------------------------------------------------------------ Algorithm 1, lines 9-10
     def _draw_sequences(self, n: int, length: int) -> np.ndarray:
