@@ -109,15 +109,14 @@ def test_an_agent_with_non_finite_weights_is_refused(tmp_path):
 
 
 def test_a_diverging_run_stops_loudly_and_keeps_its_last_good_checkpoint(tmp_path):
-    good = tiny(total_steps=4000, checkpoint_every=400)
-    train(good, tmp_path / "run", progress=False)  # a clean first part, checkpointed
-    assert load_trainer(tmp_path / "run" / "checkpoint.pt").stats.env_steps == 4000
-    bad = tiny(lr=1e9, learning_starts=64, total_steps=4000, seed=1)
+    bad = tiny(lr=1e9, learning_starts=64, total_steps=4000, seed=1, checkpoint_every=64)
     with pytest.raises(TrainingError, match="diverged"):
         train(bad, tmp_path / "bad", progress=False)
     ckpt = tmp_path / "bad" / "checkpoint.pt"
-    if ckpt.exists():  # anything written before the divergence is finite
-        load_agent(ckpt)
+    assert ckpt.exists()  # written every 64 steps until the weights went bad
+    last_good = load_trainer(ckpt)  # finite (a NaN one is never written), so it loads
+    assert 0 < last_good.stats.env_steps < 4000
+    load_agent(tmp_path / "bad" / "agent.pt")
     out = subprocess.run(
         [sys.executable, "-m", "fdo.cli.main", "train", "--env", "letter", "--lr", "1e9"]
         + ["--total-steps", "3000", "--num-envs", "8", "--learning-starts", "64"]
