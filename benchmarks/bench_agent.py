@@ -48,7 +48,7 @@ def speed(env: str, steps: int, overrides: dict) -> None:
     while trainer.stats.env_steps < cfg.learning_starts:
         trainer.step()
     bucket: dict[str, float] = {}
-    for name in ("act", "update", "_finish_episode", "_start_episodes"):
+    for name in ("act", "update", "store_episode", "start_episodes"):
         timed(trainer, name, bucket)
     timed(trainer.world, "step", bucket)
     s0, u0, t0 = trainer.stats.env_steps, trainer.stats.updates, time.perf_counter()
