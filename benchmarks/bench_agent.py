@@ -1,4 +1,4 @@
-"""Training speed, where the time goes, and replay memory (issue: >= 2,000 env-steps/s, < 4 GiB).
+"""Training speed, where the time goes, and replay memory (targets: >= 2,000 env-steps/s, < 4 GiB).
 
     .venv/bin/python benchmarks/bench_agent.py --env letter --steps 60000
     .venv/bin/python benchmarks/bench_agent.py --env letter --num-envs 64 --update-every 32 \
