@@ -314,7 +314,7 @@ class TrainConfig:
         Path(path).write_text(json.dumps(self.to_dict(), indent=2) + "\n")
 
 
-# Per-world values of Table 2, plus this project's budgets (2M / 3M steps, the targets they are held to).
+# Per-world values of Table 2, plus this project's budgets (2M / 3M steps, held to its targets).
 TRAIN_PRESETS: dict[str, dict] = {
     "letter": dict(env="letter", total_steps=2_000_000),
     "letterworld": dict(env="letterworld", total_steps=2_000_000),

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from fdo.envs import ENV_SPECS, ENV_ALIASES, make_batch, resolve_env_id
+from fdo.envs import ENV_ALIASES, ENV_SPECS, make_batch, resolve_env_id
 
 IDS = list(ENV_SPECS)
 
