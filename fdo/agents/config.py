@@ -97,44 +97,26 @@ class TrainConfig:
     """Probability that a training subgoal is a negated letter (!a); G holds both kinds (A.9)."""
     double_q: bool = False
     """Double-DQN targets. The paper cites Van Hasselt et al. 2016 only for its lagged networks;
-    off by default, since the extra forward pass costs about 15% of an update on this CPU and the
-    worlds are deterministic with four actions (little over-estimation to correct)."""
+    off: the worlds are deterministic with four actions (little over-estimation to correct), and
+    the extra forward pass costs time (docs/benchmarks.md)."""
     grad_clip: float = 10.0
     """Gradient-norm clip for both critics (DQN practice; not in the paper)."""
     clip_targets: bool = True
-    """Clip the Q and V targets (eq. 4, eq. 2) to the returns an option can have,
-    [-step_cost / (1 - gamma), reward_final - step_cost], as HER does (Andrychowicz et al.
-    2017). Not in the paper. Without it, bootstrapping from the lagged critics drifts above
-    R_F early in training, and eq. 2's max (which keeps V(s; xi) when xi[0] is never reached)
-    only ratchets up; then *not* reaching the subgoal looks better than reaching it and small
-    runs collapse to a policy that walks past the letter (measured: 3 of 6 seeds of the tiny
-    training test)."""
+    """Clip the Q and V targets to the returns an option can have, [-c / (1 - gamma), R_F - c],
+    as HER does. Not in the paper: without it eq. 2's max ratchets V above R_F and small runs
+    learn to walk past their letter (docs/agent.md, "Target clipping")."""
     q_return_bound: bool = False
-    """Raise each Q target (eq. 4) to the return the stored trajectory itself got under the
-    option: the discounted rewards until its subgoal was reached, plus V^-(s_t'; xi[1:]) there
-    (eq. 2's first term). Not in the paper, which takes this max for V only; in a deterministic
-    world the trajectory proves that return is achievable, so it is a lower bound of the optimal
-    Q (He et al. 2017, "optimality tightening"), and it carries the value of a long, lucky path
-    back to its first step at once instead of one TD step per target sync. Rows whose subgoal
-    was never reached, and rows beyond the V batch whose future needs a V^- value, get no bound."""
+    """Raise each Q target (eq. 4) to the return the stored trajectory got where that return is
+    exact (a lower bound of Q in a deterministic world; He et al. 2017), so a long lucky path
+    reaches its first step at once. Not in the paper (docs/agent.md, "Return bound")."""
     v_q_floor: bool = False
-    """Raise each V target (eq. 2) to the lagged option critic's greedy value of the same state
-    and sequence, max_a Q^-_{xi[0]}(s, a; xi[1:]). Not in the paper. Eq. 2 builds V from the
-    returns the stored trajectories got, which the epsilon-greedy behaviour (epsilon 0.75 -> 0.05
-    over half the budget) and HER's relabelled episodes earn, so V lags what the greedy options
-    achieve (measured on Room at 100k steps: 0.32 below the exact optimum for single subgoals,
-    where the critic is 0.006 below; docs/agent.md), and eq. 4 pays that low value to every
-    option with a future for reaching its subgoal. The critic's value is the off-policy estimate
-    of the same return; the last option's critic is plain Q-learning, and the floor carries its
-    greedy value back through V to the options before it."""
+    """Raise each V target (eq. 2) to the lagged critic's greedy value max_a Q^-_{xi[0]}(s, a;
+    xi[1:]). Not in the paper: eq. 2 learns V from epsilon-greedy, relabelled returns, so V lags
+    the options and eq. 4 pays them that low value (docs/agent.md, "V floor")."""
     goal_planes: int = 0
-    """Draw the first ``goal_planes`` subgoals of the sequence a critic is conditioned on as
-    extra input planes of the observation (1 on the cells that satisfy each), beside the
-    paper's one-hot and sequence encoder. Not in the paper (0 = its A.9 architecture). The
-    one-hot leaves the CNN to learn, for every letter separately, how 'my goal' and 'letter
-    channel i' combine; a plane makes the goal's cells one more picture the convolutions see the
-    same way for every letter (in Room the plain critic still stepped wrongly next to its letter
-    in 37% of states after 200k steps). The myopic Option baseline draws only its own subgoal."""
+    """Draw the first ``goal_planes`` subgoals the critic is conditioned on as extra input
+    planes (1 on their cells), so the CNN sees "my goal" the same way for every letter. Not in
+    the paper (0 = its A.9 architecture; docs/agent.md, "Networks"). Option: its own only."""
     gcn_steps: int = 8
     """Message-passing rounds of the chain GCN (A.9: T = 8)."""
     cnn_bf16: bool = False
