@@ -124,8 +124,8 @@ class FrameRing:
             value[: self.size] = rows
 
     def __setstate__(self, state: dict) -> None:
-        """Only for converting a trusted pickled checkpoint of an older fdo, which kept the
-        rows in use and each column's fill value (``fdo convert --trust``)."""
+        """Only for converting a pickled checkpoint of an older fdo, which kept the
+        rows in use and each column's fill value (``fdo convert``)."""
         fills = state.pop("_fills", {})
         state.setdefault("packed", False)
         state.setdefault("obs_shape", state["frames"].shape[1:])

@@ -4,7 +4,8 @@
 only (nets, optimiser, replay rows, episodes in flight, world layouts, RNG states), read back
 with ``torch.load(weights_only=True)`` into a trainer rebuilt from the saved config. Older
 checkpoints pickled the whole trainer; they are refused with a message, and
-`convert_legacy_checkpoint` (``fdo convert --trust``) rewrites one the user vouches for.
+`convert_legacy_checkpoint` (``fdo convert``) rewrites one, reading only the classes such a
+trainer is made of.
 """
 
 from __future__ import annotations
@@ -68,20 +69,27 @@ def read_safely(path) -> object:
     try:
         return torch.load(path, weights_only=True, map_location="cpu")
     except pickle.UnpicklingError as err:
-        found = [ln.strip() for ln in str(err).splitlines() if "GLOBAL" in ln]
+        found = _refused_object(err)
         if not found:  # not a pickle of objects: junk, truncated or foreign
             raise CheckpointError(
                 f"{path}: not a readable fdo checkpoint (not a torch file)"
             ) from None
         raise CheckpointError(
             f"{path}: holds pickled Python objects, which fdo does not load (opening them can "
-            "run code). A resumable checkpoint of an older fdo is such a file; if you trust "
-            f"where it came from, convert it: fdo convert --trust {path} NEW.pt ({found[0][:200]})"
+            "run code). A resumable checkpoint of an older fdo is such a file; convert it "
+            f"(safely: only an fdo trainer's classes are read): fdo convert {path} NEW.pt "
+            f"({found})"
         ) from None
     except Exception as err:  # truncated or foreign file
         raise CheckpointError(
             f"{path}: not a readable fdo checkpoint ({type(err).__name__}: {err})"
         ) from None
+
+
+def _refused_object(err: pickle.UnpicklingError) -> str | None:
+    """The line of a weights-only refusal that names the object the file wanted built."""
+    lines = [ln.strip() for ln in str(err).splitlines() if "GLOBAL" in ln or "got <" in ln]
+    return lines[0][:200] if lines else None
 
 
 def save_trainer(trainer, path) -> None:
@@ -144,14 +152,114 @@ def load_trainer(path, config: TrainConfig | None = None):
     return trainer
 
 
-def convert_legacy_checkpoint(src, dst, trust: bool = False) -> str:
-    """Rewrite a file of an older fdo (a pickled trainer) in today's weights-only format.
-    Unpickling runs whatever the file says, so this needs ``trust=True``: only for files whose
-    origin you know. The unpickled trainer has today's attribute names, so its own
-    ``state_dict`` writes it. Returns what was converted."""
-    if not trust:
-        raise CheckpointError("converting unpickles the file, which can run code: pass trust")
-    data = torch.load(src, weights_only=False, map_location="cpu")  # trusted by the caller
+# The classes an older fdo's pickled trainer holds, and nothing else: a legacy file is read with
+# the weights-only unpickler widened by exactly these, so converting one never runs other code.
+# (name in the file, where it lives today); read by `convert_legacy_checkpoint`.
+_LEGACY_CLASSES = (
+    ("fdo.agents.train.Trainer", "fdo.agents.train.Trainer"),
+    ("fdo.agents.train.Stats", "fdo.agents.base.Stats"),
+    ("fdo.agents.ltl_dqn.FormulaTrainer", "fdo.agents.ltl_dqn.FormulaTrainer"),
+    ("fdo.agents.agent.Agent", "fdo.agents.agent.Agent"),
+    ("fdo.agents.formula_agent.FormulaAgent", "fdo.agents.formula_agent.FormulaAgent"),
+    ("fdo.agents.buffer.EpisodeReplay", "fdo.agents.buffer.EpisodeReplay"),
+    ("fdo.agents.buffer.FormulaReplay", "fdo.agents.buffer.FormulaReplay"),
+    ("fdo.agents.config.TrainConfig", "fdo.agents.config.TrainConfig"),
+    ("fdo.agents.curriculum.Curriculum", "fdo.agents.curriculum.Curriculum"),
+    ("fdo.agents.subgoals.SubgoalSpace", "fdo.agents.subgoals.SubgoalSpace"),
+    ("fdo.envs.core.Layout", "fdo.envs.core.Layout"),
+    ("fdo.envs.letter.BatchedLetterWorld", "fdo.envs.letter.BatchedLetterWorld"),
+    ("fdo.envs.room.BatchedRoomWorld", "fdo.envs.room.BatchedRoomWorld"),
+    *(
+        (f"fdo.logic.formula.{n}", f"fdo.logic.formula.{n}")
+        for n in ("AnyOf", "Choice", "Constant", "Literal", "Reach", "Sequence", "Until")
+    ),
+    *(
+        (f"fdo.nets.{m}", f"fdo.nets.{m}")
+        for m in (
+            "critics.FormulaCritic",
+            "critics.GoalPlanes",
+            "critics.OptionCritic",
+            "critics.SequenceValue",
+            "formula.GRUFormulaEncoder",
+            "formula.RGCNFormulaEncoder",
+            "perception.CNN",
+            "sequence.ChainGCN",
+        )
+    ),
+    *(
+        (f"torch.nn.modules.{m}", f"torch.nn.modules.{m}")
+        for m in (
+            "activation.ReLU",
+            "container.Sequential",
+            "conv.Conv2d",
+            "flatten.Flatten",
+            "linear.Linear",
+            "rnn.GRU",
+            "sparse.Embedding",
+        )
+    ),
+    ("torch.optim.adam.Adam", "torch.optim.adam.Adam"),
+    ("collections.deque", "fdo.agents.checkpoint._plain_list"),
+    ("collections.defaultdict", "fdo.agents.checkpoint._plain_dict"),
+    ("builtins.bytes", "builtins.bytes"),
+    ("builtins.dict", "builtins.dict"),
+    # numpy's own reconstructors of arrays, dtypes and random generators
+    ("numpy._core.multiarray._reconstruct", "numpy._core.multiarray._reconstruct"),
+    ("numpy.dtype", "numpy.dtype"),
+    ("numpy.ndarray", "numpy.ndarray"),
+    ("numpy.random._pcg64.PCG64", "numpy.random._pcg64.PCG64"),
+    ("numpy.random._pickle.__bit_generator_ctor", "numpy.random._pickle.__bit_generator_ctor"),
+    ("numpy.random._pickle.__generator_ctor", "numpy.random._pickle.__generator_ctor"),
+    ("numpy.random.bit_generator.SeedSequence", "numpy.random.bit_generator.SeedSequence"),
+    (
+        "numpy.random.bit_generator.__pyx_unpickle_SeedSequence",
+        "numpy.random.bit_generator.__pyx_unpickle_SeedSequence",
+    ),
+)
+
+
+def _plain_dict(*factory) -> dict:
+    """Stands in for ``collections.defaultdict`` (the optimiser's state) when a legacy file is
+    read: the weights-only unpickler fills only plain dicts, and nothing here needs a default."""
+    return {}
+
+
+def _plain_list(items=(), maxlen=None) -> list:
+    """Stands in for ``collections.deque`` (the curriculum's window) likewise: a list, which
+    ``Curriculum.state_dict`` reads the same way."""
+    return list(items)
+
+
+def _resolve(path: str):
+    import importlib
+
+    module, _, name = path.rpartition(".")
+    return getattr(importlib.import_module(module), name)
+
+
+def convert_legacy_checkpoint(src, dst) -> str:
+    """Rewrite a resumable checkpoint of an older fdo (a pickled trainer) in today's format.
+
+    The file is read with the weights-only unpickler, widened by exactly the classes such a
+    trainer is made of (`_LEGACY_CLASSES`); any other global in it (``os.system``, say) is
+    refused before anything is built, so converting never runs code the file names. The
+    unpickled trainer has today's attribute names, so its own ``state_dict`` writes it."""
+    import numpy as np
+
+    allowed = [(_resolve(today), name) for name, today in _LEGACY_CLASSES]
+    allowed += [getattr(np.dtypes, n) for n in dir(np.dtypes) if n.endswith("DType")]
+    try:
+        with torch.serialization.safe_globals(allowed):
+            data = torch.load(src, weights_only=True, map_location="cpu")
+    except pickle.UnpicklingError as err:
+        what = _refused_object(err) or "not a torch file"
+        raise CheckpointError(
+            f"{src}: not an fdo checkpoint of a known older format ({what})"
+        ) from None
+    except Exception as err:  # truncated or foreign
+        raise CheckpointError(
+            f"{src}: not a readable checkpoint ({type(err).__name__}: {err})"
+        ) from None
     if isinstance(data, dict) and data.get("format") == LEGACY_FORMAT:
         save_trainer(data["trainer"], dst)
         return "resumable checkpoint"

@@ -2,10 +2,12 @@
 run from a file, a traceback or a silently wrong run."""
 
 import csv
+import json
 import math
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -47,7 +49,7 @@ def test_a_checkpoint_that_would_run_code_is_refused_and_runs_nothing(tmp_path, 
     path, marker = _evil_file(tmp_path, "evil.pt", format=fmt)
     with pytest.raises(CheckpointError, match="pickled Python objects"):
         load_agent(path)
-    with pytest.raises(CheckpointError, match="fdo convert --trust"):
+    with pytest.raises(CheckpointError, match="fdo convert"):
         load_trainer(path)
     assert not marker.exists()
 
@@ -173,28 +175,39 @@ def test_an_error_during_evaluation_saves_first_and_the_resume_redoes_it(tmp_pat
     assert rows == [s for s in (400, 800, 1200, 1600) for _ in cfg.eval_tasks]
 
 
-def test_a_legacy_pickled_checkpoint_is_refused_then_converts_on_trust(tmp_path):
-    t = Trainer(tiny(seed=2))
-    run(t, 800)
-    legacy = tmp_path / "old.pt"
-    torch.save({"format": LEGACY_FORMAT, "config": t.config.to_dict(), "trainer": t}, legacy)
-    with pytest.raises(CheckpointError, match="fdo convert --trust"):
+DATA = Path(__file__).resolve().parents[1] / "data"
+
+
+def test_a_legacy_pickled_checkpoint_is_refused_then_converts_safely(tmp_path):
+    """``legacy-trainer-v1.pt`` was written by fdo at 49b3852 (a pickled Trainer at 300 env
+    steps); the JSON beside it holds what that fdo's own resume reached at 600 steps."""
+    legacy = DATA / "legacy-trainer-v1.pt"
+    with pytest.raises(CheckpointError, match="fdo convert"):
         load_trainer(legacy)
-    with pytest.raises(CheckpointError, match="trust"):
-        convert_legacy_checkpoint(legacy, tmp_path / "new.pt")
-    assert convert_legacy_checkpoint(legacy, tmp_path / "new.pt", trust=True)
+    assert convert_legacy_checkpoint(legacy, tmp_path / "new.pt") == "resumable checkpoint"
     cli = [sys.executable, "-m", "fdo.cli.main", "convert", str(legacy), str(tmp_path / "c.pt")]
-    refused = subprocess.run(cli, capture_output=True, text=True, timeout=120)
-    assert refused.returncode == 2 and "--trust" in refused.stderr
-    assert not (tmp_path / "c.pt").exists()
-    done = subprocess.run([*cli, "--trust"], capture_output=True, text=True, timeout=120)
+    done = subprocess.run(cli, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    load_trainer(tmp_path / "c.pt")
     resumed = load_trainer(tmp_path / "new.pt")
-    run(t, 1600)
-    run(resumed, 1600)
-    for a, b in zip(t.agent.parameters(), resumed.agent.parameters()):
-        assert torch.equal(a, b)
+    assert load_trainer(tmp_path / "c.pt").stats.env_steps == resumed.stats.env_steps == 300
+    run(resumed, 600)
+    want = json.loads((DATA / "legacy-trainer-v1-at-600.json").read_text())
+    assert resumed.stats.updates == want["updates"]
+    # the same run, continued by today's code (to float rounding: thread counts may differ)
+    for p, (total, size) in zip(resumed.agent.parameters(), want["parameter_sums"]):
+        x = p.detach().double()
+        assert float(x.sum()) == pytest.approx(total, rel=1e-6, abs=1e-6)
+        assert float(x.abs().sum()) == pytest.approx(size, rel=1e-6)
+
+
+def test_converting_a_malicious_legacy_file_runs_nothing(tmp_path):
+    path, marker = _evil_file(tmp_path, "evil.pt", format=LEGACY_FORMAT)
+    with pytest.raises(CheckpointError, match="known older format"):
+        convert_legacy_checkpoint(path, tmp_path / "new.pt")
+    cli = [sys.executable, "-m", "fdo.cli.main", "convert", str(path), str(tmp_path / "c.pt")]
+    out = subprocess.run(cli, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and "error:" in out.stderr and "Traceback" not in out.stderr
+    assert not marker.exists() and not (tmp_path / "new.pt").exists()
 
 
 def test_formula_baseline_resumes_bit_identically_from_plain_data(tmp_path):
