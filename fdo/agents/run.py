@@ -23,6 +23,7 @@ from collections.abc import Callable
 from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from fdo.agents.base import BaseTrainer, TrainingError
@@ -144,19 +145,11 @@ def _open_run(config: TrainConfig, out_dir: Path, resume: bool) -> BaseTrainer:
         )
     if logs:
         raise FileExistsError(f"{out_dir} already holds a run; pass --resume or another --out")
-    for family in config.eval_tasks:  # e.g. long:9 on 8 letters: fail now, not at 1st eval
-        family_sampler(family)
     trainer = make_trainer(config)
-    for family in config.eval_tasks:
-        _check_family(family, trainer.world.propositions)
+    for family in config.eval_tasks:  # e.g. long:9 on 8 letters: fail now, not at 1st eval
+        family_sampler(family)(np.random.default_rng(0), trainer.world.propositions)
     config.save(out_dir / "config.json")
     return trainer
-
-
-def _check_family(family: str, propositions) -> None:
-    import numpy as np
-
-    family_sampler(family)(np.random.default_rng(0), tuple(propositions))
 
 
 def _run(trainer, out_dir: Path, progress: bool, log_every, evaluator) -> None:

@@ -76,18 +76,3 @@ class ExactWorld(BatchedWorld, Protocol):
 
     def tabular(self, b: int):
         """Env ``b``'s MDP as a `fdo.envs.core.TabularModel`, for the exact oracle."""
-
-
-def describe_mismatch(world: BatchedWorld, obs_shape, propositions) -> str | None:
-    """Why an agent built for ``obs_shape`` and ``propositions`` cannot act in ``world``
-    (None if it can)."""
-    problems = []
-    if tuple(world.observation_shape) != tuple(obs_shape):
-        problems.append(
-            f"observations {tuple(world.observation_shape)} there, {tuple(obs_shape)} here"
-        )
-    if tuple(world.propositions) != tuple(propositions):
-        problems.append(
-            f"propositions {','.join(world.propositions)} there, {','.join(propositions)} here"
-        )
-    return "; ".join(problems) or None
