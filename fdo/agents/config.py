@@ -217,8 +217,8 @@ class TrainConfig:
                 setattr(self, name, value)
             elif fixed[name] and given != value:
                 raise ValueError(
-                    f"invalid training config: method {self.method!r} has {name}={value!r} "
-                    f"(A.4), not {given!r}"
+                    f"invalid training config: method {self.method!r} fixes {name}={value!r} "
+                    f"(A.4: {_WHY[name]}); {name}={given!r} contradicts it"
                 )
 
     def _check_types(self) -> None:
@@ -319,6 +319,13 @@ for _n in (10, 15, 20):
     TRAIN_PRESETS[f"letter{_n}"] = dict(
         env=f"letter{_n}", total_steps=10_000_000, eval_tasks=("long:4", "long:6", "long:8")
     )
+
+
+_WHY = {
+    "use_value": "only fdo learns a multi-step value V",
+    "use_her": "the formula baselines have no subgoals to relabel",
+    "encoder": "gcn-ltl is the GCN baseline, gru-ltl the GRU one",
+}
 
 
 def _has_type(value, tp) -> bool:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import typer
 
-from fdo.agents.config import FORMULA_METHODS, TRAIN_PRESETS, TrainConfig, preset
+from fdo.agents.config import TRAIN_PRESETS, TrainConfig, preset
 from fdo.cli.common import check_writable, fail
 from fdo.cli.config_options import config_parameters, overrides
 
@@ -24,37 +24,32 @@ def _load_config_file(path: Path) -> dict:
 
 
 def conflicts(given: dict, base: dict, no_her: bool, no_value: bool) -> list[str]:
-    """Options given together that contradict each other, or that the method would silently
-    override or ignore. ``given``: the config fields given as options; ``base``: the fields
-    they apply to (a run's config file or the preset)."""
+    """Options given together that contradict each other, or that the method would ignore.
+    ``given``: the config fields given as options; ``base``: the fields they apply to (a run's
+    config file or the preset). A flag set against the method itself (``--method gcn-ltl
+    --encoder gru``) is refused by ``TrainConfig``."""
     out = []
     if no_value and given.get("use_value") is True:
         out.append("--no-value and --use-value contradict each other")
     if no_her and given.get("use_her") is True:
         out.append("--no-her and --use-her contradict each other")
     method = given.get("method", base.get("method", "fdo"))
-    if method in FORMULA_METHODS:
-        fixed = "gcn" if method == "gcn-ltl" else "gru"
-        if given.get("encoder", fixed) != fixed:
-            out.append(
-                f"--method {method} fixes its encoder ({fixed}): gcn-ltl is the GCN baseline, "
-                f"gru-ltl the GRU one; --encoder {given['encoder']} contradicts it"
-            )
-        if given.get("use_her") is True:
-            out.append(f"--method {method} trains without HER (A.4): drop --use-her")
+    try:
+        kind = TrainConfig(method=method)  # what the method is: its properties
+    except ValueError:
+        return out  # an unknown method: building the config says so
+    if kind.is_formula:
         if given.get("q_return_bound") is True:
             out.append(f"--method {method} has no option critics to bound: drop --q-return-bound")
         if given.get("goal_planes"):
             out.append(f"--method {method} has no option critics to draw --goal-planes for")
-    if method != "fdo" and given.get("use_value") is True:
-        out.append(f"--method {method} has no multi-step value V (A.4): drop --use-value")
     value_off = (
-        method != "fdo" or no_value or given.get("use_value", base.get("use_value")) is False
+        not kind.has_value or no_value or given.get("use_value", base.get("use_value")) is False
     )
     floor_given = "v_q_floor" in given or no_value or "use_value" in given or "method" in given
     if value_off and given.get("v_q_floor", base.get("v_q_floor")) is True and floor_given:
         out.append("--v-q-floor raises the targets of V, and this run has no V")
-    her_off = method in FORMULA_METHODS or no_her or given.get("use_her") is False
+    her_off = kind.is_formula or no_her or given.get("use_her") is False
     if her_off and "her_ratio" in given:
         out.append("--her-ratio sets how many failed episodes HER relabels, and HER is off")
     return out

@@ -94,14 +94,15 @@ def test_a_negative_planner_seed_is_refused():
         (["--no-value", "--use-value"], "--no-value and --use-value contradict each other"),
         (["--no-her", "--use-her"], "--no-her and --use-her contradict each other"),
         (["--method", "gcn-ltl", "--encoder", "gru"], "gcn-ltl is the GCN baseline"),
-        (["--method", "gru-ltl", "--encoder", "gcn"], "--encoder gcn contradicts it"),
-        (["--method", "option", "--use-value"], "--method option has no multi-step value V"),
-        (["--method", "gru-ltl", "--use-her"], "--method gru-ltl trains without HER"),
+        (["--method", "gru-ltl", "--encoder", "gcn"], "encoder='gcn' contradicts it"),
+        (["--method", "option", "--use-value"], "only fdo learns a multi-step value V"),
+        (["--method", "gru-ltl", "--use-her"], "no subgoals to relabel"),
         (["--method", "gcn-ltl", "--goal-planes", "1"], "--goal-planes"),
         (["--method", "gcn-ltl", "--q-return-bound"], "--q-return-bound"),
         (["--no-value", "--v-q-floor"], "--v-q-floor raises the targets of V"),
         (["--method", "option", "--v-q-floor"], "this run has no V"),
         (["--no-her", "--her-ratio", "0.3"], "--her-ratio sets how many failed episodes"),
+        (["--method", "bogus"], "unknown method 'bogus'"),
     ],
 )
 def test_conflicting_training_flags_are_refused(args, why, tmp_path):
