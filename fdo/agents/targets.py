@@ -58,11 +58,15 @@ def myopic_reward(beta: torch.Tensor, reward_final: float, step_cost: float) -> 
     return beta * reward_final - step_cost
 
 
-def no_value_continuation(next_option_q: torch.Tensor, reached: torch.Tensor) -> torch.Tensor:
+def no_value_continuation(
+    n: int, reached_rows: torch.Tensor, next_option_q: torch.Tensor
+) -> torch.Tensor:
     """The No-value ablation's stand-in for V^-(s'; xi[1:]) in eq. 4: the next option's own
-    greedy estimate max_a Q^-_{xi[1]}(s', a; xi[2:]), on the rows whose subgoal was reached
-    (``next_option_q`` is already maximised; 0 elsewhere)."""
-    return torch.where(reached, next_option_q, torch.zeros_like(next_option_q))
+    greedy estimate max_a Q^-_{xi[1]}(s', a; xi[2:]) (``next_option_q``, already maximised) on
+    the ``reached_rows`` of a batch of ``n``, whose subgoal was reached; 0 elsewhere."""
+    out = torch.zeros(n)
+    out[reached_rows] = next_option_q
+    return out
 
 
 # ---------------------------------------------------------------------- not in the paper

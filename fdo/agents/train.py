@@ -255,13 +255,12 @@ class Trainer(BaseTrainer):
 
     def _next_option_estimate(self, batch, future, beta) -> torch.Tensor:
         """The No-value ablation's continuation: the next option's greedy lagged estimate."""
-        reached = (beta > 0) & (future[:, 0] != self.space.pad)
-        out = torch.zeros(len(beta))
-        rows = reached.nonzero().squeeze(1)
+        rows = ((beta > 0) & (future[:, 0] != self.space.pad)).nonzero().squeeze(1)
+        next_obs = torch.from_numpy(batch["next_obs"])[rows]
+        estimate = torch.zeros(0)
         if len(rows):
-            next_obs = torch.from_numpy(batch["next_obs"])[rows]
-            out[rows] = self.agent.sequence_value(next_obs, future[rows], target=True)
-        return no_value_continuation(out, reached)
+            estimate = self.agent.sequence_value(next_obs, future[rows], target=True)
+        return no_value_continuation(len(beta), rows, estimate)
 
     # ------------------------------------------------------------------ checkpoint state
     def episode_state(self) -> dict:
