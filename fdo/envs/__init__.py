@@ -1,7 +1,8 @@
 """Grid worlds for temporal-logic tasks: batched NumPy worlds with a Gymnasium face.
 
 ``make_batch("fdo/Letter-v0", 64)`` builds a `BatchedGridWorld`; ``gymnasium.make`` builds the
-single env of any id in `ENV_SPECS`. See docs/envs.md.
+single env of any id in `ENV_SPECS`; the continuous Navigation worlds (`ROBOT_SPECS`,
+``make_batch("fdo/Nav1-Point-v0", 64)``) are in `fdo.envs.nav`. See docs/envs.md, docs/nav.md.
 """
 
 from fdo.envs.core import (
@@ -17,7 +18,14 @@ from fdo.envs.core import (
 from fdo.envs.letter import BatchedLetterWorld, LetterEnv, letter_layout
 from fdo.envs.oracle import OracleResult, myopic_steps, optimal_steps, optimal_steps_batch
 from fdo.envs.protocol import BatchedWorld, ExactWorld
-from fdo.envs.registry import ENV_ALIASES, ENV_SPECS, make_batch, register_envs, resolve_env_id
+from fdo.envs.registry import (
+    ENV_ALIASES,
+    ENV_SPECS,
+    ROBOT_SPECS,
+    make_batch,
+    register_envs,
+    resolve_env_id,
+)
 from fdo.envs.room import BatchedRoomWorld, RoomEnv, room_layout
 from fdo.envs.task import TaskEnv, make_task_env
 
@@ -29,6 +37,7 @@ __all__ = [
     "ENV_SPECS",
     "LEFT",
     "ENV_ALIASES",
+    "ROBOT_SPECS",
     "RIGHT",
     "UP",
     "BatchedGridWorld",

@@ -1,7 +1,9 @@
 """Every environment id of the project, registered in this one place.
 
 Episode limits: 75 steps on the 7x7 Letter worlds (as LTL2Action's letter world), ``15 * n``
-on the long-horizon Letter worlds of Appendix A.6 (150, 225, 300), 100 on the 9x9 Room.
+on the long-horizon Letter worlds of Appendix A.6 (150, 225, 300), 100 on the 9x9 Room, 1000 on
+the Navigation worlds (continuous: MuJoCo robots, Box actions), which live in `ROBOT_SPECS`
+(`ENV_SPECS` holds the exact, discrete worlds); `resolve_env_id` and `make_batch` take both.
 """
 
 from __future__ import annotations
@@ -73,22 +75,66 @@ def _add_room() -> None:
 
 _add_room()
 
+#: The continuous worlds (`fdo.envs.nav`, docs/nav.md): `BatchedWorld` without `ExactWorld`.
+ROBOT_SPECS: dict[str, EnvSpec] = {}
+
+
+def _add_nav() -> None:
+    try:
+        from fdo.envs.nav import BatchedNavWorld
+    except ImportError:
+        return
+    nav = "fdo.envs.nav:NavEnv"
+    nav1 = dict(colours=("green", "yellow", "blue"))
+    nav2 = dict(colours=("green", "yellow", "blue", "magenta", "cyan"))
+    presets = {
+        # The paper's Nav1 / Nav2 (A.5) on LTL2Action's ZoneEnv geometry (radius 0.25, walls).
+        "fdo/Nav1-Point-v0": ("nav1-point", dict(robot="point", **nav1)),
+        "fdo/Nav2-Point-v0": ("nav2-point", dict(robot="point", **nav2)),
+        "fdo/Nav1-Car-v0": ("nav1-car", dict(robot="car", **nav1)),
+        "fdo/Nav2-Car-v0": ("nav2-car", dict(robot="car", **nav2)),
+        # LTL2Action's ZoneEnv: 2 zones each of 4 colours, radius 0.25, walls at ±2.5.
+        "fdo/Zones-Point-v0": (
+            "zones",
+            dict(robot="point", colours=("jetblack", "red", "white", "yellow")),
+        ),
+        # DeepLTL's PointLtl2-v0: radius 0.4, lidar gain 0.5, invisible boundary at ±3.3.
+        "fdo/PointLtl2-v0": (
+            "pointltl2",
+            dict(
+                robot="point",
+                colours=("green", "yellow", "blue", "magenta"),
+                radius=0.4,
+                lidar_gain=0.5,
+                walls=None,
+                boundary=3.3,
+            ),
+        ),
+    }
+    for env_id, (alias, kwargs) in presets.items():
+        ROBOT_SPECS[env_id] = EnvSpec(BatchedNavWorld, nav, kwargs, 1000)
+        ENV_ALIASES[alias] = env_id
+
+
+_add_nav()
+
 
 def resolve_env_id(name_or_id: str) -> str:
     """``"letter"`` -> ``"fdo/Letter-v0"``; a registered id is returned as is."""
-    if name_or_id in ENV_SPECS:
+    if name_or_id in ENV_SPECS or name_or_id in ROBOT_SPECS:
         return name_or_id
     key = name_or_id.lower()
     if key in ENV_ALIASES:
         return ENV_ALIASES[key]
-    known = ", ".join([*ENV_SPECS, *ENV_ALIASES])
+    known = ", ".join([*ENV_SPECS, *ROBOT_SPECS, *ENV_ALIASES])
     raise ValueError(f"unknown environment {name_or_id!r}; known: {known}")
 
 
 def make_batch(env_id: str, num_envs: int, **overrides: Any) -> BatchedWorld:
     """A batch of ``num_envs`` worlds of ``env_id`` (or preset name); ``overrides`` replace the
     registered constructor arguments (including ``max_episode_steps``). Call ``reset`` next."""
-    spec = ENV_SPECS[resolve_env_id(env_id)]
+    env_id = resolve_env_id(env_id)
+    spec = ENV_SPECS[env_id] if env_id in ENV_SPECS else ROBOT_SPECS[env_id]
     kwargs = {**spec.kwargs, "max_episode_steps": spec.max_episode_steps, **overrides}
     if "propositions" in overrides and "k" not in overrides:
         kwargs.pop("k", None)  # custom names fix the number of letters
@@ -97,7 +143,7 @@ def make_batch(env_id: str, num_envs: int, **overrides: Any) -> BatchedWorld:
 
 def register_envs() -> None:
     """Register every id with Gymnasium (idempotent)."""
-    for env_id, spec in ENV_SPECS.items():
+    for env_id, spec in {**ENV_SPECS, **ROBOT_SPECS}.items():
         if env_id not in gym.registry:
             gym.register(
                 id=env_id,

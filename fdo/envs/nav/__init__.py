@@ -1,0 +1,22 @@
+"""Navigation: Safety Gym's Point and Car robots (MuJoCo) among coloured circular zones.
+
+``fdo.envs.make_batch("fdo/Nav1-Point-v0", 64)`` builds a `BatchedNavWorld`; ``gymnasium.make``
+builds its single env (`NavEnv`). `step_lower_bound` is the yardstick for a task's steps.
+See docs/nav.md.
+"""
+
+from fdo.envs.nav.env import NavEnv
+from fdo.envs.nav.layout import NavLayout, place_layout
+from fdo.envs.nav.robots import CAR, POINT, ROBOTS, Robot
+from fdo.envs.nav.world import BatchedNavWorld
+
+__all__ = [
+    "CAR",
+    "POINT",
+    "ROBOTS",
+    "BatchedNavWorld",
+    "NavEnv",
+    "NavLayout",
+    "Robot",
+    "place_layout",
+]
