@@ -130,8 +130,9 @@ CAR = Robot(
     actuators=_CAR_ACTUATORS,
     extra_sensors=_CAR_SENSORS,
     heading_axis=(0.0, -1.0),
-    # Measured: the largest speed of 2000 steps at ctrl (1, 1) from rest is 0.74 m/s.
-    top_speed=0.76,
+    # Not provable (wheels, contacts): ctrl (1, 1) holds about 0.76 m/s; the largest speed
+    # over one env step measured in 32 bang-bang runs of 3000 steps was 1.17 m/s.
+    top_speed=1.2,
     obs_keys=(
         "accelerometer",
         "ballangvel_rear",

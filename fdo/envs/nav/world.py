@@ -288,6 +288,10 @@ class BatchedNavWorld:
         pos = np.concatenate([qpos[:, :2], np.full((self.num_envs, 1), 0.1)], axis=1)
         return pos, mat
 
+    def zones(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(centres (B, Z, 2), colours (B, Z))`` of every world's zones (colour -1: no zone)."""
+        return self._zones.copy(), self._groups.copy()
+
     def headings(self) -> np.ndarray:
         """``(B,)`` the world angle of the direction each robot drives towards."""
         _, mat = self.robot_frame()
