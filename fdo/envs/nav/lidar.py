@@ -23,10 +23,13 @@ def ego_xy(robot_pos: np.ndarray, robot_mat: np.ndarray, points: np.ndarray) -> 
     """Points ``(B, Z, 2)`` (on the floor, z = 0) seen from robots at ``robot_pos (B, 3)`` with
     body rotations ``robot_mat (B, 3, 3)``: ``((p - pos) @ mat)[:2]``, Safety Gym's ``ego_xy``
     (the floor point's height relative to the robot enters through a tilted Car's frame)."""
-    offset = np.empty(points.shape[:-1] + (3,))
-    offset[..., :2] = points - robot_pos[:, None, :2]
-    offset[..., 2] = -robot_pos[:, None, 2]
-    return np.einsum("bzi,bij->bzj", offset, robot_mat[:, :, :2])
+    dx = points[..., 0] - robot_pos[:, None, 0]
+    dy = points[..., 1] - robot_pos[:, None, 1]
+    dz = -robot_pos[:, None, 2]
+    m = robot_mat[:, None]
+    ex = dx * m[..., 0, 0] + dy * m[..., 1, 0] + dz * m[..., 2, 0]
+    ey = dx * m[..., 0, 1] + dy * m[..., 1, 1] + dz * m[..., 2, 1]
+    return np.stack([ex, ey], axis=-1)
 
 
 def pseudo_lidar(
@@ -40,7 +43,7 @@ def pseudo_lidar(
 ) -> np.ndarray:
     """``(B, num_groups, num_bins)`` lidar of objects at ``ego (B, Z, 2)`` (robot frame); object
     ``z`` of world ``b`` belongs to group ``groups[b, z]`` (-1: no object in that slot)."""
-    B = ego.shape[0]
+    B, Z = groups.shape
     x, y = ego[..., 0], ego[..., 1]
     dist = np.hypot(x, y)
     angle = np.arctan2(y, x) % (2 * np.pi)
@@ -54,12 +57,18 @@ def pseudo_lidar(
         value = np.exp(-gain * dist)
     else:
         value = np.maximum(0.0, max_dist - dist) / max_dist
-    # Each object's contribution to every bin: (B, Z, N), zero outside its bin and neighbours.
-    offset = (np.arange(num_bins) - bins[..., None]) % num_bins
-    contrib = np.where(offset == 0, value[..., None], 0.0)
+    # Each object's contribution to every bin: (B, Z, N), zero outside its bin and neighbours
+    # (three distinct bins, since N >= 3).
+    contrib = np.zeros((B, Z, num_bins))
+    flat = contrib.reshape(-1)
+    base = np.arange(B * Z).reshape(B, Z) * num_bins
     if alias:
-        contrib = np.where(offset == 1, (frac * value)[..., None], contrib)
-        contrib = np.where(offset == num_bins - 1, ((1 - frac) * value)[..., None], contrib)
+        flat[base + (bins + 1) % num_bins] = frac * value
+        flat[base + (bins - 1) % num_bins] = (1 - frac) * value
+    flat[base + bins] = value
+    if Z % num_groups == 0 and (groups == np.arange(Z) // (Z // num_groups)).all():
+        # The usual case: every world's zones sorted by colour, the same number of each.
+        return contrib.reshape(B, num_groups, Z // num_groups, num_bins).max(axis=2)
     out = np.zeros((B, num_groups, num_bins))
     for g in range(num_groups):  # over colours (a handful), not worlds or zones
         out[:, g] = np.where((groups == g)[..., None], contrib, 0.0).max(axis=1)

@@ -80,3 +80,12 @@ def test_the_world_turns_zones_into_the_robot_frame():
     assert blue[11] == pytest.approx(np.exp(-1.0), rel=1e-6)
     others = np.delete(obs[12:], [0, 15, N + 11, N + 12])
     assert others.max() < 1e-6  # the rotation's rounding leaves a hair of alias at most
+
+
+def test_the_sorted_fast_path_equals_the_general_one():
+    rng = np.random.default_rng(3)
+    ego = rng.uniform(-3, 3, size=(5, 6, 2))
+    groups = np.tile(np.repeat(np.arange(3), 2), (5, 1))  # sorted: the fast path
+    perm = rng.permutation(6)
+    shuffled = pseudo_lidar(ego[:, perm], groups[:, perm], 3, N)
+    assert np.array_equal(pseudo_lidar(ego, groups, 3, N), shuffled)
