@@ -1,6 +1,14 @@
 """Speed of the Navigation worlds: batched env-steps per second, observations included.
 
     python benchmarks/bench_nav.py [--seconds 3] [--threads 0]
+    python benchmarks/bench_nav.py --units
+
+``--units`` instead checks the robots against Safety Gym's published behaviour: the speed (from
+the displacement of one env step) at full forward control and the turn rate (gyro z) at full
+turning control, from rest on an empty plane, after 50 to 300 steps, and the robots' masses.
+``--top-speed`` measures the Car's largest speed over one env step under bang-bang controls
+(32 runs of 3000 steps, each switching at random every 1 to 34 steps), the figure behind
+``fdo.envs.nav.robots.CAR.top_speed``.
 
 Random actions on ``fdo/Nav1-Point-v0`` and ``fdo/Nav1-Car-v0`` (3 colours, 6 zones), ``B`` in
 {1, 16, 64}, each for about ``--seconds`` seconds after a warm-up; one env-step is one env of
@@ -19,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from fdo.envs import make_batch
+from fdo.envs.nav import BatchedNavWorld, NavLayout
 
 
 def load() -> str:
@@ -46,11 +55,52 @@ def measure(env_id: str, num_envs: int, seconds: float, threads: int) -> tuple[f
     return rate, observe * rate / num_envs
 
 
+def units() -> None:
+    far = NavLayout.make([(40.0, 40.0)], [0], 0.25, (0.0, 0.0), 0.0)
+    print("| robot | step | speed, m/s | turn rate, rad/s |\n| --- | --- | --- | --- |")
+    for robot, drive, spin, gyro_z in (("point", (1, 0), (0, 1), 5), ("car", (1, 1), (1, -1), 17)):
+        world = BatchedNavWorld(2, robot=robot, walls=None)
+        world.reset(layouts=[far, far])
+        for t in range(1, 301):
+            before = world.robot_xy()
+            obs, _ = world.step(np.array([drive, spin], dtype=np.float64))
+            if t in (50, 100, 200, 300):
+                speed = np.hypot(*(world.robot_xy()[0] - before[0])) / world.robot.dt
+                print(f"| {robot} {drive} / {spin} | {t} | {speed:.3f} | {obs[1, gyro_z]:.3f} |")
+        print(f"mass of the {robot}: {world.model.body_subtreemass[1]:.6f} kg")
+
+
+def car_top_speed() -> None:
+    num_envs = 32
+    world = BatchedNavWorld(num_envs, robot="car", walls=None)
+    world.reset(layouts=[NavLayout.make([(40.0, 40.0)], [0], 0.25, (0.0, 0.0), 0.0)] * num_envs)
+    rng = np.random.default_rng(1)
+    period = np.repeat([1, 2, 3, 5, 8, 13, 21, 34], 4)
+    actions = np.sign(rng.uniform(-1, 1, (num_envs, 2)))
+    best = np.zeros(num_envs)
+    for t in range(3000):
+        switch = t % period == 0
+        actions[switch] = np.sign(rng.uniform(-1, 1, (int(switch.sum()), 2)))
+        before = world.robot_xy()
+        world.step(actions)
+        step = np.hypot(*(world.robot_xy() - before).T) / world.robot.dt
+        best = np.maximum(best, step)
+    print(f"the Car's largest speed over one env step: {best.max():.3f} m/s")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--seconds", type=float, default=3.0)
     parser.add_argument("--threads", type=int, default=0)
+    parser.add_argument("--units", action="store_true")
+    parser.add_argument("--top-speed", action="store_true")
     args = parser.parse_args()
+    if args.units:
+        units()
+        return
+    if args.top_speed:
+        car_top_speed()
+        return
     print(f"load average before: {load()}")
     print("| world | B | threads | env-steps/s | outside MuJoCo |\n| --- | --- | --- | --- | --- |")
     for env_id in ("fdo/Nav1-Point-v0", "fdo/Nav1-Car-v0"):

@@ -95,7 +95,8 @@ class Robot:
     """Sensor blocks of the observation, in Safety Gym's order (sorted by name)."""
     floor_contacts: bool = True
     """The Point has no vertical freedom, so its sphere-floor contact carries no force: it is
-    left out (measured: identical trajectories over 3000 random steps, 20 % faster)."""
+    left out, which saves the contact's solver work (tests/envs/nav/test_world.py checks that
+    the trajectories are identical with and without it)."""
 
     @property
     def dt(self) -> float:

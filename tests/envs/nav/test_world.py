@@ -1,16 +1,19 @@
 """Every Navigation id: Gymnasium's checker, seeding, batched equals single, checkpoints,
 actions, labels, and the physics in the units of Safety Gym."""
 
+import dataclasses
 import pickle
 import warnings
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
 from fdo.envs import ROBOT_SPECS, BatchedWorld, make_batch, resolve_env_id
-from fdo.envs.nav import BatchedNavWorld, NavLayout
+from fdo.envs.nav import POINT, BatchedNavWorld, NavLayout
+from fdo.envs.nav.robots import build_model
 
 IDS = list(ROBOT_SPECS)
 OBS_SIZE = {
@@ -155,3 +158,19 @@ def test_presets_resolve():
     world = make_batch("pointltl2", 2, max_episode_steps=50)
     assert world.max_episode_steps == 50 and world.propositions[0] == "green"
     assert world.boundary == 3.3 and world.lidar_gain == 0.5 and world.radius == 0.4
+
+
+def test_the_points_floor_contact_changes_nothing():
+    trajectories = []
+    for robot in (POINT, dataclasses.replace(POINT, floor_contacts=True)):
+        model = build_model(robot, walls=2.5)
+        data = mujoco.MjData(model)
+        data.qpos[:] = (2.0, 0.5, 0.3)
+        out = []
+        for a in random_actions(1, 300)[:, 0]:
+            data.ctrl[:] = np.clip(a, -1, 1) + (0.6, 0.0)  # drifts into the wall at +2.5
+            mujoco.mj_step(model, data, nstep=robot.substeps)
+            out.append(np.concatenate([data.qpos, data.sensordata]))
+        trajectories.append(np.array(out))
+    assert trajectories[0][:, 0].max() > 2.3  # it did reach the wall
+    assert np.array_equal(trajectories[0], trajectories[1])
