@@ -162,8 +162,9 @@ def _walls_xml(half: float) -> str:
     )
 
 
-def mjcf(robot: Robot, walls: float | None = None, floor: float = 5.0) -> str:
-    """The MJCF text of ``robot`` on a plane, ringed by solid walls at ``±walls`` if given."""
+def mjcf(robot: Robot, walls: float | None = None, floor: float = 5.0, extra: str = "") -> str:
+    """The MJCF text of ``robot`` on a plane, ringed by solid walls at ``±walls`` if given;
+    ``extra`` is more MJCF for the world body (the zones of a picture)."""
     floor_attrs = "" if robot.floor_contacts else ' contype="0" conaffinity="0"'
     walls_xml = _walls_xml(walls) if walls else ""
     return f"""<mujoco model="{robot.name}">
@@ -173,7 +174,7 @@ def mjcf(robot: Robot, walls: float | None = None, floor: float = 5.0) -> str:
     <joint damping="0.001"/>
   </default>
   <worldbody>
-    <geom name="floor" type="plane" size="{floor} {floor} 0.1"{floor_attrs}/>{walls_xml}
+    <geom name="floor" type="plane" size="{floor} {floor} 0.1"{floor_attrs}/>{walls_xml}{extra}
 {robot.body}
   </worldbody>
   <sensor>{robot.extra_sensors}{_SENSORS}

@@ -311,7 +311,7 @@ class BatchedNavWorld:
             self.robot_xy()[b],
             float(self.headings()[b]),
             trail,
-            half=self._view_half(),
+            half=self.view_half,
             walls=self.walls,
             boundary=self.boundary,
             size=size,
@@ -319,11 +319,17 @@ class BatchedNavWorld:
 
     def render_ansi(self, b: int = 0) -> str:
         return render.ansi(
-            self.get_layout(b), self.propositions, self.robot_xy()[b], half=self._view_half()
+            self.get_layout(b), self.propositions, self.robot_xy()[b], half=self.view_half
         )
 
-    def _view_half(self) -> float:
+    @property
+    def view_half(self) -> float:
+        """Half the side of the square the pictures show (m)."""
         return float(max(self.extent, self.walls or 0.0, self.boundary or 0.0)) + 0.2
+
+    def physics_state(self, b: int) -> np.ndarray:
+        """Env ``b``'s MuJoCo state (``mjSTATE_FULLPHYSICS``: time, qpos, qvel, act)."""
+        return self._state[b].copy()
 
     # ----- checkpoints -----
 

@@ -1,7 +1,12 @@
 """Top-down pictures without GL, the text map, and ``fdo show`` on a Navigation id."""
 
+import os
+import subprocess
+import sys
+
 import imageio.v3 as iio
 import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from fdo.cli.main import app
@@ -21,7 +26,7 @@ def test_picture_shows_zones_robot_and_trail():
     for _ in range(60):
         world.step(np.array([[1.0, 0.0]]))
     img = world.render_rgb(0, size=200)
-    half = world._view_half()
+    half = world.view_half
     assert img.shape == (200, 200, 3) and img.dtype == np.uint8
     green = img[pixel((1.0, 1.0), half, 200)].astype(int)
     assert green[1] > green[0] + 50 and green[1] > green[2] + 50
@@ -42,3 +47,25 @@ def test_fdo_show_draws_a_navigation_world(tmp_path):
     assert result.exit_code == 0, result.output
     assert iio.imread(out).shape == (256, 256, 3) and "@" in result.output
     assert "green, yellow, blue" in result.output
+
+
+MUJOCO_PICTURE = """
+import numpy as np
+from fdo.envs import make_batch
+from fdo.envs.nav.mujoco_view import render_mujoco
+world = make_batch("nav1-point", 1)
+world.reset(seed=0)
+img = render_mujoco(world, 0, size=64)
+assert img.shape == (64, 64, 3) and img.dtype == np.uint8 and img.std() > 5
+print("ok")
+"""
+
+
+def test_mujocos_own_picture_where_gl_exists():
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    run = subprocess.run(
+        [sys.executable, "-c", MUJOCO_PICTURE], env=env, capture_output=True, text=True
+    )
+    if run.returncode != 0 and ("OpenGL" in run.stderr or "EGL" in run.stderr):
+        pytest.skip(f"no GL backend here: {run.stderr.strip().splitlines()[-1]}")
+    assert run.returncode == 0 and "ok" in run.stdout, run.stderr
