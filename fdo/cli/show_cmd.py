@@ -12,7 +12,7 @@ from fdo.cli.common import check_writable, fail
 
 
 def show(
-    env: Annotated[str, typer.Option(help="Env id or preset name (letter, room, ...).")] = (
+    env: Annotated[str, typer.Option(help="Env id or preset (letter, room, nav1-point, ...).")] = (
         "fdo/Letter-v0"
     ),
     seed: Annotated[int, typer.Option(min=0, help="Seed of the random layout.")] = 0,
