@@ -37,7 +37,17 @@ from typing import NamedTuple
 import numpy as np
 
 from fdo.envs.core import BatchedGridWorld, TabularModel
-from fdo.logic import FALSE, TRUE, AnyOf, Formula, Literal, LiteralLike, Reach, parse, progress
+from fdo.logic import (
+    FALSE,
+    TRUE,
+    AnyOf,
+    Formula,
+    Literal,
+    LiteralLike,
+    Reach,
+    parse_task,
+    progress,
+)
 
 # ---------------------------------------------------------- the search
 
@@ -122,9 +132,10 @@ class OracleResult:
 
 
 def _as_formula(formula: Formula | LiteralLike | str) -> Formula:
-    """Text is parsed; a bare literal (a subgoal from `decompose`) becomes "reach it"."""
+    """Text is parsed (``ltl:`` marks LTL); a bare literal (a subgoal from `decompose`) becomes
+    "reach it"."""
     if isinstance(formula, str):
-        return parse(formula)
+        return parse_task(formula)
     if isinstance(formula, Literal | AnyOf):
         return Reach(formula)
     return formula

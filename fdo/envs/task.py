@@ -8,7 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from fdo.logic import FALSE, TRUE, Formula, parse, progress
+from fdo.logic import FALSE, TRUE, Formula, parse_task, progress, propositions
 
 TaskSampler = Callable[[np.random.Generator], Formula]
 
@@ -20,12 +20,15 @@ class TaskEnv(gym.Wrapper):
     and pays ``-step_cost``, plus ``success_reward`` (``R_F``) at the step the formula becomes
     true. ``terminated`` when the formula is true or false; ``truncated`` at
     ``max_episode_steps`` (default: the wrapped env's registered limit, else its world's).
-    ``info["formula"]`` is the live formula. With ``task_sampler`` a new task is drawn from the
-    env's generator on each reset (after the layout); ``reset(options={"task": ...})`` sets one.
+    ``info["formula"]`` is the live formula (TTL) or automaton state (LTL). With
+    ``task_sampler`` a new task is drawn from the env's generator on each reset (after the
+    layout); ``reset(options={"task": ...})`` sets one.
 
     Args:
         env: a world env of ``fdo.envs`` (or any env that reports ``info["propositions"]``).
-        task: the task, a `Formula` or text for `fdo.logic.parse`.
+        task: the task: a `Formula` (TTL), an `AutomatonTask` (LTL) or text for
+            `fdo.logic.parse_task` (``"ltl:F (a & F b)"`` is LTL, other text TTL); a task naming
+            a proposition the world lacks raises ``ValueError``.
         task_sampler: ``callable(rng) -> Formula`` drawing a task per episode.
         step_cost: ``c``, paid every step (0.01).
         success_reward: ``R_F``, paid when the task is satisfied (1.0).
@@ -44,7 +47,7 @@ class TaskEnv(gym.Wrapper):
         super().__init__(env)
         if (task is None) == (task_sampler is None):
             raise ValueError("give exactly one of task and task_sampler")
-        self.task = parse(task) if isinstance(task, str) else task
+        self.task = self._task(task)
         self.task_sampler = task_sampler
         self.step_cost = float(step_cost)
         self.success_reward = float(success_reward)
@@ -56,13 +59,27 @@ class TaskEnv(gym.Wrapper):
         self.formula: Formula | None = self.task
         self._elapsed = 0
 
+    def _task(self, task):
+        if task is None:
+            return None
+        vocabulary = getattr(self.env.unwrapped, "propositions", None)
+        if isinstance(task, str):
+            task = parse_task(task, vocabulary)
+        unknown = sorted(propositions(task) - set(vocabulary or propositions(task)))
+        if unknown:
+            raise ValueError(
+                f"task {str(task)!r} names {', '.join(map(repr, unknown))}, not a proposition of "
+                f"this world (its propositions: {', '.join(vocabulary)})"
+            )
+        return task
+
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
         obs, info = self.env.reset(seed=seed, options=options)
         task = (options or {}).get("task")
         if task is not None:
-            self.formula = parse(task) if isinstance(task, str) else task
+            self.formula = self._task(task)
         elif self.task_sampler is not None:
             self.formula = self.task_sampler(self.np_random)
         else:

@@ -24,7 +24,18 @@ from fdo.agents.agent import Agent
 from fdo.agents.formula_agent import FormulaAgent, FormulaPolicy
 from fdo.envs import make_batch, resolve_env_id
 from fdo.envs.oracle import optimal_steps
-from fdo.logic import FALSE, TRUE, Formula, family_sampler, is_family, parse, propositions
+from fdo.logic import (
+    FALSE,
+    TRUE,
+    AutomatonTask,
+    Formula,
+    family_sampler,
+    is_family,
+    is_ltl,
+    parse_task,
+    propositions,
+)
+from fdo.logic.ltl import atoms, parse_ltl
 from fdo.planner import OptionPlanner, PlannerConfig
 
 
@@ -79,8 +90,9 @@ def summarize(records: list[EpisodeRecord]) -> Summary:
 def task_sampler(
     tasks: str, props: tuple[str, ...], world: str | None = None
 ) -> Callable[[np.random.Generator], Formula]:
-    """A task family, 'dnf', 'recursive' or 'long:D' (``fdo.logic.family_sampler``), or a formula
-    in the text syntax over the propositions ``props`` (of the world ``world``, named in errors).
+    """A task family, 'dnf', 'recursive', 'long:D', an LTL family or set
+    (``fdo.logic.family_sampler``), or a task in text (TTL, or LTL after ``ltl:``) over the
+    propositions ``props`` (of the world ``world``, named in errors).
     Checked now, so that errors surface early: a malformed family, a ``long:D`` deeper than the
     propositions or a formula naming a symbol the world does not have raises ``ValueError``, a
     formula that does not parse ``FormulaError``."""
@@ -88,11 +100,20 @@ def task_sampler(
         draw = family_sampler(tasks)
         draw(np.random.default_rng(0), props)  # raises if the vocabulary cannot carry it
         return lambda rng: draw(rng, props)
-    formula = parse(tasks)
+    if is_ltl(tasks):  # names checked before the automaton is built over the world's events
+        mentioned = atoms(parse_ltl(tasks.lstrip()[len("ltl:") :]))
+        if not mentioned <= set(props):
+            _unknown(tasks, mentioned, props, world)
+    formula = parse_task(tasks, props)
     if formula in (TRUE, FALSE):
         why = "holds before any step" if formula == TRUE else "can never be satisfied"
         raise ValueError(f"task {tasks!r} {why}: nothing to evaluate")
-    unknown = sorted(propositions(formula) - set(props))
+    _unknown(tasks, propositions(formula), props, world)
+    return lambda rng: formula
+
+
+def _unknown(tasks: str, mentioned, props, world: str | None) -> None:
+    unknown = sorted(set(mentioned) - set(props))
     if unknown:
         names = ", ".join(repr(u) for u in unknown)
         where = world or "this world"
@@ -100,7 +121,6 @@ def task_sampler(
             f"task {tasks!r} names {names}, not a proposition of {where} "
             f"(its propositions: {', '.join(props)})"
         )
-    return lambda rng: formula
 
 
 class UnsolvableTask(RuntimeError):
@@ -198,6 +218,11 @@ def run_episodes(
     ``frames`` / ``cells``, if given, collect episode 0's pictures and agent cells; ``seeds``
     are the episodes' own seeds, for the policy's random draws."""
     check_world(agent, env_id)
+    if isinstance(agent, FormulaAgent) and any(isinstance(f, AutomatonTask) for f in formulas):
+        raise ValueError(
+            f"{agent.config.method} reads TTL formulas; LTL tasks need an option agent (fdo, "
+            "option), whose planner runs the task's automaton"
+        )
     world = make_batch(env_id, len(layouts))
     obs = world.reset(layouts=layouts)
     planner = planner or make_policy(agent)

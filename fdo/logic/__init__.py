@@ -1,9 +1,13 @@
-"""Task Temporal Logic: formulas, parsing, satisfaction, progression and decomposition.
+"""Task languages: Task Temporal Logic (formulas, parsing, satisfaction, progression,
+decomposition) and LTL (parsed, made a minimal deterministic automaton, run as a task).
 
 The contract is ``shared/design/semantics.md``; ``docs/logic.md`` documents the decisions taken
-where it is silent. Everything here is pure Python over immutable, hashable formula values.
+where it is silent. Everything here is pure Python over immutable, hashable values. An LTL task
+(`AutomatonTask`, from ``parse_task("ltl:...")``) goes wherever a TTL formula goes:
+`progress`, `decompose`, `depth`, `unsafe_symbols` and `propositions` take either.
 """
 
+from fdo.logic.automaton import Automaton, AutomatonTask, ReachAvoid, task_of, to_automaton
 from fdo.logic.decomposition import decompose, depth
 from fdo.logic.formula import (
     FALSE,
@@ -27,6 +31,16 @@ from fdo.logic.formula import (
     seq,
     size,
 )
+from fdo.logic.ltl import LTL, nnf, parse_ltl
+from fdo.logic.ltl_tasks import (
+    DEEPLTL_LETTER,
+    LTL_FAMILIES,
+    TASK_SETS,
+    is_ltl,
+    parse_task,
+    sample_ltl2action_eventually,
+    sample_ltl2action_until,
+)
 from fdo.logic.ltlf import to_ltlf
 from fdo.logic.parser import parse
 from fdo.logic.progression import implies, progress, simplify, unsafe_symbols
@@ -44,7 +58,7 @@ from fdo.logic.semantics import satisfies
 
 def clear_caches() -> None:
     """Empty the memo tables of progression and decomposition (for benchmarks and long runs)."""
-    from fdo.logic import decomposition, formula, progression
+    from fdo.logic import automaton, decomposition, formula, progression
 
     for cached in (
         progression._progress,
@@ -54,12 +68,29 @@ def clear_caches() -> None:
         decomposition._depth,
         formula._text,
         formula.propositions,
+        automaton._prog,
+        automaton._literal_sequences,
     ):
         cached.cache_clear()
 
 
 __all__ = [
+    "DEEPLTL_LETTER",
     "FALSE",
+    "LTL",
+    "LTL_FAMILIES",
+    "TASK_SETS",
+    "Automaton",
+    "AutomatonTask",
+    "ReachAvoid",
+    "is_ltl",
+    "nnf",
+    "parse_ltl",
+    "parse_task",
+    "sample_ltl2action_eventually",
+    "sample_ltl2action_until",
+    "task_of",
+    "to_automaton",
     "MAX_NESTING",
     "P_NEGATED",
     "TRUE",

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
+from fdo.logic.automaton import AutomatonTask
 from fdo.logic.formula import (
     FALSE,
     TRUE,
@@ -28,6 +29,8 @@ def _sequences(formula: Formula) -> tuple[tuple[Literal, ...], ...]:
         return ((),)
     if formula == FALSE:
         return ()
+    if isinstance(formula, AutomatonTask):  # an LTL task: its reach-avoid sequences
+        return formula.sequences()
     if isinstance(formula, Reach | Until):
         return tuple((lit,) for lit in literals(formula.goal))
     if isinstance(formula, Choice):
@@ -68,6 +71,8 @@ def depth(formula: Formula) -> int:
 
 @lru_cache(maxsize=1 << 14)
 def _depth(formula: Formula) -> int:
+    if isinstance(formula, AutomatonTask):
+        return formula.depth()
     if isinstance(formula, Reach | Until):
         return 1
     if isinstance(formula, Sequence):

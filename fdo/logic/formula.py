@@ -343,7 +343,7 @@ def propositions(formula: Formula) -> frozenset[str]:
         return frozenset().union(*map(propositions, formula.steps))
     if isinstance(formula, Choice):
         return frozenset().union(*map(propositions, formula.options))
-    return frozenset()
+    return frozenset(getattr(formula, "mentioned", ()))  # an LTL task's, else a constant's
 
 
 def size(formula: Formula) -> int:

@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from functools import lru_cache
 
+from fdo.logic.automaton import AutomatonTask
 from fdo.logic.formula import (
     FALSE,
     TRUE,
@@ -60,6 +61,8 @@ def _step(formula: Formula, symbols: frozenset[str]) -> tuple[bool, list[Formula
 def _progress(formula: Formula, symbols: frozenset[str]) -> Formula:
     if isinstance(formula, Constant):
         return formula
+    if isinstance(formula, AutomatonTask):  # an LTL task: one step of its automaton
+        return formula.progressed(symbols)
     done, residual = _step(formula, symbols)
     return TRUE if done else simplify(choice(*residual))
 

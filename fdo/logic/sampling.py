@@ -14,6 +14,7 @@ from collections.abc import Callable, Iterable
 import numpy as np
 
 from fdo.logic.formula import Formula, Literal, Reach, Until, any_of, choice, seq
+from fdo.logic.ltl_tasks import LTL_FAMILIES, TASK_SETS, parse_task
 
 Count = int | tuple[int, int]
 
@@ -159,16 +160,28 @@ def sample_long_horizon(
 def is_family(spec: str) -> bool:
     """Whether ``spec`` names a task family rather than a formula (it may still be malformed,
     e.g. ``long:x``; ``family_sampler`` says why)."""
-    return spec in ("dnf", "recursive") or spec.startswith("long:")
+    return (
+        spec in ("dnf", "recursive")
+        or spec.startswith("long:")
+        or spec in LTL_FAMILIES
+        or spec in TASK_SETS
+    )
 
 
 def family_sampler(spec: str) -> Callable[[np.random.Generator, Iterable[str]], Formula]:
     """The sampler ``(rng, propositions) -> Formula`` of a task family spec.
 
     ``dnf`` and ``recursive`` are the A.3 families with their default ranges; ``long:D`` is A.6's
-    ``sample_long_horizon`` of depth ``D`` with 3 terms. Raises ``ValueError`` on any other spec.
+    ``sample_long_horizon`` of depth ``D`` with 3 terms; ``ltl2action-eventually`` and
+    ``ltl2action-until`` LTL2Action's LTL families; a named task set (``deepltl-letter``) one
+    of its tasks, uniformly. Raises ``ValueError`` on any other spec.
     Whether the propositions suffice (``D`` of them for ``long:D``) is checked when drawing.
     """
+    if spec in LTL_FAMILIES:
+        return LTL_FAMILIES[spec]
+    if spec in TASK_SETS:
+        texts = TASK_SETS[spec]
+        return lambda rng, props: parse_task(texts[int(rng.integers(len(texts)))], props)
     if spec == "dnf":
         return lambda rng, props: sample_dnf(rng, props)
     if spec == "recursive":
@@ -182,4 +195,7 @@ def family_sampler(spec: str) -> Callable[[np.random.Generator, Iterable[str]], 
             )
         d = int(text)
         return lambda rng, props: sample_long_horizon(rng, props, d)
-    raise ValueError(f"unknown task family {spec!r}: use 'dnf', 'recursive' or 'long:D' (D >= 1)")
+    known = ", ".join(repr(k) for k in (*LTL_FAMILIES, *TASK_SETS))
+    raise ValueError(
+        f"unknown task family {spec!r}: use 'dnf', 'recursive', 'long:D' (D >= 1) or {known}"
+    )

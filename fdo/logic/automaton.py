@@ -1,0 +1,607 @@
+"""A co-safe LTL task as a minimal deterministic automaton, built by progression in pure Python.
+
+Construction (`to_automaton`):
+
+1. The formula in negation normal form (`fdo.logic.ltl.nnf`) over ``& | X U R``.
+2. States are *progressions*: the obligation that the rest of the trace must meet, as a monotone
+   Boolean function of the formula's temporal sub-formulas and literals (its "atoms"), kept in
+   the one canonical form such a function has: the antichain of its minimal terms (a DNF in
+   which no term contains another, and none holds ``a`` and ``!a`` together). Progression
+   through an event ``σ`` (the set of propositions true at a step) is the usual rewriting
+
+       prog(a) = [a ∈ σ]    prog(X φ) = φ
+       prog(φ U ψ) = prog(ψ) ∨ (prog(φ) ∧ φ U ψ)
+       prog(φ R ψ) = prog(ψ) ∧ (prog(φ) ∨ φ R ψ)
+
+   and the states reachable from the formula are explored breadth first over every event. Atoms
+   are sub-formulas, so there are finitely many states; more than `MAX_STATES` is refused.
+3. Acceptance is semantic, not syntactic: a state is *accepting* when every continuation reaches
+   the state ``true`` (no path from it avoids ``true`` forever: a good prefix has been read, so
+   ``X (a | !a)`` is accepting before any step), *rejecting* when ``true`` cannot be reached.
+4. Moore's partition refinement merges states with the same future, so the automaton is minimal
+   for the task "read a good prefix".
+
+The task is *co-safe* when some finite trace is a good prefix; a formula whose initial state is
+rejecting (``G a``, ``G F a``, ``F G a``, ``F a & G !b``) is refused. For the syntactically
+co-safe fragment (negation on atoms, only ``X F U``, ``&``, ``|``), acceptance is exactly "a
+good prefix has been read". Safety obligations (``G R W``) are met by reaching ``true``, which
+is exact too except for tautologies that no step decides (``G a | F !a`` is accepted at the
+first step without ``a`` rather than at once).
+
+Events: worlds whose steps hold at most one proposition (the grid and zone worlds) build with
+``single_event=True`` (the default): the alphabet is "no proposition" plus one event per
+mentioned proposition; a proposition the formula does not mention is the empty event. With
+``single_event=False`` every subset of the mentioned propositions is an event.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+from itertools import product
+
+import numpy as np
+
+from fdo.logic.formula import FALSE, TRUE, FormulaError, Literal
+from fdo.logic.ltl import LTL, atoms, nnf, parse_ltl
+
+MAX_STATES = 4096
+"""The most states (before minimisation) an automaton may have; a bigger one is refused."""
+MAX_SEQUENCES = 512
+"""The most subgoal sequences one automaton state hands the planner."""
+PLAN_HORIZON = 8
+"""Subgoal sequences handed to the planner stop after this many subgoals (it re-plans after
+each one, so a long task is planned over its next steps)."""
+MAX_TERMS = 4096
+"""The most terms a progression may have."""
+MAX_SINGLE_EVENT_PROPS = 64
+MAX_SUBSET_PROPS = 10
+"""``single_event=False`` has ``2^n`` events: at most this many mentioned propositions."""
+
+Term = frozenset  # of atoms (LTL nodes with op ap, nap, X, U, R)
+DNF = frozenset  # of terms
+TRUE_DNF: DNF = frozenset({frozenset()})
+FALSE_DNF: DNF = frozenset()
+
+
+# ----------------------------------------------------------------- canonical monotone DNF
+
+
+@lru_cache(maxsize=1 << 16)
+def _text(f: LTL) -> str:
+    return str(f)
+
+
+@lru_cache(maxsize=1 << 18)
+def _implies(p: LTL, q: LTL) -> bool:
+    """A sound (not complete) check that ``p`` implies ``q`` on every trace, for NNF nodes.
+    Used only to drop redundant atoms and terms, so a missed implication costs states (which
+    minimisation merges again), never correctness."""
+    if p == q or q.op == "true" or p.op == "false":
+        return True
+    if p.op == "|":
+        return all(_implies(x, q) for x in p.args)
+    if q.op == "&":
+        return all(_implies(p, y) for y in q.args)
+    if p.op == "&" and any(_implies(x, q) for x in p.args):
+        return True
+    if q.op == "|" and any(_implies(p, y) for y in q.args):
+        return True
+    if q.op == "U":
+        hold, goal = q.args
+        if _implies(p, goal):  # goal now: hold U goal at once
+            return True
+        if p.op == "U" and _implies(p.args[0], hold) and _implies(p.args[1], goal):
+            return True
+        if hold.op == "true":  # q = F goal: X F goal, F F goal and (a U F goal) imply it
+            if p.op == "X" and _implies(p.args[0], q):
+                return True
+            if p.op == "U" and _implies(p.args[1], q):
+                return True
+    if q.op == "R":
+        if p.op == "R" and _implies(p.args[0], q.args[0]) and _implies(p.args[1], q.args[1]):
+            return True
+        if _implies(p, q.args[0]) and _implies(p, q.args[1]):  # both now: released at once
+            return True
+    if p.op == "X" and q.op == "X":
+        return _implies(p.args[0], q.args[0])
+    return False
+
+
+def _term_implies(t: frozenset, k: frozenset) -> bool:
+    """Conjunction ``t`` implies conjunction ``k``: every atom of ``k`` follows from one of t."""
+    return all(any(_implies(a, b) for a in t) for b in k)
+
+
+def _reduce_term(t: frozenset) -> frozenset:
+    """Drop every atom that another atom of the conjunction implies (of equivalent atoms, the
+    one printed first stays)."""
+    atoms_ = sorted(t, key=_text)
+    keep = [
+        x
+        for i, x in enumerate(atoms_)
+        if not any(
+            j != i and _implies(y, x) and (j < i or not _implies(x, y))
+            for j, y in enumerate(atoms_)
+        )
+    ]
+    return frozenset(keep)
+
+
+def _absorb(terms) -> DNF:
+    """The DNF with every term that implies another dropped (of equivalent terms, the first in
+    (size, text) order stays) and every term reduced (`_reduce_term`)."""
+    reduced = {_reduce_term(t) for t in terms}
+    if frozenset() in reduced:
+        return TRUE_DNF
+    order = sorted(reduced, key=lambda t: (len(t), sorted(map(_text, t))))
+    kept: list[frozenset] = []
+    for i, t in enumerate(order):
+        if any(_term_implies(t, k) for k in kept):
+            continue
+        if any(_term_implies(t, k) and not _term_implies(k, t) for k in order[i + 1 :]):
+            continue
+        kept.append(t)
+    if len(kept) > MAX_TERMS:
+        raise FormulaError(f"a progression of the formula exceeds MAX_TERMS = {MAX_TERMS} terms")
+    return frozenset(kept)
+
+
+def _consistent(term: frozenset) -> bool:
+    pos = {a.args[0] for a in term if a.op == "ap"}
+    return not any(a.op == "nap" and a.args[0] in pos for a in term)
+
+
+def _or(a: DNF, b: DNF) -> DNF:
+    if a == TRUE_DNF or b == TRUE_DNF:
+        return TRUE_DNF
+    return _absorb(a | b)
+
+
+def _and(a: DNF, b: DNF) -> DNF:
+    if not a or not b:
+        return FALSE_DNF
+    return _absorb(t for x in a for y in b if _consistent(t := x | y))
+
+
+def _dnf(f: LTL) -> DNF:
+    """``f`` (NNF) as a DNF over its atoms, without progressing it."""
+    if f.op == "true":
+        return TRUE_DNF
+    if f.op == "false":
+        return FALSE_DNF
+    if f.op == "&":
+        out = TRUE_DNF
+        for a in f.args:
+            out = _and(out, _dnf(a))
+        return out
+    if f.op == "|":
+        out = FALSE_DNF
+        for a in f.args:
+            out = _or(out, _dnf(a))
+        return out
+    return frozenset({frozenset({f})})
+
+
+@lru_cache(maxsize=1 << 16)
+def _prog(f: LTL, event: frozenset[str]) -> DNF:
+    """prog(σ, f) for an NNF node (module docstring)."""
+    op = f.op
+    if op == "true":
+        return TRUE_DNF
+    if op == "false":
+        return FALSE_DNF
+    if op == "ap":
+        return TRUE_DNF if f.args[0] in event else FALSE_DNF
+    if op == "nap":
+        return FALSE_DNF if f.args[0] in event else TRUE_DNF
+    if op == "X":
+        return _dnf(f.args[0])
+    if op == "&":
+        out = TRUE_DNF
+        for a in f.args:
+            out = _and(out, _prog(a, event))
+        return out
+    if op == "|":
+        out = FALSE_DNF
+        for a in f.args:
+            out = _or(out, _prog(a, event))
+        return out
+    me = frozenset({frozenset({f})})
+    left, right = (_prog(a, event) for a in f.args)
+    if op == "U":
+        return _or(right, _and(left, me))
+    if op == "R":
+        return _and(right, _or(left, me))
+    raise TypeError(f"not an NNF formula: {f!r}")
+
+
+def _progress_dnf(state: DNF, event: frozenset[str]) -> DNF:
+    out = FALSE_DNF
+    for term in state:
+        t = TRUE_DNF
+        for atom in term:
+            t = _and(t, _prog(atom, event))
+            if not t:
+                break
+        out = _or(out, t)
+        if out == TRUE_DNF:
+            break
+    return out
+
+
+def _show_dnf(state: DNF) -> str:
+    terms = sorted(
+        (sorted((_pretty(a) for a in t), key=str) for t in state), key=lambda t: list(map(str, t))
+    )
+    ors = [t[0] if len(t) == 1 else LTL("&", tuple(t)) for t in terms]
+    if not ors:
+        return "false"
+    return str(
+        LTL("true") if ors == [LTL("&", ())] else ors[0] if len(ors) == 1 else LTL("|", tuple(ors))
+    )
+
+
+def _pretty(f: LTL) -> LTL:
+    """NNF back to readable LTL: ``true U φ`` is ``F φ``, ``false R φ`` is ``G φ``."""
+    if f.op in ("ap", "nap", "true", "false"):
+        return f
+    args = tuple(_pretty(a) for a in f.args)
+    if f.op == "U" and args[0].op == "true":
+        return LTL("F", (args[1],))
+    if f.op == "R" and args[0].op == "false":
+        return LTL("G", (args[1],))
+    return LTL(f.op, args)
+
+
+# ----------------------------------------------------------------- the automaton
+
+
+@dataclass(frozen=True)
+class ReachAvoid:
+    """One step of a reach-avoid sequence: reach any proposition of ``reach`` (it moves the
+    automaton to the next state of the path) while avoiding every one of ``avoid`` (it would
+    move it elsewhere than the path's next state or back to this one). ``empty`` says what a
+    step with no proposition does: ``"stay"``, ``"reach"`` (it advances by itself) or
+    ``"avoid"`` (it leaves the path, e.g. while ``a`` must hold in ``a U b``). Propositions
+    range over the automaton's vocabulary; one it does not mention acts as an empty step."""
+
+    reach: frozenset[str]
+    avoid: frozenset[str]
+    empty: str = "stay"
+
+    def __str__(self) -> str:
+        reach = "|".join(sorted(self.reach)) or ("∅" if self.empty == "reach" else "-")
+        avoid = f" avoid {'|'.join(sorted(self.avoid))}" if self.avoid else ""
+        return f"reach {reach}{avoid}"
+
+
+@dataclass(eq=False)
+class Automaton:
+    """A minimal deterministic automaton of a co-safe task (module docstring): states
+    ``0 .. n_states - 1``, `initial`, `step`, `accepting`, `rejecting`."""
+
+    formula: LTL
+    vocabulary: tuple[str, ...]
+    single_event: bool
+    events: tuple[frozenset[str], ...]
+    delta: np.ndarray  # (n_states, n_events) next state
+    accept: np.ndarray  # (n_states,) bool
+    reject: np.ndarray  # (n_states,) bool
+    residuals: tuple[str, ...]  # each state's remaining obligation, as text
+    initial: int = 0
+    mentioned: tuple[str, ...] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.mentioned = tuple(sorted(atoms(self.formula)))
+        self._index = {e: i for i, e in enumerate(self.events)}
+        self._key = (str(self.formula), self.vocabulary, self.single_event)
+        self._distance = self._distances()
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Automaton) and self._key == other._key
+
+    def __hash__(self) -> int:
+        return hash(self._key)
+
+    def __repr__(self) -> str:
+        return f"Automaton({str(self.formula)!r}, {self.n_states} states)"
+
+    @property
+    def n_states(self) -> int:
+        return len(self.delta)
+
+    def event(self, true_props) -> int:
+        """The event index of a step whose true propositions are ``true_props``."""
+        mine = frozenset(true_props) & frozenset(self.mentioned)
+        if self.single_event and len(mine) > 1:
+            raise ValueError(
+                f"a step holds {', '.join(sorted(mine))} at once, but this automaton was built "
+                "for worlds where at most one proposition holds (single_event=True)"
+            )
+        return self._index[mine]
+
+    def step(self, state: int, true_props) -> int:
+        return int(self.delta[state, self.event(true_props)])
+
+    def accepting(self, state: int) -> bool:
+        """A good prefix has been read: every continuation satisfies the task."""
+        return bool(self.accept[state])
+
+    def rejecting(self, state: int) -> bool:
+        """No continuation can satisfy the task any more."""
+        return bool(self.reject[state])
+
+    def event_of(self, prop: str | None) -> int:
+        """The event of a step on which only ``prop`` holds (None: no proposition)."""
+        return self._index[frozenset((prop,)) & frozenset(self.mentioned)]
+
+    # ------------------------------------------------------------ paths to acceptance
+    def _distances(self) -> np.ndarray:
+        """Fewest non-empty events from each state to acceptance (empty steps are free; a
+        large number where acceptance is unreachable), by 0-1 breadth-first search backwards."""
+        n, far = self.n_states, np.iinfo(np.int64).max // 4
+        dist = np.full(n, far, dtype=np.int64)
+        dist[self.accept] = 0
+        empty = self._index[frozenset()]
+        changed = True
+        while changed:  # Bellman-Ford on a tiny graph
+            changed = False
+            for q in range(n):
+                for e, t in enumerate(self.delta[q]):
+                    if t == q:
+                        continue
+                    d = dist[t] + (0 if e == empty else 1)
+                    if d < dist[q]:
+                        dist[q], changed = d, True
+        return dist
+
+    def distance(self, state: int) -> int:
+        """The fewest subgoals (non-empty events) from ``state`` to acceptance."""
+        if self.reject[state]:
+            raise ValueError("a rejecting state has no path to acceptance")
+        return int(self._distance[state])
+
+    def _edge(self, q: int, t: int) -> ReachAvoid:
+        props = self.vocabulary
+        where = {p: int(self.delta[q, self.event_of(p)]) for p in props}
+        empty_to = int(self.delta[q, self.event_of(None)])
+        empty = "reach" if empty_to == t else "stay" if empty_to == q else "avoid"
+        return ReachAvoid(
+            frozenset(p for p in props if where[p] == t),
+            frozenset(p for p in props if where[p] not in (q, t)),
+            empty,
+        )
+
+    def reach_avoid(
+        self,
+        state: int,
+        limit: int = 256,
+        horizon: int | None = None,
+        forward_only: bool = False,
+    ) -> list[tuple[ReachAvoid, ...]]:
+        """The reach-avoid sequences from ``state``: one per simple path to acceptance (no state
+        twice, none rejecting), fewest subgoals first, at most ``limit``; empty for an
+        accepting or a rejecting state. ``horizon``: a path is cut after that many subgoals
+        (steps an empty step does not take), so a long task gives its first steps, as a
+        receding-horizon planner wants them. ``forward_only``: no step to a state farther from
+        acceptance (`distance`) than the one it leaves (a setback)."""
+        if self.accept[state] or self.reject[state]:
+            return []
+        empty = self._index[frozenset()]
+        out: list[tuple[ReachAvoid, ...]] = []
+        frontier: list[tuple[tuple[int, ...], int]] = [((state,), 0)]  # (path, its subgoals)
+        expanded = 0
+        while frontier and len(out) < limit and expanded < 100 * limit:
+            nxt = []
+            for path, n in frontier:
+                if expanded >= 100 * limit or len(nxt) >= 8 * limit:
+                    break  # the first paths found are the shortest: enough candidates
+                q = path[-1]
+                expanded += 1
+                for t in dict.fromkeys(int(x) for x in self.delta[q]):
+                    if t in path or self.reject[t]:
+                        continue
+                    if forward_only and self._distance[t] > self._distance[q]:
+                        continue
+                    m = n + (self.delta[q, empty] != t)
+                    if self.accept[t] or (horizon is not None and m >= horizon):
+                        out.append(tuple(self._edge(a, b) for a, b in zip(path, path[1:] + (t,))))
+                    else:
+                        nxt.append((path + (t,), m))
+            nxt.sort(key=lambda pm: pm[1])
+            frontier = nxt
+        out.sort(key=lambda seq: sum(ra.empty != "reach" for ra in seq))
+        return out[:limit]
+
+
+def _explore(start: DNF, events: tuple[frozenset[str], ...]):
+    states, ids, rows = [start], {start: 0}, []
+    i = 0
+    while i < len(states):
+        row = []
+        for e in events:
+            t = _progress_dnf(states[i], e)
+            if t not in ids:
+                if len(states) >= MAX_STATES:
+                    raise FormulaError(
+                        f"the task's automaton exceeds MAX_STATES = {MAX_STATES} states"
+                    )
+                ids[t] = len(states)
+                states.append(t)
+            row.append(ids[t])
+        rows.append(row)
+        i += 1
+    return states, np.array(rows, dtype=np.int64)
+
+
+def _acceptance(states: list[DNF], delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    n = len(states)
+    true = np.array([s == TRUE_DNF for s in states])
+    # states with an infinite path that avoids `true`: greatest fixpoint
+    escapes = ~true
+    while True:
+        keep = escapes & escapes[delta].any(1)
+        if (keep == escapes).all():
+            break
+        escapes = keep
+    accept = ~escapes
+    # rejecting: acceptance unreachable (backward closure)
+    reach = accept.copy()
+    while True:
+        more = reach | reach[delta].any(1)
+        if (more == reach).all():
+            break
+        reach = more
+    assert len(accept) == n
+    return accept, ~reach
+
+
+def _minimise(delta: np.ndarray, accept: np.ndarray, reject: np.ndarray) -> np.ndarray:
+    """Moore's refinement: the block of every state (blocks numbered in order of first state)."""
+    block = np.where(accept, 0, np.where(reject, 1, 2))
+    while True:
+        sig = [(int(block[q]), *block[delta[q]].tolist()) for q in range(len(delta))]
+        ids: dict[tuple, int] = {}
+        new = np.array([ids.setdefault(s, len(ids)) for s in sig])
+        if len(ids) == len(set(block.tolist())):
+            return new
+        block = new
+
+
+@lru_cache(maxsize=256)
+def _build(formula: LTL, vocabulary: tuple[str, ...], single_event: bool) -> Automaton:
+    mentioned = sorted(atoms(formula))
+    if single_event:
+        if len(mentioned) > MAX_SINGLE_EVENT_PROPS:
+            raise FormulaError(f"the task mentions more than {MAX_SINGLE_EVENT_PROPS} propositions")
+        events = (frozenset(),) + tuple(frozenset((p,)) for p in mentioned)
+    else:
+        if len(mentioned) > MAX_SUBSET_PROPS:
+            raise FormulaError(
+                f"single_event=False has 2^n events: at most MAX_SUBSET_PROPS = "
+                f"{MAX_SUBSET_PROPS} propositions, the task mentions {len(mentioned)}"
+            )
+        events = tuple(
+            frozenset(p for p, bit in zip(mentioned, bits) if bit)
+            for bits in product((0, 1), repeat=len(mentioned))
+        )
+    states, delta = _explore(_dnf(nnf(formula)), events)
+    accept, reject = _acceptance(states, delta)
+    block = _minimise(delta, accept, reject)
+    n = int(block.max()) + 1
+    first = [int(np.flatnonzero(block == b)[0]) for b in range(n)]
+    return Automaton(
+        formula=formula,
+        vocabulary=vocabulary,
+        single_event=single_event,
+        events=events,
+        delta=block[delta[first]],
+        accept=accept[first],
+        reject=reject[first],
+        residuals=tuple(_show_dnf(states[q]) for q in first),
+        initial=int(block[0]),
+    )
+
+
+def to_automaton(
+    formula: LTL | str, propositions=None, single_event: bool = True, cosafe: bool = True
+) -> Automaton:
+    """The minimal deterministic automaton of ``formula`` (LTL text or `LTL`) over the events
+    of a world with ``propositions`` (default: the ones the formula mentions; a formula that
+    mentions others raises ``ValueError``). With ``cosafe`` (default) a formula with no good
+    prefix raises `FormulaError` saying why."""
+    f = parse_ltl(formula) if isinstance(formula, str) else formula
+    mentioned = atoms(f)
+    vocabulary = tuple(sorted(mentioned)) if propositions is None else tuple(propositions)
+    unknown = sorted(mentioned - set(vocabulary))
+    if unknown:
+        raise ValueError(
+            f"the task names {', '.join(map(repr, unknown))}, not among the propositions "
+            f"{', '.join(vocabulary)}"
+        )
+    automaton = _build(f, vocabulary, bool(single_event))
+    if cosafe and automaton.residuals[automaton.initial] == "false":
+        raise FormulaError(f"{str(f)!r} can never be satisfied")
+    if cosafe and automaton.rejecting(automaton.initial):
+        raise FormulaError(
+            f"{str(f)!r} has no good prefix: no finite trace satisfies it for good (fdo runs "
+            "co-safe tasks, which end when done; G, G F and F G obligations never end)"
+        )
+    return automaton
+
+
+# ----------------------------------------------------------------- a task in progress
+
+
+@dataclass(frozen=True)
+class AutomatonTask:
+    """An LTL task part-way done: its automaton and the state reached. It takes the place of a
+    TTL formula everywhere (``fdo.logic.progress``, ``decompose``, ``depth``,
+    ``unsafe_symbols``, ``propositions``); accepting and rejecting states are the constants
+    ``TRUE`` and ``FALSE`` (`task_of`). ``str`` is ``ltl:`` and the formula (the remaining
+    obligation once it has moved), text that `fdo.logic.parse_task` reads back."""
+
+    automaton: Automaton
+    state: int
+
+    def __str__(self) -> str:
+        a = self.automaton
+        text = str(a.formula) if self.state == a.initial else a.residuals[self.state]
+        return "ltl:" + text
+
+    @property
+    def mentioned(self) -> frozenset[str]:
+        return frozenset(self.automaton.mentioned)
+
+    def progressed(self, symbols):
+        return task_of(self.automaton, self.automaton.step(self.state, symbols))
+
+    def reach_avoid(self, limit: int = 256) -> list[tuple[ReachAvoid, ...]]:
+        return self.automaton.reach_avoid(self.state, limit)
+
+    def depth(self) -> int:
+        return self.automaton.distance(self.state)
+
+    def sequences(self, limit: int = MAX_SEQUENCES) -> tuple[tuple[Literal, ...], ...]:
+        """The subgoal sequences of Algorithm 3 for this state: the reach-avoid sequences that
+        never step back (``forward_only``), cut at `PLAN_HORIZON` subgoals, with their reach
+        sets split into one sequence per proposition (as TTL splits a disjunction); a step that
+        an empty step takes by itself is no subgoal. Shortest first, at most ``limit``."""
+        return _literal_sequences(self, limit)
+
+
+@lru_cache(maxsize=1 << 14)
+def _literal_sequences(task: AutomatonTask, limit: int) -> tuple[tuple[Literal, ...], ...]:
+    out: dict[tuple[Literal, ...], None] = {}
+    paths = task.automaton.reach_avoid(task.state, horizon=PLAN_HORIZON, forward_only=True)
+    for path in paths:
+        steps = [sorted(ra.reach) for ra in path if ra.empty != "reach"]
+        if any(not s for s in steps):
+            continue
+        for combo in product(*steps):
+            out[tuple(Literal(p) for p in combo)] = None
+            if len(out) >= limit:
+                return tuple(sorted(out, key=len))
+    return tuple(sorted(out, key=len))
+
+
+def task_of(automaton: Automaton, state: int):
+    """The task at ``state``: ``TRUE`` if accepting, ``FALSE`` if rejecting, else an
+    `AutomatonTask`."""
+    if automaton.accept[state]:
+        return TRUE
+    if automaton.reject[state]:
+        return FALSE
+    return AutomatonTask(automaton, int(state))
+
+
+__all__ = [
+    "MAX_SEQUENCES",
+    "MAX_STATES",
+    "Automaton",
+    "AutomatonTask",
+    "ReachAvoid",
+    "task_of",
+    "to_automaton",
+]
