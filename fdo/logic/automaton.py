@@ -524,6 +524,13 @@ def to_automaton(
     if cosafe and automaton.residuals[automaton.initial] == "false":
         raise FormulaError(f"{str(f)!r} can never be satisfied")
     if cosafe and automaton.rejecting(automaton.initial):
+        if single_event and len(mentioned) <= MAX_SUBSET_PROPS:
+            together = _build(f, vocabulary, False)
+            if not together.rejecting(together.initial):
+                raise FormulaError(
+                    f"{str(f)!r} needs several propositions to hold at one step, which never "
+                    "happens in a world where at most one holds at a time (single_event=True)"
+                )
         raise FormulaError(
             f"{str(f)!r} has no good prefix: no finite trace satisfies it for good (fdo runs "
             "co-safe tasks, which end when done; G, G F and F G obligations never end)"
