@@ -18,7 +18,9 @@ def eval(
     tasks: str = typer.Option(
         "dnf",
         help="'dnf' or 'recursive' (A.3), 'long:D' (A.6: 3 terms of D distinct letters, "
-        'e.g. long:6), or a formula such as "a ; (b | c)"',
+        "e.g. long:6), 'ltl2action-eventually' / 'ltl2action-until' (LTL families), "
+        "'deepltl-letter' (DeepLTL's five LetterWorld tasks, EPISODES each, one row per task), "
+        'a TTL formula such as "a ; (b | c)" or LTL after ltl:, e.g. "ltl:F (a & F b)"',
     ),
     episodes: int = typer.Option(100, min=1, help="episodes (each a fresh layout)"),
     seed: int = typer.Option(0, min=0, help="evaluation seed: fixes every layout and task"),
@@ -35,21 +37,25 @@ def eval(
     from fdo.agents import load_agent
     from fdo.evaluate import evaluate, summarize
     from fdo.evaluate.zero_shot import UnsolvableTask, eval_settings, resolve_world, write_records
-    from fdo.logic import FormulaError
+    from fdo.logic import TASK_SETS, FormulaError
 
     check_writable(json_out)
+    members = TASK_SETS.get(tasks, (tasks,))
     try:
         agent = load_agent(checkpoint)
         env_id = resolve_world(agent, env, str(checkpoint))
         config = resolve_planner(agent, planner or {})
-        records = evaluate(agent, env_id, tasks, episodes, seed, planner=config)
+        per_task = [evaluate(agent, env_id, t, episodes, seed, planner=config) for t in members]
     except FormulaError as err:
         fail(f"bad task formula: {err}")
     except (FileNotFoundError, ValueError, UnsolvableTask) as err:
         fail(str(err))
+    records = [r for rs in per_task for r in rs]
+    if len(members) > 1:
+        _per_task_table(agent, env_id, tasks, episodes, seed, members, per_task)
     s = summarize(records)
     table = Table(
-        title=f"{agent.config.method} on {env_id}: {tasks} ({episodes} episodes, seed {seed})"
+        title=f"{agent.config.method} on {env_id}: {tasks} ({len(records)} episodes, seed {seed})"
     )
     for col in ("metric", "mean", "95% CI"):
         table.add_column(col)
@@ -67,3 +73,28 @@ def eval(
         settings = eval_settings(agent, checkpoint, env_id, tasks, episodes, seed, config)
         write_records(json_out, settings, records)
         typer.echo(f"wrote {len(records)} episodes and their settings to {json_out}")
+
+
+def _per_task_table(agent, env_id, name, episodes, seed, members, per_task) -> None:
+    """One row per task of a named set: success, mean steps of the successful episodes (the
+    peers' "steps"), mean optimal steps of those episodes, optimality."""
+    import numpy as np
+
+    from fdo.evaluate import summarize
+
+    table = Table(title=f"{agent.config.method} on {env_id}: {name}, {episodes} episodes per task")
+    for col in ("task", "success", "steps (successes)", "optimal steps", "optimality"):
+        table.add_column(col)
+    for text, records in zip(members, per_task):
+        s = summarize(records)
+        won = [r for r in records if r.success]
+        steps = np.mean([r.steps for r in won]) if won else float("nan")
+        best = np.mean([r.optimal_steps for r in won]) if won else float("nan")
+        table.add_row(
+            text.removeprefix("ltl:"),
+            f"{s.success[0]:.3f}",
+            f"{steps:.1f}",
+            f"{best:.1f}",
+            f"{s.optimality[0]:.3f}",
+        )
+    Console().print(table)

@@ -12,11 +12,14 @@ from rich.markup import escape
 
 from fdo.logic import (
     FALSE,
+    TRUE,
+    AutomatonTask,
     FormulaError,
     Literal,
     decompose,
     depth,
-    parse,
+    family_sampler,
+    parse_task,
     propositions,
     sample_dnf,
     sample_recursive,
@@ -30,20 +33,26 @@ class SampleKind(str, Enum):
     dnf = "dnf"
     recursive = "recursive"
     sequence = "sequence"
+    eventually = "ltl2action-eventually"
+    until = "ltl2action-until"
 
 
 def _path(sequence: list[Literal]) -> str:
     return " → ".join(map(str, sequence)) if sequence else "(nothing left to reach)"
 
 
-def _show(console: Console, text: str) -> None:
+def _show(console: Console, text: str, vocabulary: list[str]) -> None:
     try:
-        formula = parse(text)
+        formula = parse_task(text)
     except FormulaError as error:
         console.print(f"[red]error:[/red] {escape(str(error))}")
-        console.print(f"  {escape(text)}", markup=True)
-        console.print(f"  {' ' * error.position}[red]^[/red]")
+        if error.position is not None:
+            console.print(f"  {escape(text)}", markup=True)
+            console.print(f"  {' ' * error.position}[red]^[/red]")
         raise typer.Exit(code=2) from None
+    if isinstance(formula, AutomatonTask) or formula == TRUE and text.lstrip().startswith("ltl:"):
+        _show_ltl(console, text, formula, vocabulary)
+        return
     props = propositions(formula)
     sequences = decompose(formula)
     console.print(f"[bold]task[/bold]     {escape(str(formula))}")
@@ -56,10 +65,42 @@ def _show(console: Console, text: str) -> None:
         console.print(f"  {i}. {escape(_path(sequence))}")
 
 
+def _show_ltl(console: Console, text: str, task, vocabulary: list[str]) -> None:
+    if task == TRUE:
+        console.print(f"[bold]task[/bold]     {escape(text)}   (holds before any step)")
+        return
+    vocab = sorted(set(vocabulary) | propositions(task))
+    task = parse_task(text, vocab)
+    aut = task.automaton
+    console.print(f"[bold]task[/bold]     {escape(str(task))}")
+    console.print(
+        f"[bold]automaton[/bold] {aut.n_states} states (minimal, deterministic, one proposition "
+        "per step)"
+    )
+    console.print(f"[bold]depth[/bold]    {depth(task)}")
+    unsafe = ", ".join(sorted(unsafe_symbols(task, vocab))) or "none"
+    console.print(f"[bold]unsafe[/bold]   {unsafe}")
+    paths = task.reach_avoid()
+    console.print(f"[bold]reach-avoid sequences[/bold] ({len(paths)})")
+    for i, path in enumerate(paths[:20], 1):
+        console.print(f"  {i}. {escape(' → '.join(map(str, path)))}")
+    if len(paths) > 20:
+        console.print(f"  ... and {len(paths) - 20} more")
+    sequences = decompose(task)
+    console.print(f"[bold]subgoal sequences[/bold] the planner ranks ({len(sequences)})")
+    for i, sequence in enumerate(sequences[:20], 1):
+        console.print(f"  {i}. {escape(_path(sequence))}")
+    if len(sequences) > 20:
+        console.print(f"  ... and {len(sequences) - 20} more")
+
+
 def task(
     formula: Annotated[
         str | None,
-        typer.Argument(help="A task such as 'a ; (b | c) ; (!d U e)'. Omit it with --sample."),
+        typer.Argument(
+            help="A task such as 'a ; (b | c) ; (!d U e)' (TTL) or 'ltl:F (a & (!b U c))' "
+            "(LTL). Omit it with --sample."
+        ),
     ] = None,
     sample: Annotated[
         SampleKind | None,
@@ -68,25 +109,39 @@ def task(
     n: Annotated[int, typer.Option("--n", min=1, help="How many tasks to sample.")] = 5,
     seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the sampler.")] = 0,
     props: Annotated[
-        str, typer.Option("--props", help="Comma-separated propositions.")
+        str,
+        typer.Option(
+            "--props",
+            help="Comma-separated propositions: of sampled tasks, and the vocabulary of an LTL "
+            "task's reach-avoid sets.",
+        ),
     ] = "a,b,c,d,e",
     length: Annotated[
         int, typer.Option("--length", min=1, help="Length of sampled sequences.")
     ] = 3,
 ) -> None:
-    """Show a task's subgoal sequences, depth, unsafe symbols and LTLf form, or sample tasks."""
+    """Show a task's subgoal sequences, depth, unsafe symbols and LTLf form (TTL) or its
+    automaton and reach-avoid sequences (LTL), or sample tasks."""
     console = Console(highlight=False, soft_wrap=True)
     if (formula is None) == (sample is None):
         console.print("[red]error:[/red] give either a FORMULA or --sample, not both or neither")
         raise typer.Exit(code=2)
-    if formula is not None:
-        _show(console, formula)
-        return
     names = [p.strip() for p in props.split(",") if p.strip()]
+    if formula is not None:
+        _show(console, formula, names)
+        return
     rng = np.random.default_rng(seed)
     for i in range(1, n + 1):
         if sample is SampleKind.sequence:
             console.print(f"{i}. {escape(_path(sample_sequence(rng, names, length)))}")
+            continue
+        if sample in (SampleKind.eventually, SampleKind.until):
+            try:
+                drawn = family_sampler(sample.value)(rng, names)
+            except ValueError as error:
+                console.print(f"[red]error:[/red] {escape(str(error))}")
+                raise typer.Exit(code=2) from None
+            console.print(f"{i}. {escape(str(drawn))}   [dim](depth {depth(drawn)})[/dim]")
             continue
         drawn = sample_dnf(rng, names) if sample is SampleKind.dnf else sample_recursive(rng, names)
         console.print(f"{i}. {escape(str(drawn))}   [dim](depth {depth(drawn)})[/dim]")
