@@ -35,7 +35,8 @@ from fdo.logic import (
     parse_task,
     propositions,
 )
-from fdo.logic.ltl import atoms, parse_ltl
+from fdo.logic.ltl import atoms
+from fdo.logic.ltl_tasks import ltl_of
 from fdo.planner import OptionPlanner, PlannerConfig
 
 
@@ -101,7 +102,7 @@ def task_sampler(
         draw(np.random.default_rng(0), props)  # raises if the vocabulary cannot carry it
         return lambda rng: draw(rng, props)
     if is_ltl(tasks):  # names checked before the automaton is built over the world's events
-        mentioned = atoms(parse_ltl(tasks.lstrip()[len("ltl:") :]))
+        mentioned = atoms(ltl_of(tasks))
         if not mentioned <= set(props):
             _unknown(tasks, mentioned, props, world)
     formula = parse_task(tasks, props)

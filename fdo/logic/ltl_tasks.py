@@ -20,6 +20,7 @@ import numpy as np
 
 from fdo.logic.automaton import AutomatonTask, task_of, to_automaton
 from fdo.logic.formula import FormulaError
+from fdo.logic.ltl import LTL, parse_ltl
 from fdo.logic.parser import parse
 
 LTL_PREFIX = "ltl:"
@@ -51,15 +52,19 @@ def parse_task(text: str, propositions: Iterable[str] | None = None):
     ``propositions`` raises ``ValueError``."""
     if not is_ltl(text):
         return parse(text)
+    formula = ltl_of(text)
+    automaton = to_automaton(formula, None if propositions is None else tuple(propositions))
+    return task_of(automaton, automaton.initial)
+
+
+def ltl_of(text: str) -> LTL:
+    """The LTL formula of ``ltl:`` text; a `FormulaError`'s position counts the prefix."""
     body = text.lstrip()[len(LTL_PREFIX) :]
     try:
-        automaton = to_automaton(body, None if propositions is None else tuple(propositions))
+        return parse_ltl(body)
     except FormulaError as err:
-        if err.position is None:
-            raise
         offset = len(text) - len(body)  # positions into the whole text, prefix included
         raise FormulaError(err.message, err.position + offset, text) from None
-    return task_of(automaton, automaton.initial)
 
 
 # ----------------------------------------------------------------- LTL2Action's families
@@ -137,6 +142,7 @@ __all__ = [
     "LTL_PREFIX",
     "TASK_SETS",
     "is_ltl",
+    "ltl_of",
     "parse_task",
     "sample_ltl2action_eventually",
     "sample_ltl2action_until",
