@@ -18,7 +18,8 @@ class TaskEnv(gym.Wrapper):
 
     Each step progresses the live formula on ``L(s)`` (the propositions of the state entered)
     and pays ``-step_cost``, plus ``success_reward`` (``R_F``) at the step the formula becomes
-    true. ``terminated`` when the formula is true or false; ``truncated`` at
+    true. ``terminated`` when the formula is true or false, or when the world reports
+    ``info["out_of_bounds"]`` (a failure, as DeepLTL's boundary); ``truncated`` at
     ``max_episode_steps`` (default: the wrapped env's registered limit, else its world's).
     ``info["formula"]`` is the live formula (TTL) or automaton state (LTL). With
     ``task_sampler`` a new task is drawn from the env's generator on each reset (after the
@@ -96,7 +97,9 @@ class TaskEnv(gym.Wrapper):
         reward = -self.step_cost
         if self.formula == TRUE:
             reward += self.success_reward
-        terminated = terminated or self.formula in (TRUE, FALSE)
+        # a world may end an episode as a failure of its own (PointLtl2's boundary)
+        failed = bool(info.get("out_of_bounds", False)) and self.formula != TRUE
+        terminated = terminated or failed or self.formula in (TRUE, FALSE)
         limit = self.max_episode_steps
         truncated = (truncated or (limit is not None and self._elapsed >= limit)) and not terminated
         return obs, reward, terminated, truncated, {**info, "formula": self.formula}
