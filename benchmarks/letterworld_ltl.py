@@ -1,0 +1,190 @@
+"""LetterWorld LTL tasks beside the peers: DeepLTL's five finite tasks and LTL2Action's families.
+
+Headline (three evaluation seeds no tuning used, 500 episodes per task and seed, per-episode
+files beside the table):
+
+    .venv/bin/python benchmarks/letterworld_ltl.py eval --checkpoint checkpoints/letterworld.pt \\
+        --out docs/results/letterworld --seeds 1001 1002 1003 --episodes 500
+
+Learning curve of a run and its wall-clock to solution (each snapshot of ``fdo train
+--snapshot-every N`` on the five tasks; development seed 7, 100 episodes per task):
+
+    .venv/bin/python benchmarks/letterworld_ltl.py curve --run RUN --out docs/results/letterworld
+
+``eval`` writes ``<task>-<seed>.json`` (``fdo eval --json`` files) and ``summary.md``; ``curve``
+writes ``curve.csv``, ``curve.png`` and prints the first snapshot at which every task reaches
+success 0.95 with the run's wall-clock seconds at that step (from its ``progress.csv``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fdo.agents import load_agent
+from fdo.evaluate.zero_shot import eval_settings, evaluate, write_records
+from fdo.logic import DEEPLTL_LETTER
+from fdo.planner import PlannerConfig
+
+ENV = "fdo/LetterWorld-v0"
+TASKS = {f"deepltl-{i + 1}": "ltl:" + t for i, t in enumerate(DEEPLTL_LETTER)}
+FAMILIES = {name: name for name in ("ltl2action-eventually", "ltl2action-until")}
+# DeepLTL's published success / mean steps of successful episodes (15M steps, 5 seeds x 500).
+PEERS = {
+    "deepltl-1": ("0.999 / 9.7", "0.937 / 15.3", "0.754 / 29.5"),
+    "deepltl-2": ("0.982 / 7.3", "0.935 / 9.8", "0.794 / 19.0"),
+    "deepltl-3": ("1.000 / 12.2", "0.998 / 20.7", "0.406 / 40.3"),
+    "deepltl-4": ("0.969 / 12.1", "0.816 / 14.6", "0.715 / 28.8"),
+    "deepltl-5": ("0.997 / 9.5", "0.998 / 25.6", "0.441 / 31.8"),
+}
+
+
+def _ci(x) -> tuple[float, float]:
+    x = np.asarray(x, dtype=float)
+    if len(x) < 2:
+        return (float(x.mean()) if len(x) else math.nan), math.nan
+    return float(x.mean()), float(1.96 * x.std(ddof=1) / math.sqrt(len(x)))
+
+
+def _row(name: str, text: str, records: list) -> dict:
+    won = [r for r in records if r.success]
+    return {
+        "name": name,
+        "task": text,
+        "episodes": len(records),
+        "success": _ci([r.success for r in records]),
+        "steps": _ci([r.steps for r in won]),
+        "optimal": _ci([r.optimal_steps for r in won]),
+        "optimality": _ci([r.optimality for r in records]),
+    }
+
+
+def cmd_eval(args) -> None:
+    agent = load_agent(args.checkpoint)
+    planner = PlannerConfig.for_agent(agent)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows, per_seed = [], {}
+    for name, text in {**TASKS, **FAMILIES}.items():
+        pooled = []
+        for seed in args.seeds:
+            t0 = time.time()
+            records = evaluate(agent, ENV, text, args.episodes, seed, planner=planner)
+            settings = eval_settings(
+                agent, args.checkpoint, ENV, text, args.episodes, seed, planner
+            )
+            write_records(out / f"{name}-{seed}.json", settings, records)
+            pooled += records
+            s = np.mean([r.success for r in records])
+            per_seed.setdefault(name, []).append(float(s))
+            print(f"{name} seed {seed}: success {s:.3f} ({time.time() - t0:.0f} s)", flush=True)
+        rows.append(_row(name, text, pooled))
+    lines = [
+        f"# LetterWorld LTL tasks: `{args.checkpoint}`",
+        "",
+        f"Command: `python benchmarks/letterworld_ltl.py eval --checkpoint {args.checkpoint} "
+        f"--seeds {' '.join(map(str, args.seeds))} --episodes {args.episodes}`; planner "
+        f"{planner.to_dict()}. Success and optimality: mean ± 95% CI over all episodes; steps: "
+        "mean over successful episodes (as the peers count them), beside the exact optimum of "
+        "those episodes. Per seed: success of each seed.",
+        "",
+        "| task | success | steps | optimal steps | optimality | per seed | DeepLTL | GCRL-LTL "
+        "| LTL2Action |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        peers = PEERS.get(r["name"], ("", "", ""))
+        task = r["task"].removeprefix("ltl:").replace("|", "\\|")
+        seeds = " / ".join(f"{s:.3f}" for s in per_seed[r["name"]])
+        lines.append(
+            f"| `{task}` | {r['success'][0]:.3f} ± {r['success'][1]:.3f} | "
+            f"{r['steps'][0]:.1f} | {r['optimal'][0]:.1f} | "
+            f"{r['optimality'][0]:.3f} ± {r['optimality'][1]:.3f} | {seeds} | "
+            + " | ".join(peers)
+            + " |"
+        )
+    (out / "summary.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+def _wall_clock(run: Path) -> list[tuple[int, float]]:
+    with open(run / "progress.csv") as f:
+        return [(int(r["env_steps"]), float(r["seconds"])) for r in csv.DictReader(f)]
+
+
+def cmd_curve(args) -> None:
+    run, out = Path(args.run), Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    clock = _wall_clock(run)
+    snaps = sorted(
+        (int(re.search(r"agent-(\d+)\.pt$", p.name).group(1)), p)
+        for p in (run / "snapshots").glob("agent-*.pt")
+    )
+    rows = []
+    for steps, path in snaps:
+        agent = load_agent(path)
+        planner = PlannerConfig.for_agent(agent)
+        seconds = np.interp(steps, [c[0] for c in clock], [c[1] for c in clock])
+        row = {"env_steps": steps, "seconds": round(float(seconds), 1)}
+        for name, text in TASKS.items():
+            records = evaluate(agent, ENV, text, args.episodes, args.seed, planner=planner)
+            row[name] = round(float(np.mean([r.success for r in records])), 3)
+            won = [r.steps for r in records if r.success]
+            row[name + "-steps"] = round(float(np.mean(won)), 1) if won else ""
+        rows.append(row)
+        print(row, flush=True)
+    with open(out / "curve.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    solved = next((r for r in rows if all(r[n] >= 0.95 for n in TASKS)), None)
+    if solved:
+        print(
+            f"every task >= 0.95 first at {solved['env_steps']:,} env steps, "
+            f"{solved['seconds']:.0f} s ({solved['seconds'] / 60:.1f} min) of training"
+        )
+    else:
+        print("no snapshot reaches success 0.95 on every task")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    x = [r["env_steps"] / 1e6 for r in rows]
+    for i, (name, text) in enumerate(TASKS.items()):
+        ax.plot(x, [r[name] for r in rows], marker="o", label=f"{i + 1}: {text[4:]}")
+    ax.axhline(0.95, color="grey", lw=0.8, ls="--")
+    ax.set_xlabel("env steps (M)")
+    ax.set_ylabel(f"success ({args.episodes} episodes, seed {args.seed})")
+    ax.set_title("FDO on LetterWorld, DeepLTL's five tasks (zero-shot)")
+    ax.legend(fontsize=6, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(out / "curve.png", dpi=120)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    e = sub.add_parser("eval")
+    e.add_argument("--checkpoint", default="checkpoints/letterworld.pt")
+    e.add_argument("--out", default="docs/results/letterworld")
+    e.add_argument("--seeds", type=int, nargs="+", default=[1001, 1002, 1003])
+    e.add_argument("--episodes", type=int, default=500)
+    c = sub.add_parser("curve")
+    c.add_argument("--run", required=True)
+    c.add_argument("--out", default="docs/results/letterworld")
+    c.add_argument("--seed", type=int, default=7)
+    c.add_argument("--episodes", type=int, default=100)
+    args = ap.parse_args()
+    {"eval": cmd_eval, "curve": cmd_curve}[args.cmd](args)
+
+
+if __name__ == "__main__":
+    main()
