@@ -11,6 +11,10 @@ Learning curve of a run and its wall-clock to solution (each snapshot of ``fdo t
 
     .venv/bin/python benchmarks/letterworld_ltl.py curve --run RUN --out docs/results/letterworld
 
+Automaton sizes and build times (the five tasks, 500 draws of each family):
+
+    .venv/bin/python benchmarks/letterworld_ltl.py automata
+
 ``eval`` writes ``<task>-<seed>.json`` (``fdo eval --json`` files) and ``summary.md``; ``curve``
 writes ``curve.csv``, ``curve.png`` and prints the first snapshot at which every task reaches
 success 0.95 with the run's wall-clock seconds at that step (from its ``progress.csv``).
@@ -169,6 +173,42 @@ def cmd_curve(args) -> None:
     fig.savefig(out / "curve.png", dpi=120)
 
 
+def cmd_automata(args) -> None:
+    """Automaton size and build time: the five tasks, and ``--n`` draws of each family."""
+    from fdo.logic import clear_caches, family_sampler, parse_task
+    from fdo.logic.automaton import _build
+
+    props = tuple("abcdefghijkl")
+
+    def timed(make):
+        clear_caches()
+        _build.cache_clear()
+        t0 = time.perf_counter()
+        task = make()
+        built = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        n = len(task.sequences())
+        return task.automaton.n_states, built, n, time.perf_counter() - t0
+
+    print("| task | states | build (ms) | subgoal sequences | their enumeration (ms) |")
+    print("| --- | --- | --- | --- | --- |")
+    for name, text in TASKS.items():
+        states, built, n, enum = timed(lambda text=text: parse_task(text, props))
+        print(f"| {name} | {states} | {built * 1e3:.1f} | {n} | {enum * 1e3:.1f} |")
+
+    def spread(values, scale: float, fmt: str) -> str:
+        return " / ".join(format(v * scale, fmt) for v in np.percentile(values, [50, 95, 100]))
+
+    for family in FAMILIES:
+        rng, draw = np.random.default_rng(args.seed), family_sampler(family)
+        rows = np.array([timed(lambda d=draw, r=rng: d(r, props)) for _ in range(args.n)])
+        print(
+            f"| {family} ({args.n} draws; median / p95 / max) | {spread(rows[:, 0], 1, '.0f')} "
+            f"| {spread(rows[:, 1], 1e3, '.1f')} | {spread(rows[:, 2], 1, '.0f')} "
+            f"| {spread(rows[:, 3], 1e3, '.1f')} |"
+        )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -182,8 +222,11 @@ def main() -> None:
     c.add_argument("--out", default="docs/results/letterworld")
     c.add_argument("--seed", type=int, default=7)
     c.add_argument("--episodes", type=int, default=100)
+    a = sub.add_parser("automata")
+    a.add_argument("--n", type=int, default=500)
+    a.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
-    {"eval": cmd_eval, "curve": cmd_curve}[args.cmd](args)
+    {"eval": cmd_eval, "curve": cmd_curve, "automata": cmd_automata}[args.cmd](args)
 
 
 if __name__ == "__main__":

@@ -297,6 +297,7 @@ class Automaton:
         self._index = {e: i for i, e in enumerate(self.events)}
         self._key = (str(self.formula), self.vocabulary, self.single_event)
         self._distance = self._distances()
+        self._edges: dict[tuple[int, int], ReachAvoid] = {}
 
     def __eq__(self, other) -> bool:
         return isinstance(other, Automaton) and self._key == other._key
@@ -363,6 +364,12 @@ class Automaton:
         return int(self._distance[state])
 
     def _edge(self, q: int, t: int) -> ReachAvoid:
+        key = (q, t)
+        if key not in self._edges:
+            self._edges[key] = self._make_edge(q, t)
+        return self._edges[key]
+
+    def _make_edge(self, q: int, t: int) -> ReachAvoid:
         props = self.vocabulary
         where = {p: int(self.delta[q, self.event_of(p)]) for p in props}
         empty_to = int(self.delta[q, self.event_of(None)])
