@@ -1,5 +1,6 @@
 """Option training (paper Algorithm 1): config, agent, replay, HER, curriculum, trainer; and the
-formula-conditioned baselines of A.4 (``formula_agent``, ``ltl_dqn``).
+formula-conditioned baselines of A.4 (``formula_agent``, ``ltl_dqn``); PPO options for the
+continuous worlds (``ppo_agent``, ``ppo``).
 
 ``base`` is the loop every learner shares, ``train`` Algorithm 1, ``targets`` the paper's
 equations, ``checkpoint`` the files a run reads and writes, ``run`` the run driver.
@@ -11,15 +12,18 @@ from fdo.agents.checkpoint import CHECKPOINT_FORMAT, CheckpointError, read_safel
 from fdo.agents.config import FORMULA_METHODS, TRAIN_PRESETS, TrainConfig, preset
 from fdo.agents.formula_agent import FORMAT as FORMULA_AGENT_FORMAT
 from fdo.agents.formula_agent import FormulaAgent
+from fdo.agents.ppo_agent import FORMAT as PPO_AGENT_FORMAT
+from fdo.agents.ppo_agent import PPOAgent
 
 
-def agent_from_export(data) -> Agent | FormulaAgent:
+def agent_from_export(data) -> Agent | FormulaAgent | PPOAgent:
     """The agent of an exported dict (``agent.pt``'s content), of whichever kind it is."""
-    formula = isinstance(data, dict) and data.get("format") == FORMULA_AGENT_FORMAT
-    return (FormulaAgent if formula else Agent).from_export(data)
+    kind = data.get("format") if isinstance(data, dict) else None
+    cls = {FORMULA_AGENT_FORMAT: FormulaAgent, PPO_AGENT_FORMAT: PPOAgent}.get(kind, Agent)
+    return cls.from_export(data)
 
 
-def load_agent(path) -> Agent | FormulaAgent:
+def load_agent(path) -> Agent | FormulaAgent | PPOAgent:
     """An agent from ``agent.pt`` (weights only) or a resumable ``checkpoint.pt``. Files are
     read weights-only (they cannot run code); anything else is a ValueError naming the file."""
     data = read_safely(path)
@@ -38,6 +42,7 @@ __all__ = [
     "Agent",
     "CheckpointError",
     "FormulaAgent",
+    "PPOAgent",
     "TrainConfig",
     "TrainingError",
     "agent_from_export",

@@ -86,7 +86,7 @@ class BaseTrainer(abc.ABC):
         torch.manual_seed(c.seed)
         self.rng = np.random.default_rng(c.seed)
         self.world = make_world(c, c.num_envs)
-        self.n_actions = discrete_actions(self.world)
+        self.n_actions = self.action_size()
         self.agent = self.make_agent()
         self.optimizer = torch.optim.Adam(
             self.parameters(), lr=c.lr, eps=c.adam_eps, betas=c.adam_betas, fused=True
@@ -96,14 +96,28 @@ class BaseTrainer(abc.ABC):
         self.stats = Stats()
         self.limit = self.world.max_episode_steps
         B = c.num_envs
-        self.ep_obs = np.zeros((B, self.limit + 1, *self.world.observation_shape), dtype=np.uint8)
-        self.ep_actions = np.zeros((B, self.limit), dtype=np.int64)
+        self.ep_obs = np.zeros(
+            (B, self.limit + 1, *self.world.observation_shape), dtype=self.obs_dtype
+        )
+        self.ep_actions = np.zeros((B, self.limit, *self.action_shape), dtype=self.action_dtype)
         self.ep_len = np.zeros(B, dtype=np.int64)
         self.make_episode_arrays()
         self.obs = self.world.reset(seed=c.seed)
         self.start_episodes(np.ones(B, dtype=bool))
 
+    obs_dtype = np.uint8
+    """How episodes keep observations (the grid worlds' are 0/1 planes; float for robots)."""
+    action_dtype = np.int64
+    action_shape: tuple[int, ...] = ()
+    """One action's shape in the episode arrays: () for a Discrete index, (d,) for a Box."""
+    evaluable = True
+    """Whether the zero-shot evaluator (the planner) can run this learner's agent."""
+
     # ------------------------------------------------------------------ what a learner says
+    def action_size(self) -> int:
+        """The size of the agent's action output: the number of actions of a Q-learner."""
+        return discrete_actions(self.world)
+
     @abc.abstractmethod
     def make_agent(self): ...
 
@@ -267,6 +281,10 @@ class BaseTrainer(abc.ABC):
         self.ep_actions[:] = ep["actions"].numpy()
         self.ep_len[:] = ep["len"].numpy()
         self.load_episode_state(ep)
+
+    def progress_extra(self) -> dict:
+        """A learner's own columns of progress.csv, after the shared ones (none here)."""
+        return {}
 
     def episode_state(self) -> dict:
         """A learner's own per-episode arrays, for the checkpoint (tensors, plain data)."""

@@ -128,6 +128,32 @@ class TrainConfig:
     threads: int = 0
     """torch threads; 0 = one per core of this machine."""
 
+    # --- PPO: the learner of continuous worlds (Navigation; Table 1) -------------------------
+    ppo_steps: int = 2048
+    """Env steps per PPO update (Table 1: 2048), summed over the ``num_envs`` worlds: a rollout
+    is ppo_steps / num_envs steps of every world (a multiple is required)."""
+    ppo_minibatch: int = 256
+    """PPO minibatch size (Table 1: 256)."""
+    ppo_epochs: int = 10
+    """Passes over each rollout (not in Table 1; 10 is PPO's, SB3's and DeepLTL's value)."""
+    gae_lambda: float = 0.95
+    """GAE lambda (Table 1: 0.95); the trace is cut where an option ends (docs/agent.md)."""
+    ent_coef: float = 0.01
+    """Entropy bonus coefficient (Table 1: 0.01)."""
+    vf_coef: float = 0.5
+    """Value loss coefficient (Table 1: 0.5), for the option critic and the multi-step V."""
+    clip_eps: float = 0.2
+    """PPO's ratio clipping epsilon (Table 1: 0.2)."""
+    her_is_clip: float = 1.0
+    """Truncation of the importance weight pi_old(a | s; xi') / mu(a | s; xi) of a hindsight-
+    relabelled row in the policy loss (not in the paper: how relabelled data enters an on-policy
+    update, docs/agent.md, "Navigation: options trained with PPO")."""
+    obs_norm: bool = True
+    """Normalise observations by running mean and variance, clipped to +-10 (CleanRL's recipe,
+    not in the paper; the statistics change only between updates)."""
+    perception_hidden: tuple[int, ...] = (256, 256)
+    """Perception MLP of vector observations (A.9, Navigation: [256, 256], ReLU)."""
+
     # --- evaluation during training -------------------------------------------------------
     eval_every: int = 100_000
     """Env steps between zero-shot evaluations (learning curve points)."""
@@ -184,6 +210,16 @@ class TrainConfig:
             "eval_seed": c.eval_seed >= 0,
             "checkpoint_every": c.checkpoint_every > 0,
             "snapshot_every": c.snapshot_every >= 0,
+            "ppo_steps": c.ppo_steps >= c.ppo_minibatch,
+            "ppo_minibatch": c.ppo_minibatch > 0,
+            "ppo_epochs": c.ppo_epochs >= 1,
+            "gae_lambda": 0.0 <= c.gae_lambda <= 1.0,
+            "ent_coef": c.ent_coef >= 0,
+            "vf_coef": c.vf_coef > 0,
+            "clip_eps": 0.0 < c.clip_eps < 1.0,
+            "her_is_clip": c.her_is_clip > 0,
+            "perception_hidden": len(c.perception_hidden) >= 1
+            and all(h >= 1 for h in c.perception_hidden),
         }
         bad = [name for name, ok in checks.items() if not ok]
         if bad:
@@ -199,6 +235,32 @@ class TrainConfig:
             raise ValueError(f"unknown encoder {self.encoder!r}: use 'gcn' or 'gru'")
         self._check_eval_tasks()
         self._resolve_method_flags()
+        if self.on_policy:
+            self._check_on_policy()
+
+    def _check_on_policy(self) -> None:
+        """A continuous world trains with PPO (``fdo.agents.ppo``): its rollout must split evenly
+        over the worlds, and the DQN's own switches mean nothing there."""
+        if self.ppo_steps % self.num_envs:
+            raise ValueError(
+                f"invalid training config: ppo_steps={self.ppo_steps} is not a multiple of "
+                f"num_envs={self.num_envs} (a rollout is ppo_steps / num_envs steps of every "
+                "world)"
+            )
+        if self.is_formula:
+            raise ValueError(
+                f"invalid training config: method {self.method!r} has no learner for the "
+                f"continuous world {self.env!r} (its PPO learner trains options: fdo, option)"
+            )
+        dqn_only = dict(
+            goal_planes=0, q_return_bound=False, v_q_floor=False, double_q=False, cnn_bf16=False
+        )
+        bad = [k for k, v in dqn_only.items() if getattr(self, k) != v]
+        if bad:
+            raise ValueError(
+                f"invalid training config: {', '.join(bad)} belong to the grid worlds' DQN; the "
+                f"PPO learner of {self.env!r} has none"
+            )
 
     def _resolve_method_flags(self) -> None:
         """What the baselines are (A.4): the Option baseline has no multi-step value; the formula
@@ -256,6 +318,17 @@ class TrainConfig:
         return bool(self.use_value)
 
     @property
+    def on_policy(self) -> bool:
+        """The world has continuous (Box) actions (a ``ROBOT_SPECS`` id of ``fdo.envs``), so the
+        PPO learner trains it (``fdo.agents.ppo``), not the DQN."""
+        from fdo.envs.registry import ROBOT_SPECS, resolve_env_id
+
+        try:
+            return resolve_env_id(self.env) in ROBOT_SPECS
+        except ValueError:
+            return False
+
+    @property
     def progresses_task(self) -> bool:
         """The formula baseline conditions on the progressed task (GCN-LTL), not the given one."""
         return self.method == "gcn-ltl"
@@ -288,7 +361,7 @@ class TrainConfig:
         if unknown:
             raise ValueError(f"unknown config fields: {', '.join(sorted(unknown))}")
         data = dict(data)
-        for key in ("adam_betas", "hidden", "eval_tasks"):
+        for key in ("adam_betas", "hidden", "perception_hidden", "eval_tasks"):
             if key in data and isinstance(data[key], list):
                 data[key] = tuple(data[key])
         return cls(**data)
@@ -318,6 +391,25 @@ TRAIN_PRESETS["room-ego"] = {**TRAIN_PRESETS["room"], "env": "room-ego"}
 for _n in (10, 15, 20):
     TRAIN_PRESETS[f"letter{_n}"] = dict(
         env=f"letter{_n}", total_steps=10_000_000, eval_tasks=("long:4", "long:6", "long:8")
+    )
+
+# Navigation (A.5, A.8) trains with PPO: Table 1's values. The paper gives no epoch count or
+# number of parallel worlds (docs/agent.md, "Navigation: options trained with PPO").
+for _name in ("nav1-point", "nav2-point", "nav1-car", "nav2-car"):
+    TRAIN_PRESETS[_name] = dict(
+        env=_name,
+        total_steps=15_000_000,
+        ppo_steps=2048,
+        ppo_minibatch=256,
+        gamma=0.995,
+        reward_final=10.0,
+        her_ratio=1.0,
+        lr=3e-4,
+        gae_lambda=0.95,
+        ent_coef=0.01,
+        vf_coef=0.5,
+        grad_clip=0.5,
+        clip_eps=0.2,
     )
 
 

@@ -81,10 +81,15 @@ def _truncate(path: Path, env_steps: int) -> None:
 
 
 def make_trainer(config: TrainConfig) -> BaseTrainer:
-    """Algorithm 1 for the option methods; the formula-conditioned DQN for GCN-LTL / GRU-LTL."""
+    """Algorithm 1 for the option methods; the formula-conditioned DQN for GCN-LTL / GRU-LTL;
+    PPO options (`fdo.agents.ppo.PPOTrainer`) in a world with continuous actions."""
     from fdo.agents.ltl_dqn import FormulaTrainer
     from fdo.agents.train import Trainer
 
+    if config.on_policy:  # Box actions (the Navigation worlds): options trained with PPO
+        from fdo.agents.ppo import PPOTrainer
+
+        return PPOTrainer(config)
     return FormulaTrainer(config) if config.is_formula else Trainer(config)
 
 
@@ -167,7 +172,7 @@ def _run(trainer, out_dir: Path, progress: bool, log_every, evaluator) -> None:
 
     def evaluate_now() -> None:
         nonlocal next_eval
-        if evaluator is not None:
+        if evaluator is not None and trainer.evaluable:
             for family, s in evaluator(trainer, c.eval_episodes).items():
                 _append(out_dir / "evals.csv", EVAL_FIELDS, _eval_row(st.env_steps, family, s))
                 if writer:
@@ -190,7 +195,7 @@ def _run(trainer, out_dir: Path, progress: bool, log_every, evaluator) -> None:
             if st.env_steps >= next_log:
                 next_log += log_every
                 row = _progress_row(trainer, t0, s0)
-                _append(out_dir / "progress.csv", PROGRESS_FIELDS, row)
+                _append(out_dir / "progress.csv", list(row), row)
                 if writer:
                     for k, v in row.items():
                         writer.add_scalar(f"train/{k}", v, st.env_steps)
@@ -243,6 +248,7 @@ def _progress_row(trainer: BaseTrainer, t0: float, s0: int) -> dict:
         v_loss=round(st.v_loss, 6),
         episodes=st.episodes,
         relabelled=st.relabelled,
+        **trainer.progress_extra(),
     )
 
 

@@ -1,0 +1,376 @@
+"""Option training in continuous worlds (Navigation): Algorithm 1 with PPO as the learner of
+the options (A.10: "in the navigation domain, we use PPO"), batched over many worlds.
+
+Reads top-down like the listing; each env of the batch runs its own episode:
+  line 9-10   reset, draw N_S sequences of the current level, keep the lowest-valued (A.10)
+  line 14-19  act with the Gaussian option pi_{xi[0]}(. | s; xi[1:]); switch when xi[0] holds
+  line 26-28  a failed episode is relabelled with a sequence it did satisfy (HER, ratio 1.0)
+  line 21     every ppo_steps env steps: PPO epochs over the rollout and the relabelled rows;
+              the option critic V_g learns GAE returns that bootstrap from V(s'; xi[1:]) at a
+              reached subgoal (eq. 4, on-policy form)
+  line 22     the multi-step V learns eq. 2 from the episodes finished since the last update
+  line 5-7    the curriculum advances a level when the recent success rate reaches zeta
+The loop (stepping, bookkeeping, the optimiser step, health checks) is `fdo.agents.base`; the
+arithmetic is `fdo.agents.ppo_targets`; how the relabelled rows enter the update is in
+docs/agent.md, "Navigation: options trained with PPO".
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+from fdo.agents.base import BaseTrainer, to_tensor
+from fdo.agents.episode import episode_rows, hindsight_sequence
+from fdo.agents.ppo_agent import PPOAgent
+from fdo.agents.ppo_rollout import EPISODE_FIELDS, Rollout, as_tensor, stack_episodes
+from fdo.agents.ppo_targets import (
+    bootstrap_values,
+    clipped_surrogate,
+    columns,
+    hindsight_weight,
+    normalise,
+    option_gae,
+    remaining,
+)
+from fdo.agents.targets import clip_target, myopic_reward, v_target
+
+
+class PPOTrainer(BaseTrainer):
+    """Algorithm 1 with PPO options: future-dependent Gaussian options, their critics, the
+    multi-step value, curriculum, the adversarial scheme and HER."""
+
+    obs_dtype = np.float32
+    action_dtype = np.float32
+    evaluable = False  # the planner does not act in continuous worlds yet
+
+    def action_size(self) -> int:
+        space = self.world.action_space
+        if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+            raise ValueError(f"the PPO learner needs a Box of actions; this world's are {space}")
+        self.action_shape = tuple(space.shape)
+        return int(space.shape[0])
+
+    def make_agent(self) -> PPOAgent:
+        w = self.world
+        agent = PPOAgent(self.config, w.observation_shape, self.n_actions, w.propositions)
+        self.space = agent.space
+        return agent
+
+    def parameters(self) -> list[torch.nn.Parameter]:
+        return list(self.agent.parameters())
+
+    def make_buffer(self) -> Rollout:
+        c = self.config
+        self.horizon = c.ppo_steps // c.num_envs  # steps of every world per rollout
+        dim = self.world.observation_shape[0]
+        return Rollout(self.horizon, c.num_envs, dim, self.n_actions, self.width)
+
+    def make_episode_arrays(self) -> None:
+        B, pad = self.config.num_envs, self.space.pad
+        self.ep_seq = np.full((B, self.width), pad, dtype=np.int64)  # xi of the episode
+        self.seq = self.ep_seq.copy()  # what remains of it
+        self.ep_labels = np.full((B, self.limit), -1, dtype=np.int64)
+        self.ep_logp = np.zeros((B, self.limit), dtype=np.float32)
+        self.last_update: dict = {}
+
+    @property
+    def width(self) -> int:
+        """Columns of a stored sequence: one more than the longest, so xi[1:] is never empty."""
+        return self.config.max_level + 1
+
+    def epsilon(self) -> float:
+        return 0.0  # no epsilon-greedy: the Gaussian explores
+
+    # ------------------------------------------------------------------ lines 9-10
+    @torch.no_grad()
+    def start_episodes(self, mask: np.ndarray) -> None:
+        envs = np.flatnonzero(mask)
+        if len(envs) == 0:
+            return
+        c, n_s = self.config, self.config.n_candidates
+        cands = self.space.sample(
+            self.rng, len(envs) * n_s, self.curriculum.level, self.width, c.p_negated
+        )
+        pick = np.zeros(len(envs), dtype=np.int64)
+        if n_s > 1:  # adversarial scheme (A.10): train the candidate with the lowest value
+            obs = np.repeat(self.obs[envs], n_s, axis=0)
+            values = self.agent.sequence_value(obs, cands).numpy().reshape(len(envs), n_s)
+            pick = values.argmin(1)
+        chosen = cands.reshape(len(envs), n_s, -1)[np.arange(len(envs)), pick]
+        self.ep_seq[envs] = chosen
+        self.seq[envs] = chosen
+        self.ep_len[envs] = 0
+        self.ep_obs[envs, 0] = self.obs[envs]
+
+    # ------------------------------------------------------------------ lines 14-19
+    def conditions(self) -> np.ndarray:
+        return self.seq  # the option of xi[0], conditioned on xi[1:]
+
+    def act(self, obs: np.ndarray, conditions, eps: float) -> np.ndarray:
+        noise = self.rng.standard_normal((len(obs), self.n_actions))
+        actions, logp, value = self.agent.act(obs, conditions, noise)  # a ~ pi_g(. | s; xi)
+        r, t = self.buffer, self.buffer.t
+        r.obs[t], r.seq[t], r.actions[t], r.logp[t], r.value[t] = (
+            obs,
+            conditions,
+            actions,
+            logp,
+            value,
+        )
+        self.ep_logp[np.arange(len(obs)), self.ep_len] = logp
+        return actions  # the world clips them to its box
+
+    def record_step(self, labels: np.ndarray, t: np.ndarray):
+        c, r, rows = self.config, self.buffer, np.arange(len(t))
+        labels = labels.astype(np.int64)
+        self.ep_labels[rows, t] = labels
+        # lines 17-18: the option's subgoal is reached -> the next option takes over
+        reached = self.space.reached(self.seq[:, 0], labels)
+        self.seq[reached] = remaining(self.seq[reached], self.space.pad)
+        success = reached & (self.seq[:, 0] == self.space.pad)
+        if c.myopic:  # A.4: each option is paid R_F for its own subgoal
+            reward = myopic_reward(reached.astype(np.float32), c.reward_final, c.step_cost)
+        else:
+            reward = np.where(success, c.reward_final, 0.0) - c.step_cost
+        k = r.t
+        r.next_obs[k] = self.ep_obs[rows, t + 1]  # s_{t+1}, before any reset
+        r.reward[k], r.beta[k], r.last[k] = reward, reached, success
+        r.truncated[k] = ~success & (self.ep_len >= self.limit)
+        r.t += 1
+        return success, success  # an episode ends when its last subgoal is reached
+
+    # ------------------------------------------------------------------ lines 26-31
+    def store_episode(self, b: int, n: int, success: bool, terminal: bool) -> None:
+        c = self.config
+        labels, seq, her = self.ep_labels[b, :n], self.ep_seq[b], False
+        if not success and c.use_her and self.rng.random() < c.her_ratio:
+            relabel = hindsight_sequence(
+                self.space, labels, self.curriculum.level, self.width, c.p_negated, self.rng
+            )
+            if relabel is not None:  # lines 27-28: xi' that the episode did satisfy
+                seq, her = relabel, True
+                self.stats.relabelled += 1
+        if not (her or c.has_value):
+            return  # its steps were in a rollout already; nothing else learns from it
+        rows = episode_rows(
+            self.space, labels, np.zeros(n), seq, c.gamma, c.step_cost, c.reward_final
+        )
+        m = len(rows.rewards)  # a relabelled episode ends where xi'[-1] is reached
+        self.buffer.episodes.append(
+            {
+                "obs": self.ep_obs[b, : m + 1].copy(),
+                "actions": self.ep_actions[b, :m].copy(),
+                "logp": self.ep_logp[b, :m].copy(),
+                **{k: getattr(rows, k) for k in EPISODE_FIELDS[3:]},
+                "her": her,
+            }
+        )
+
+    # ------------------------------------------------------------------ lines 21-22
+    def ready(self) -> bool:
+        return self.buffer.full
+
+    def run_updates(self, before: int) -> None:
+        c = self.config
+        on_policy = self._rollout_rows()  # GAE of the rollout, cut at option boundaries
+        hindsight = self._hindsight_rows()  # the relabelled episodes, under xi'
+        data = _concat(on_policy, hindsight)
+        data["x"] = self.agent.features(data.pop("obs"))  # normalised once for all epochs
+        values = self._value_rows() if c.has_value else None  # eq. 2 targets
+        n, mb = len(data["adv"]), c.ppo_minibatch
+        n_v = 0 if values is None else len(values["target"])
+        vb = min(c.v_batch_size, n_v)
+        for _ in range(c.ppo_epochs):
+            order, v_order = self.rng.permutation(n), self.rng.permutation(max(n_v, 1))
+            for i, start in enumerate(range(0, n, mb)):
+                v_rows = v_order[np.arange(i * vb, (i + 1) * vb) % max(n_v, 1)] if vb else None
+                self.update(data, order[start : start + mb], values, v_rows)
+        self.last_update["hindsight_rows"] = len(hindsight["adv"]) if hindsight else 0
+        # the normaliser moves only now, so the next rollout acts under one fixed map
+        self.agent.norm.update(torch.from_numpy(self.buffer.obs.reshape(len(self.buffer), -1)))
+        self.buffer.clear()
+
+    def update(self, data: dict, rows: np.ndarray, values: dict | None, v_rows) -> None:
+        """One minibatch: PPO's clipped loss, the option critic's and V's regressions, one
+        Adam step on their sum (as the grid learner sums Q's and V's losses)."""
+        c, agent, idx = self.config, self.agent, torch.from_numpy(rows)
+        logp, entropy, value = agent.evaluate(
+            data["x"][idx], data["seq"][idx], data["actions"][idx]
+        )
+        policy_loss, kl, clipped = clipped_surrogate(
+            logp, data["logp"][idx], normalise(data["adv"][idx]), data["weight"][idx], c.clip_eps
+        )
+        critic_loss = 0.5 * (value - data["ret"][idx]).pow(2).mean()  # V_g -> GAE return
+        loss = policy_loss + c.vf_coef * critic_loss - c.ent_coef * entropy.mean()
+        if v_rows is not None:  # eq. 3 on eq. 2's targets
+            v = torch.from_numpy(v_rows)
+            error = agent.v(values["x"][v], values["seq"][v]) - values["target"][v]
+            v_loss = 0.5 * error.pow(2).mean()
+            loss = loss + c.vf_coef * v_loss
+            self.stats.v_loss = float(v_loss.detach())
+        self.optimizer_step(loss)
+        self.stats.q_loss = float(critic_loss.detach())
+        self.last_update.update(
+            policy_loss=float(policy_loss.detach()),
+            entropy=float(entropy.mean().detach()),
+            approx_kl=float(kl),
+            clip_fraction=float(clipped),
+        )
+
+    # ------------------------------------------------------------------ the update's rows
+    @torch.no_grad()
+    def _continuation(self, x_next: torch.Tensor, rest: np.ndarray) -> torch.Tensor:
+        """What an option that reaches its subgoal at s' is paid after it (eq. 4): V(s';
+        xi[1:]) for FDO, the next option's own V_{xi[1]}(s'; xi[2:]) in the No-value ablation,
+        nothing for the myopic Option baseline (and nothing after the last subgoal)."""
+        c = self.config
+        if c.myopic or len(rest) == 0:
+            return torch.zeros(len(rest))
+        rest_t = torch.from_numpy(rest)
+        if c.has_value:
+            return self.agent.v(x_next, rest_t)
+        empty = rest_t[:, 0] == self.space.pad
+        goal = rest_t[:, 0].clamp(max=self.space.n - 1)
+        value = self.agent.critic(x_next, goal, rest_t[:, 1:])
+        return torch.where(empty, torch.zeros_like(value), value)
+
+    @torch.no_grad()
+    def _boot(self, next_obs, seq, beta, last, own) -> np.ndarray:
+        """The bootstrap of every row that does not go on with the same option: at a reached
+        subgoal the continuation (0 after the last one), else (``own``: the rollout or the
+        episode is cut there) V_g(s_{t+1}; xi_t) of the same option."""
+        boot = np.zeros(len(seq), dtype=np.float32)
+        switch = np.flatnonzero(beta & ~last)
+        own = np.flatnonzero(own)
+        x = self.agent.features(next_obs[switch])
+        boot[switch] = self._continuation(x, remaining(seq[switch], self.space.pad))
+        if len(own):
+            boot[own] = self.agent.option_value(next_obs[own], seq[own]).numpy()
+        return boot
+
+    def _rollout_rows(self) -> dict:
+        c, r = self.config, self.buffer
+        T, B = r.steps, r.num_envs
+        cont = ~r.beta & ~r.truncated
+        cont[-1] = False  # the rollout ends: bootstrap from V_g of the state it stopped in
+        flat = lambda a: a.reshape(T * B, *a.shape[2:])  # noqa: E731
+        boot = self._boot(
+            flat(r.next_obs), flat(r.seq), flat(r.beta), flat(r.last), flat(~r.beta & ~cont)
+        ).reshape(T, B)
+        next_values = bootstrap_values(r.value, cont, boot)
+        adv, ret = option_gae(r.reward, r.value, next_values, cont, c.gamma, c.gae_lambda)
+        return dict(
+            obs=flat(r.obs),
+            seq=flat(r.seq),
+            actions=flat(r.actions),
+            logp=flat(r.logp),
+            adv=flat(adv),
+            ret=flat(ret),
+            weight=np.ones(T * B, dtype=np.float32),
+        )
+
+    @torch.no_grad()
+    def _hindsight_rows(self) -> dict | None:
+        """The relabelled episodes as PPO rows: advantages and returns recomputed under xi'
+        with the current critics, the 'old' log-probabilities recomputed under xi' (so PPO's
+        ratio starts at 1), each row weighted by the truncated importance weight against the
+        behaviour that took the action; at most one rollout's worth (ppo_steps) of rows."""
+        c = self.config
+        episodes = [e for e in self.buffer.episodes if e["her"]]
+        if not episodes:
+            return None
+        ep = stack_episodes(episodes)
+        seq, beta = ep["sequences"], ep["beta"].astype(bool)
+        last = beta & (remaining(seq, self.space.pad)[:, 0] == self.space.pad)
+        x = self.agent.features(ep["obs"])
+        logp_old, _, value = self.agent.evaluate(x, seq, torch.from_numpy(ep["actions"]))
+        reward = ep["rewards"]
+        if c.myopic:
+            reward = myopic_reward(ep["beta"], c.reward_final, c.step_cost)
+        boot = self._boot(ep["next_obs"], seq, beta, last, np.zeros(len(seq), bool))
+        t, col = columns(ep["lengths"])
+        grid = lambda a, fill=0: _grid(a, t, col, len(ep["lengths"]), fill)  # noqa: E731
+        value = value.numpy()
+        cont = grid(~beta, False)  # a relabelled episode ends at its last subgoal (beta)
+        next_values = bootstrap_values(grid(value), cont, grid(boot))
+        adv, ret = option_gae(grid(reward), grid(value), next_values, cont, c.gamma, c.gae_lambda)
+        logp_old = logp_old.numpy()
+        rows = dict(
+            obs=ep["obs"],
+            seq=seq,
+            actions=ep["actions"],
+            logp=logp_old,
+            adv=adv[t, col],
+            ret=ret[t, col],
+            weight=hindsight_weight(logp_old, ep["logp"], c.her_is_clip),
+        )
+        return self._subsample(rows, c.ppo_steps)
+
+    @torch.no_grad()
+    def _value_rows(self) -> dict | None:
+        """Eq. 2's targets for V on (at most ppo_steps) rows of the episodes finished since the
+        last update, with the V of the last update standing in for the lagged V^-."""
+        c = self.config
+        if not self.buffer.episodes:
+            return None
+        ep = self._subsample(stack_episodes(self.buffer.episodes), c.ppo_steps, skip="lengths")
+        seq, has_boot = ep["sequences"], ep["has_boot"].astype(bool)
+        # one pass of V: V(s_t'; xi[1:]) where xi[0] is reached, V(s_t; xi) where it is not
+        x = np.where(has_boot[:, None], ep["boot_obs"], ep["obs"])
+        s = np.where(has_boot[:, None], remaining(seq, self.space.pad), seq)
+        lagged = self.agent.v(self.agent.features(x), torch.from_numpy(s))
+        target = v_target(
+            as_tensor(ep["mc_sub"]),
+            as_tensor(ep["boot_offset"]),
+            lagged,
+            as_tensor(has_boot),
+            lagged,
+            as_tensor(ep["mc_end"]),
+            c.gamma,
+        )  # eq. 2
+        if c.clip_targets:
+            target = clip_target(target, c.gamma, c.reward_final, c.step_cost)
+        return dict(x=self.agent.features(ep["obs"]), seq=torch.from_numpy(seq), target=target)
+
+    def _subsample(self, rows: dict, limit: int, skip: str | None = None) -> dict:
+        n = len(rows["obs"])
+        if n <= limit:
+            return rows
+        keep = np.sort(self.rng.choice(n, limit, replace=False))
+        return {k: (v if k == skip else v[keep]) for k, v in rows.items()}
+
+    # ------------------------------------------------------------------ logs and checkpoints
+    def progress_extra(self) -> dict:
+        keys = ("policy_loss", "entropy", "approx_kl", "clip_fraction", "hindsight_rows")
+        return {k: round(float(self.last_update.get(k, float("nan"))), 6) for k in keys}
+
+    def episode_state(self) -> dict:
+        return {
+            "labels": to_tensor(self.ep_labels),
+            "logp": to_tensor(self.ep_logp),
+            "sequence": to_tensor(self.ep_seq),
+            "remaining": to_tensor(self.seq),
+            "last_update": dict(self.last_update),
+        }
+
+    def load_episode_state(self, state: dict) -> None:
+        self.ep_labels[:] = state["labels"].numpy()
+        self.ep_logp[:] = state["logp"].numpy()
+        self.ep_seq[:] = state["sequence"].numpy()
+        self.seq[:] = state["remaining"].numpy()
+        self.last_update = dict(state["last_update"])
+
+
+def _grid(a: np.ndarray, t: np.ndarray, col: np.ndarray, n_cols: int, fill=0) -> np.ndarray:
+    """Rows of episodes laid end to end, as a time-major (max length, episodes) array."""
+    out = np.full((int(t.max()) + 1, n_cols), fill, dtype=a.dtype)
+    out[t, col] = a
+    return out
+
+
+def _concat(a: dict, b: dict | None) -> dict:
+    """Rows of both parts, as tensors."""
+    rows = a if b is None else {k: np.concatenate([a[k], b[k]]) for k in a}
+    return {k: as_tensor(v) for k, v in rows.items()}

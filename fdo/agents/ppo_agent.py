@@ -1,0 +1,129 @@
+"""The agent of a continuous world (Navigation): Gaussian option actors pi_g(a | s; xi), option
+critics V_g(s; xi) and the multi-step value V(s; xi), over one observation normaliser.
+
+``fdo.agents.ppo`` trains it with PPO; ``agent.pt`` holds it in the weights-only format of
+``fdo.agents.export`` (tag ``fdo-ppo-agent-v1``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from fdo.agents.config import TrainConfig
+from fdo.agents.export import Exportable
+from fdo.agents.subgoals import SubgoalSpace
+from fdo.nets.continuous import (
+    GaussianActor,
+    OptionValue,
+    RunningNorm,
+    VectorSequenceValue,
+    gaussian_entropy,
+    gaussian_log_prob,
+)
+
+FORMAT = "fdo-ppo-agent-v1"
+
+
+class PPOAgent(Exportable, torch.nn.Module):
+    FORMAT = FORMAT
+    EXTRA = ("planner",)
+    planner: dict | None = None
+    """The planner settings the agent ships with (as `fdo.agents.Agent.planner`)."""
+
+    def __init__(
+        self,
+        config: TrainConfig,
+        obs_shape: tuple[int, ...],
+        n_actions: int,
+        propositions: tuple[str, ...],
+    ):
+        super().__init__()
+        if len(obs_shape) != 1:
+            raise ValueError(f"the PPO agent reads vector observations, not shape {obs_shape}")
+        self.config = c = config
+        self.obs_shape = tuple(obs_shape)
+        self.n_actions = n_actions  # the action vector's length (Box actions)
+        self.space = SubgoalSpace(propositions)
+        dim, n = obs_shape[0], self.space.n
+        nets = dict(perception=c.perception_hidden, hidden=c.hidden, gcn_steps=c.gcn_steps)
+        self.norm = RunningNorm(dim)
+        self.actor = GaussianActor(dim, n, n_actions, c.encoder, c.has_future, **nets)
+        self.critic = OptionValue(dim, n, c.encoder, c.has_future, **nets)
+        self.v = VectorSequenceValue(dim, n, c.encoder, **nets) if c.has_value else None
+
+    @property
+    def propositions(self) -> tuple[str, ...]:
+        return self.space.propositions
+
+    # ------------------------------------------------------------------ the nets' inputs
+    def features(self, obs) -> torch.Tensor:
+        """The observations as the nets read them (normalised if ``obs_norm``)."""
+        obs = _tensor(obs, torch.float32)
+        return self.norm(obs) if self.config.obs_norm else obs
+
+    @staticmethod
+    def split(sequences) -> tuple[torch.Tensor, torch.Tensor]:
+        """(goal xi[0], future xi[1:]) of remaining sequences (padded; xi[0] must exist)."""
+        seq = _tensor(sequences, torch.long)
+        return seq[:, 0], seq[:, 1:]
+
+    # ------------------------------------------------------------------ the option's policy
+    def distribution(self, x: torch.Tensor, sequences) -> tuple[torch.Tensor, torch.Tensor]:
+        """Mean and std of pi_{xi[0]}(. | s; xi[1:]) for normalised observations ``x``."""
+        return self.actor(x, *self.split(sequences))
+
+    def evaluate(self, x: torch.Tensor, sequences, actions: torch.Tensor):
+        """log pi(a | s; xi), its entropy and V_g(s; xi), for a PPO loss."""
+        goal, future = self.split(sequences)
+        mean, std = self.actor(x, goal, future)
+        return (
+            gaussian_log_prob(mean, std, actions),
+            gaussian_entropy(std),
+            self.critic(x, goal, future),
+        )
+
+    @torch.no_grad()
+    def act(self, obs, sequences, noise: np.ndarray | None = None):
+        """Actions, their log-probabilities and V_g(s; xi) for every row. ``noise`` (standard
+        normal, the caller's generator) samples the Gaussian; None acts with its mean."""
+        x = self.features(obs)
+        goal, future = self.split(sequences)
+        mean, std = self.actor(x, goal, future)
+        actions = mean if noise is None else mean + std * torch.from_numpy(noise).float()
+        logp = gaussian_log_prob(mean, std, actions)
+        value = self.critic(x, goal, future)
+        return actions.numpy(), logp.numpy(), value.numpy()
+
+    @torch.no_grad()
+    def option_value(self, obs, sequences) -> torch.Tensor:
+        """V_g(s; xi) with g = xi[0]."""
+        return self.critic(self.features(obs), *self.split(sequences))
+
+    @torch.no_grad()
+    def sequence_value(self, obs, sequences, target: bool = False) -> torch.Tensor:
+        """How good it is to follow xi from s (what the planner maximises and the adversarial
+        scheme minimises): V(s; xi) for FDO; V_{xi[0]}(s; xi[1:]) in the No-value ablation;
+        for the myopic Option baseline V_{xi[0]}(s) discounted a step per further subgoal, as
+        `fdo.agents.Agent.sequence_value`. Empty sequences are worth 0. (``target`` is accepted
+        for the planner's signature; an on-policy learner has no lagged nets.)"""
+        seq = _tensor(sequences, torch.long)
+        x = self.features(obs)
+        if self.v is not None:
+            return self.v(x, seq)
+        empty = seq[:, 0] == self.space.pad
+        goal = seq[:, 0].clamp(max=self.space.n - 1)
+        value = self.critic(x, goal, seq[:, 1:])
+        if self.config.myopic:
+            rest = (seq[:, 1:] != self.space.pad).sum(1)
+            value = value * self.config.gamma ** rest.float()
+        return torch.where(empty, torch.zeros_like(value), value)
+
+    def sync_targets(self) -> None:
+        """No lagged copies: an on-policy update reads the nets as they were at collection."""
+
+
+def _tensor(x, dtype: torch.dtype) -> torch.Tensor:
+    if isinstance(x, torch.Tensor):
+        return x.to(dtype)
+    return torch.as_tensor(np.asarray(x), dtype=dtype)

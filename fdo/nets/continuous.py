@@ -1,0 +1,209 @@
+"""Networks for continuous worlds (paper A.9, Navigation): vector perception, the Gaussian option
+actor pi_g(a | s; xi), the option critic V_g(s; xi) and the multi-step value V(s; xi).
+
+All three share one layout (Figure 12): perception MLP [256, 256] (ReLU) on the observation,
+++ one-hot(g) (not for V), ++ the future xi encoded by the chain GCN (or the GRU), then a head
+MLP [64, 64]. The critics' heads are ReLU with one output; the actor's is Tanh (A.9: "the same
+architecture as the critic except the Tanh activation"), and two separate linear layers give
+the Gaussian's mean and standard deviation. Weights start orthogonal (sqrt 2 gain in hidden
+layers, 0.01 on the actor's mean, 1 on the value outputs: the usual PPO recipe).
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+
+from fdo.nets.sequence import make_sequence_encoder
+
+MIN_STD = 1e-3
+"""Floor of the actor's standard deviation (softplus(x) + MIN_STD), as DeepLTL's actor."""
+
+
+def _orthogonal(layer: nn.Linear, gain: float) -> nn.Linear:
+    nn.init.orthogonal_(layer.weight, gain)
+    nn.init.zeros_(layer.bias)
+    return layer
+
+
+def mlp(inp: int, hidden: tuple[int, ...], activation: type[nn.Module]) -> nn.Sequential:
+    """Linear + activation per hidden width (no output layer); orthogonal, gain sqrt 2."""
+    layers: list[nn.Module] = []
+    for h in hidden:
+        layers += [_orthogonal(nn.Linear(inp, h), math.sqrt(2)), activation()]
+        inp = h
+    return nn.Sequential(*layers)
+
+
+class RunningNorm(nn.Module):
+    """Observation normalisation by running mean and variance (CleanRL's recipe; not in the
+    paper): ``clip((x - mean) / sqrt(var + 1e-8), -clip, clip)``. The statistics are buffers
+    (they travel with the weights) and change only when `update` is called: the PPO learner
+    calls it after each update, so a rollout is collected and replayed under one fixed map."""
+
+    def __init__(self, dim: int, clip: float = 10.0):
+        super().__init__()
+        self.clip = clip
+        self.register_buffer("mean", torch.zeros(dim, dtype=torch.float64))
+        self.register_buffer("var", torch.ones(dim, dtype=torch.float64))
+        self.register_buffer("count", torch.tensor(1e-4, dtype=torch.float64))
+        self._cache()
+
+    def _cache(self) -> None:
+        self._shift = self.mean.float()
+        self._scale = (self.var + 1e-8).rsqrt().float()
+
+    @torch.no_grad()
+    def update(self, x: torch.Tensor) -> None:
+        """Merge the mean and variance of the rows of ``x`` (Chan et al.'s parallel formula)."""
+        x = x.reshape(-1, x.shape[-1]).double()
+        n = x.shape[0]
+        mean, var = x.mean(0), x.var(0, unbiased=False)
+        total = self.count + n
+        delta = mean - self.mean
+        m2 = self.var * self.count + var * n + delta**2 * self.count * n / total
+        self.mean.copy_(self.mean + delta * n / total)
+        self.var.copy_(m2 / total)
+        self.count.copy_(total)
+        self._cache()
+
+    def _load_from_state_dict(self, *args, **kwargs) -> None:
+        super()._load_from_state_dict(*args, **kwargs)
+        self._cache()
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return ((x - self._shift) * self._scale).clamp(-self.clip, self.clip)
+
+
+class _Conditioned(nn.Module):
+    """perception(s) [++ one-hot(g)] [++ enc(future)] -> head MLP: the trunk of all three nets."""
+
+    def __init__(
+        self,
+        obs_dim: int,
+        n_subgoals: int,
+        encoder: str,
+        use_goal: bool,
+        use_future: bool,
+        perception: tuple[int, ...],
+        hidden: tuple[int, ...],
+        activation: type[nn.Module],
+        gcn_steps: int,
+        dim: int = 32,
+    ):
+        super().__init__()
+        self.n_subgoals = n_subgoals
+        self.use_goal = use_goal
+        self.perception = mlp(obs_dim, tuple(perception), nn.ReLU)
+        width = perception[-1] if perception else obs_dim
+        self.encoder = (
+            make_sequence_encoder(encoder, n_subgoals, dim, gcn_steps) if use_future else None
+        )
+        width += (n_subgoals if use_goal else 0) + (self.encoder.out_dim if use_future else 0)
+        self.head = mlp(width, tuple(hidden), activation)
+        self.out_dim = hidden[-1] if hidden else width
+
+    def trunk(self, obs: torch.Tensor, goal: torch.Tensor | None, future: torch.Tensor | None):
+        parts = [self.perception(obs)]
+        if self.use_goal:
+            parts.append(nn.functional.one_hot(goal, self.n_subgoals).float())
+        if self.encoder is not None:
+            parts.append(self.encoder(future))
+        return self.head(torch.cat(parts, dim=1))
+
+
+class GaussianActor(_Conditioned):
+    """pi_g(a | s; xi): a Gaussian over the action vector; mean and std from two linear layers
+    on the Tanh head (A.9). ``use_future=False``: the myopic Option baseline's actor."""
+
+    def __init__(
+        self,
+        obs_dim: int,
+        n_subgoals: int,
+        action_dim: int,
+        encoder: str = "gcn",
+        use_future: bool = True,
+        perception=(256, 256),
+        hidden=(64, 64),
+        gcn_steps: int = 8,
+    ):
+        super().__init__(
+            obs_dim, n_subgoals, encoder, True, use_future, perception, hidden, nn.Tanh, gcn_steps
+        )
+        self.mean = _orthogonal(nn.Linear(self.out_dim, action_dim), 0.01)
+        self.std = _orthogonal(nn.Linear(self.out_dim, action_dim), 0.01)
+        nn.init.constant_(self.std.bias, math.log(math.e - 1))  # softplus -> std 1 at the start
+
+    def forward(self, obs, goal, future) -> tuple[torch.Tensor, torch.Tensor]:
+        h = self.trunk(obs, goal, future)
+        return self.mean(h), nn.functional.softplus(self.std(h)) + MIN_STD
+
+
+class OptionValue(_Conditioned):
+    """V_g(s; xi): the option critic of the on-policy learner (A.1), one value per row."""
+
+    def __init__(
+        self,
+        obs_dim: int,
+        n_subgoals: int,
+        encoder: str = "gcn",
+        use_future: bool = True,
+        perception=(256, 256),
+        hidden=(64, 64),
+        gcn_steps: int = 8,
+    ):
+        super().__init__(
+            obs_dim, n_subgoals, encoder, True, use_future, perception, hidden, nn.ReLU, gcn_steps
+        )
+        self.out = _orthogonal(nn.Linear(self.out_dim, 1), 1.0)
+
+    def forward(self, obs, goal, future) -> torch.Tensor:
+        return self.out(self.trunk(obs, goal, future)).squeeze(1)
+
+
+class VectorSequenceValue(_Conditioned):
+    """V(s; xi): the multi-step value (A.2) on vector observations, the critic without the
+    subgoal input (A.9); V(s; empty) = 0 by construction."""
+
+    def __init__(
+        self,
+        obs_dim: int,
+        n_subgoals: int,
+        encoder: str = "gcn",
+        perception=(256, 256),
+        hidden=(64, 64),
+        gcn_steps: int = 8,
+    ):
+        super().__init__(
+            obs_dim, n_subgoals, encoder, False, True, perception, hidden, nn.ReLU, gcn_steps
+        )
+        self.pad = n_subgoals
+        self.out = _orthogonal(nn.Linear(self.out_dim, 1), 1.0)
+
+    def forward(self, obs: torch.Tensor, seq: torch.Tensor) -> torch.Tensor:
+        v = self.out(self.trunk(obs, None, seq)).squeeze(1)
+        return v * (seq[:, 0] != self.pad).float()
+
+
+def gaussian_log_prob(mean: torch.Tensor, std: torch.Tensor, actions: torch.Tensor):
+    """log N(actions; mean, diag(std^2)), summed over the action dimensions."""
+    z = (actions - mean) / std
+    return (-0.5 * z**2 - std.log() - 0.5 * math.log(2 * math.pi)).sum(-1)
+
+
+def gaussian_entropy(std: torch.Tensor) -> torch.Tensor:
+    """Entropy of the diagonal Gaussian, summed over the action dimensions."""
+    return (0.5 + 0.5 * math.log(2 * math.pi) + std.log()).sum(-1)
+
+
+__all__ = [
+    "GaussianActor",
+    "OptionValue",
+    "RunningNorm",
+    "VectorSequenceValue",
+    "gaussian_entropy",
+    "gaussian_log_prob",
+    "mlp",
+]

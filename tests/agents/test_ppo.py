@@ -1,0 +1,368 @@
+"""The PPO learner of options (continuous worlds): learning beats random, GAE cut at option
+boundaries, HER's relabelled rows, save/load and resume, determinism, bad configs.
+
+Most tests run on `PointMass`, a point in a square among one round zone per colour written in
+NumPy with the world protocol: it learns in seconds, where the MuJoCo Navigation world would
+take minutes; one test runs the real Nav1-Point world through the run driver's dispatch.
+"""
+
+import csv
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from fdo.agents import PPOAgent, TrainConfig, load_agent, preset
+from fdo.agents import base as base_module
+from fdo.agents.checkpoint import load_trainer, read_safely, save_trainer
+from fdo.agents.ppo import PPOTrainer
+from fdo.agents.ppo_targets import bootstrap_values, hindsight_weight, option_gae
+from fdo.agents.run import make_trainer, train
+
+
+class PointMass:
+    """One point in [-1, 1]^2 per env, one zone of radius 0.3 per colour; the observation is
+    the position and each zone's offset from it, an action moves by 0.15 * clip(a, -1, 1)."""
+
+    propositions = ("a", "b")
+    binary_observations = False
+
+    def __init__(self, num_envs: int, max_episode_steps: int = 30):
+        self.num_envs = num_envs
+        self.max_episode_steps = max_episode_steps
+        self.observation_shape = (6,)
+        self.rng = np.random.default_rng()
+        self.pos = np.zeros((num_envs, 2))
+        self.zones = np.zeros((num_envs, 2, 2))
+
+    @property
+    def observation_space(self):
+        return gym.spaces.Box(-3.0, 3.0, (6,), np.float32)
+
+    @property
+    def action_space(self):
+        return gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+
+    def _place(self, b: int) -> None:
+        while True:
+            zones = self.rng.uniform(-0.7, 0.7, (2, 2))
+            pos = self.rng.uniform(-1, 1, 2)
+            apart = np.linalg.norm(zones[0] - zones[1]) > 0.7
+            if apart and (np.linalg.norm(zones - pos, axis=1) > 0.35).all():
+                self.zones[b], self.pos[b] = zones, pos
+                return
+
+    def reset(self, seed=None):
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        return self.reset_where(np.ones(self.num_envs, bool))
+
+    def reset_where(self, mask):
+        for b in np.flatnonzero(mask):
+            self._place(int(b))
+        return self.observe()
+
+    def step(self, actions):
+        self.pos = np.clip(self.pos + 0.15 * np.clip(actions, -1, 1), -1, 1)
+        return self.observe(), self.labels()
+
+    def observe(self):
+        offsets = (self.zones - self.pos[:, None]).reshape(self.num_envs, 4)
+        return np.concatenate([self.pos, offsets], 1).astype(np.float32)
+
+    def labels(self):
+        inside = np.linalg.norm(self.zones - self.pos[:, None], axis=2) <= 0.3
+        return np.where(inside.any(1), inside.argmax(1), -1).astype(np.int16)
+
+    def state_dict(self):
+        return {
+            "rng": self.rng.bit_generator.state,
+            "pos": self.pos.tolist(),
+            "zones": self.zones.tolist(),
+        }
+
+    def load_state_dict(self, state):
+        self.rng.bit_generator.state = state["rng"]
+        self.pos = np.array(state["pos"])
+        self.zones = np.array(state["zones"])
+
+    def render_rgb(self, b=0):
+        return np.zeros((8, 8, 3), np.uint8)
+
+
+def tiny(**kw) -> TrainConfig:
+    base = dict(
+        total_steps=20_000,
+        num_envs=16,
+        ppo_steps=256,
+        ppo_minibatch=64,
+        ppo_epochs=4,
+        v_batch_size=32,
+        perception_hidden=(64,),
+        hidden=(32,),
+        gcn_steps=1,
+        max_level=1,
+        n_candidates=2,
+        p_negated=0.0,
+        gamma=0.97,
+        lr=1e-3,
+        reward_final=1.0,
+        grad_clip=1.0,
+        checkpoint_every=10_000,
+    )
+    base.update(kw)
+    return preset("nav1-point", **base)
+
+
+@pytest.fixture(autouse=True)
+def point_mass(monkeypatch):
+    torch.set_num_threads(1)
+    monkeypatch.setattr(base_module, "make_world", lambda c, n: PointMass(n))
+
+
+def run(trainer, steps: int) -> None:
+    while trainer.stats.env_steps < steps:
+        trainer.step()
+
+
+def reach_rate(trainer, policy, episodes: int = 300, horizon: int = 30) -> float:
+    """Share of one-subgoal tasks (a random colour) whose zone ``policy`` enters in time."""
+    world = PointMass(episodes)
+    obs = world.reset(seed=123)
+    goals = np.random.default_rng(0).integers(0, 2, episodes)
+    seq = np.stack([goals, np.full(episodes, trainer.space.pad)], 1)
+    done = np.zeros(episodes, bool)
+    for _ in range(horizon):
+        obs, labels = world.step(policy(obs, seq))
+        done |= labels == goals
+    return float(done.mean())
+
+
+def test_a_tiny_run_beats_a_random_policy():
+    trainer = PPOTrainer(tiny())
+    run(trainer, 20_000)
+    rng = np.random.default_rng(1)
+
+    def learned(obs, seq):
+        return trainer.agent.act(obs, seq)[0]  # the Gaussian's mean
+
+    random = reach_rate(trainer, lambda obs, seq: rng.uniform(-1, 1, (len(obs), 2)))
+    mean = reach_rate(trainer, learned)
+    assert mean > random + 0.3, (mean, random)
+    assert trainer.stats.relabelled > 0  # HER relabelled failed episodes
+
+
+# ---------------------------------------------------------------------- GAE at option ends
+def test_gae_cuts_the_trace_and_bootstraps_at_an_option_boundary():
+    gamma, lam = 0.9, 0.5
+    values = np.array([[1.0], [2.0], [3.0], [4.0]])
+    rewards = np.array([[-0.1], [-0.1], [-0.1], [9.9]])
+    cont = np.array([[True], [False], [True], [False]])  # xi[0] reached at s_2, xi[1] at s_4
+    boot = np.array([[0.0], [5.0], [0.0], [0.0]])  # V(s_2; xi[1:]) = 5; 0 after the last one
+    nxt = bootstrap_values(values, cont, boot)
+    assert nxt[:, 0].tolist() == [2.0, 5.0, 4.0, 0.0]
+    adv, ret = option_gae(rewards, values, nxt, cont, gamma, lam)
+    # delta = [0.7, 2.4, 0.5, 5.9]; A3 = 5.9, A2 = 0.5 + 0.45 * 5.9, A1 = 2.4 (cut),
+    # A0 = 0.7 + 0.45 * 2.4
+    np.testing.assert_allclose(adv[:, 0], [1.78, 2.4, 3.155, 5.9], rtol=1e-6)
+    np.testing.assert_allclose(ret, adv + values, rtol=1e-6)
+
+
+def test_the_trainer_bootstraps_from_the_continuation_the_limit_and_the_rollout_end(
+    monkeypatch,
+):
+    trainer = PPOTrainer(tiny(num_envs=2, ppo_steps=8, ppo_minibatch=8, gamma=0.9, gae_lambda=0.5))
+    r = trainer.buffer
+    assert r.steps == 4
+    r.t = 4
+    r.value[:] = [[1, 1], [2, 1], [3, 1], [4, 1]]
+    r.reward[:] = -0.1
+    r.reward[3, 0] = 9.9
+    r.beta[:] = False
+    r.beta[[1, 3], 0] = True  # env 0: a subgoal at s_2, the last one at s_4
+    r.last[3, 0] = True
+    r.truncated[1, 1] = True  # env 1: its step limit at s_2, then the rollout ends at s_4
+    r.seq[:] = [0, 1]  # xi = a ; b
+    continuation = []
+
+    def fake_continuation(x, rest):
+        continuation.append(rest.copy())
+        return torch.full((len(rest),), 5.0)
+
+    monkeypatch.setattr(trainer, "_continuation", fake_continuation)
+    monkeypatch.setattr(
+        trainer.agent, "option_value", lambda obs, seq: torch.full((len(obs),), 2.0)
+    )
+    rows = trainer._rollout_rows()
+    adv = rows["adv"].reshape(4, 2)
+    np.testing.assert_allclose(adv[:, 0], [1.78, 2.4, 3.155, 5.9], rtol=1e-5)
+    # env 1: delta = [-0.2, 0.7, -0.2, 0.7], cut at the limit and at the rollout's end
+    np.testing.assert_allclose(adv[:, 1], [0.115, 0.7, 0.115, 0.7], rtol=1e-5, atol=1e-6)
+    # the continuation was asked for xi[1:] of the one row whose (non-last) subgoal was reached
+    assert len(continuation) == 1 and continuation[0].tolist() == [[1, trainer.space.pad]]
+
+
+@pytest.mark.parametrize("method", ["fdo", "no-value", "option"])
+def test_what_each_method_pays_after_a_reached_subgoal(method):
+    kw = dict(use_value=False) if method == "no-value" else {}
+    trainer = PPOTrainer(tiny(method="option" if method == "option" else "fdo", **kw))
+    obs = PointMass(4).reset(seed=0)
+    rest = np.array([[1, 4], [0, 4], [4, 4], [1, 4]])  # pad = 4; row 2: nothing follows
+    x = trainer.agent.features(obs)
+    got = trainer._continuation(x, rest)
+    if method == "fdo":  # eq. 4: V(s'; xi[1:])
+        want = trainer.agent.v(x, torch.from_numpy(rest))
+    elif method == "no-value":  # the next option's own critic
+        want = trainer.agent.critic(x, torch.tensor([1, 0, 0, 1]), torch.from_numpy(rest[:, 1:]))
+        want[2] = 0.0
+    else:  # the myopic option ends at its own subgoal
+        want = torch.zeros(4)
+    torch.testing.assert_close(got, want.detach())
+    assert got[2] == 0.0
+
+
+# ---------------------------------------------------------------------- HER
+def test_a_failed_episode_is_relabelled_with_what_it_reached():
+    trainer = PPOTrainer(tiny(num_envs=2, ppo_steps=8, ppo_minibatch=8, her_is_clip=1.0))
+    c = trainer.config
+    n, pad = 6, trainer.space.pad
+    labels = np.array([-1, -1, 0, 0, -1, -1])  # zone a entered by the 3rd action; b never
+    trainer.ep_labels[0, :n] = labels
+    trainer.ep_seq[0] = [1, pad]  # the task was b: failed
+    trainer.ep_obs[0, : n + 1] = np.arange(7)[:, None]
+    trainer.ep_actions[0, :n] = 0.3
+    trainer.ep_logp[0, :n] = [-1.0, -2.0, -3.0, -4.0, -5.0, -6.0]
+    trainer.buffer.episodes = []
+    trainer.store_episode(0, n, success=False, terminal=False)
+    (ep,) = trainer.buffer.episodes
+    assert ep["her"] and trainer.stats.relabelled == 1
+    # xi' = [a], first reached at s_3: the episode is cut there and pays R_F on that step
+    assert ep["sequences"][:, 0].tolist() == [0, 0, 0]
+    np.testing.assert_allclose(ep["rewards"], [-c.step_cost] * 2 + [c.reward_final - c.step_cost])
+    assert ep["beta"].tolist() == [0, 0, 1] and len(ep["obs"]) == 4
+    rows = trainer._hindsight_rows()
+    x = trainer.agent.features(ep["obs"][:3])
+    logp, _, value = trainer.agent.evaluate(x, ep["sequences"], torch.from_numpy(ep["actions"]))
+    # PPO's 'old' log-probabilities are recomputed under xi'; each row weighs
+    # min(1, pi_old(a | s; xi') / mu(a | s; xi))
+    np.testing.assert_allclose(rows["logp"], logp.detach().numpy(), rtol=1e-6)
+    want = np.minimum(1.0, np.exp(logp.detach().numpy() - [-1.0, -2.0, -3.0]))
+    np.testing.assert_allclose(rows["weight"], want, rtol=1e-5)
+    # the relabelled episode ends at its last subgoal: its last advantage is R_F - c - V_g
+    v = value.detach().numpy()
+    assert rows["adv"][-1] == pytest.approx(c.reward_final - c.step_cost - v[-1], rel=1e-5)
+
+
+def test_hindsight_weights_are_truncated():
+    w = hindsight_weight(np.array([0.0, -1.0, 3.0]), np.array([0.0, 0.0, 0.0]), 1.0)
+    np.testing.assert_allclose(w, [1.0, np.exp(-1.0), 1.0], rtol=1e-6)
+
+
+# ---------------------------------------------------------------------- files and resume
+def test_the_agent_file_is_weights_only_and_predicts_the_same(tmp_path):
+    trainer = PPOTrainer(tiny())
+    run(trainer, 1024)
+    torch.save(trainer.agent.export(), tmp_path / "agent.pt")
+    torch.load(tmp_path / "agent.pt", weights_only=True)  # no pickled objects in it
+    loaded = load_agent(tmp_path / "agent.pt")
+    assert isinstance(loaded, PPOAgent)
+    obs = PointMass(5).reset(seed=2)
+    seq = np.array([[0, 2], [1, 2], [0, 2], [1, 2], [0, 2]])
+    for a, b in zip(trainer.agent.act(obs, seq), loaded.act(obs, seq)):
+        np.testing.assert_array_equal(a, b)
+    torch.testing.assert_close(
+        trainer.agent.sequence_value(obs, seq), loaded.sequence_value(obs, seq), rtol=0, atol=0
+    )
+
+
+def test_resume_in_the_middle_of_a_rollout_is_bit_identical(tmp_path):
+    straight = PPOTrainer(tiny(seed=5))
+    run(straight, 2400)
+    first = PPOTrainer(tiny(seed=5))
+    run(first, 1200)  # 75 steps of each env into a rollout of 16: mid-rollout, episodes open
+    assert first.buffer.t not in (0, first.buffer.steps)
+    save_trainer(first, tmp_path / "ckpt.pt")
+    resumed = load_trainer(tmp_path / "ckpt.pt", tiny(seed=5))
+    run(resumed, 2400)
+    assert resumed.stats.updates == straight.stats.updates > 0
+    assert resumed.stats.episodes == straight.stats.episodes
+    for pa, pb in zip(straight.agent.state_dict().values(), resumed.agent.state_dict().values()):
+        assert torch.equal(pa, pb)
+    np.testing.assert_array_equal(straight.obs, resumed.obs)
+
+
+def test_seeded_runs_are_identical():
+    a, b, c = PPOTrainer(tiny(seed=3)), PPOTrainer(tiny(seed=3)), PPOTrainer(tiny(seed=4))
+    for t in (a, b, c):
+        run(t, 1024)
+    assert a.stats.updates > 0
+    assert all(torch.equal(x, y) for x, y in zip(a.agent.parameters(), b.agent.parameters()))
+    assert any(not torch.equal(x, y) for x, y in zip(a.agent.parameters(), c.agent.parameters()))
+
+
+def test_the_run_driver_trains_ppo_with_its_files(tmp_path):
+    config = tiny(total_steps=2048, checkpoint_every=1024)
+    trainer = train(config, tmp_path / "run", progress=False, log_every=512)
+    assert isinstance(trainer, PPOTrainer)
+    out = tmp_path / "run"
+    assert json.loads((out / "config.json").read_text())["ppo_steps"] == 256
+    rows = list(csv.DictReader((out / "progress.csv").open()))
+    assert rows and {"steps_per_s", "train_success", "approx_kl", "entropy"} <= set(rows[0])
+    assert isinstance(load_agent(out / "agent.pt"), PPOAgent)
+    assert read_safely(out / "checkpoint.pt")["learner"] == "PPOTrainer"
+    more = train(
+        config.__class__(**{**config.to_dict(), "total_steps": 3072}),
+        out,
+        resume=True,
+        progress=False,
+    )
+    assert more.stats.env_steps == 3072
+
+
+def test_make_trainer_picks_ppo_for_the_navigation_world(monkeypatch):
+    monkeypatch.undo()  # the real MuJoCo world
+    config = tiny(num_envs=4, ppo_steps=16, ppo_minibatch=16)
+    trainer = make_trainer(config)
+    assert isinstance(trainer, PPOTrainer) and trainer.world.observation_shape == (60,)
+    run(trainer, 40)
+    assert trainer.stats.updates > 0
+
+
+# ---------------------------------------------------------------------- bad configs
+@pytest.mark.parametrize(
+    "field, value, message",
+    [
+        ("ppo_steps", 250, "not a multiple of num_envs"),
+        ("clip_eps", 1.5, "clip_eps"),
+        ("gae_lambda", -0.1, "gae_lambda"),
+        ("ent_coef", "0.01", "ent_coef"),
+        ("vf_coef", 0.0, "vf_coef"),
+        ("ppo_epochs", 0, "ppo_epochs"),
+        ("ppo_minibatch", 512, "ppo_steps"),
+        ("her_is_clip", float("nan"), "her_is_clip"),
+        ("perception_hidden", (), "perception_hidden"),
+        ("obs_norm", 1, "obs_norm"),
+        ("method", "gcn-ltl", "no learner for the continuous world"),
+        ("goal_planes", 1, "grid worlds' DQN"),
+    ],
+)
+def test_bad_ppo_configs_are_refused(field, value, message):
+    with pytest.raises(ValueError, match=message):
+        tiny(**{field: value})
+
+
+def test_the_nav_presets_hold_table_1():
+    c = preset("nav2-car")
+    assert (c.ppo_steps, c.ppo_minibatch, c.gamma, c.total_steps) == (2048, 256, 0.995, 15e6)
+    assert (c.lr, c.gae_lambda, c.ent_coef, c.vf_coef, c.grad_clip, c.clip_eps) == (
+        3e-4,
+        0.95,
+        0.01,
+        0.5,
+        0.5,
+        0.2,
+    )
+    assert (c.reward_final, c.her_ratio, c.perception_hidden) == (10.0, 1.0, (256, 256))
+    assert c.on_policy and not TrainConfig(env="letter").on_policy
