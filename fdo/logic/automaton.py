@@ -49,6 +49,8 @@ MAX_STATES = 4096
 """The most states (before minimisation) an automaton may have; a bigger one is refused."""
 MAX_SEQUENCES = 512
 """The most subgoal sequences one automaton state hands the planner."""
+MAX_INCLUSION_STATES = 600
+"""Language inclusion between states (`Automaton.included`) is computed up to this size."""
 PLAN_HORIZON = 8
 """Subgoal sequences handed to the planner stop after this many subgoals (it re-plans after
 each one, so a long task is planned over its next steps)."""
@@ -298,6 +300,7 @@ class Automaton:
         self._key = (str(self.formula), self.vocabulary, self.single_event)
         self._distance = self._distances()
         self._edges: dict[tuple[int, int], ReachAvoid] = {}
+        self._inclusion: np.ndarray | None = None
 
     def __eq__(self, other) -> bool:
         return isinstance(other, Automaton) and self._key == other._key
@@ -357,6 +360,28 @@ class Automaton:
                         dist[q], changed = d, True
         return dist
 
+    def included(self, p: int, q: int) -> bool:
+        """Whether every continuation accepted from state ``p`` is accepted from ``q``
+        (language inclusion; False for automata over `MAX_INCLUSION_STATES` states, which are
+        not checked)."""
+        if self._inclusion is None:
+            self._inclusion = self._inclusions()
+        return bool(self._inclusion[p, q]) if self._inclusion.size else False
+
+    def _inclusions(self) -> np.ndarray:
+        """``incl[p, q]``: L(p) ⊆ L(q), as the complement of the least fixpoint "some word
+        leads p to acceptance and q not" over all pairs at once (acceptance is absorbing)."""
+        n = self.n_states
+        if n > MAX_INCLUSION_STATES:
+            return np.zeros((0, 0), dtype=bool)
+        apart = self.accept[:, None] & ~self.accept[None, :]
+        while True:
+            # some event leads (p, q) to a pair already apart
+            more = apart | apart[self.delta[:, None, :], self.delta[None, :, :]].any(-1)
+            if (more == apart).all():
+                return ~apart
+            apart = more
+
     def distance(self, state: int) -> int:
         """The fewest subgoals (non-empty events) from ``state`` to acceptance."""
         if self.reject[state]:
@@ -392,7 +417,10 @@ class Automaton:
         accepting or a rejecting state. ``horizon``: a path is cut after that many subgoals
         (steps an empty step does not take), so a long task gives its first steps, as a
         receding-horizon planner wants them. ``forward_only``: no step to a state farther from
-        acceptance (`distance`) than the one it leaves (a setback)."""
+        acceptance (`distance`) than the one it leaves (a setback), nor to one whose every
+        accepted continuation the state it leaves accepts too (`included`): such a subgoal is a
+        detour that no plan needs (after ``b`` in ``!a U (b & (!c U d))`` reaching ``a`` only
+        drops the option of a second ``b``)."""
         if self.accept[state] or self.reject[state]:
             return []
         empty = self._index[frozenset()]
@@ -409,7 +437,9 @@ class Automaton:
                 for t in dict.fromkeys(int(x) for x in self.delta[q]):
                     if t in path or self.reject[t]:
                         continue
-                    if forward_only and self._distance[t] > self._distance[q]:
+                    if forward_only and (
+                        self._distance[t] > self._distance[q] or self.included(t, q)
+                    ):
                         continue
                     m = n + (self.delta[q, empty] != t)
                     if self.accept[t] or (horizon is not None and m >= horizon):
@@ -579,9 +609,9 @@ class AutomatonTask:
 
     def sequences(self, limit: int = MAX_SEQUENCES) -> tuple[tuple[Literal, ...], ...]:
         """The subgoal sequences of Algorithm 3 for this state: the reach-avoid sequences that
-        never step back (``forward_only``), cut at `PLAN_HORIZON` subgoals, with their reach
-        sets split into one sequence per proposition (as TTL splits a disjunction); a step that
-        an empty step takes by itself is no subgoal. Shortest first, at most ``limit``."""
+        never step back or aside (``forward_only``), cut at `PLAN_HORIZON` subgoals, with their
+        reach sets split into one sequence per proposition (as TTL splits a disjunction); a step
+        that an empty step takes by itself is no subgoal. Shortest first, at most ``limit``."""
         return _literal_sequences(self, limit)
 
 

@@ -47,9 +47,7 @@ cosafe = st.recursive(
     _atoms,
     lambda kids: st.one_of(
         st.tuples(st.sampled_from(["X", "F"]), kids).map(lambda t: L(t[0], t[1])),
-        st.tuples(st.sampled_from(["&", "|", "U"]), kids, kids).map(
-            lambda t: L(t[0], t[1], t[2])
-        ),
+        st.tuples(st.sampled_from(["&", "|", "U"]), kids, kids).map(lambda t: L(t[0], t[1], t[2])),
     ),
     max_leaves=6,
 )
@@ -232,3 +230,20 @@ def test_families_draw_valid_tasks():
         letters = [c for c in text.removeprefix("ltl:") if c.isalpha() and c != "U"]
         assert len(letters) == len(set(letters))  # distinct propositions
     assert {text.count("U") for text in until} >= {1, 2, 3}
+
+
+def test_detours_are_no_plans():
+    """After b in !a U (b & (!c U d)), an a only drops the chance of a second b: the state it
+    leads to accepts less than the one it leaves, so no ranked sequence reaches a there; the
+    reach-avoid sequences (every simple path) still list it."""
+    V = tuple("abcd")
+    t = parse_task("ltl:!a U (b & (!c U d))", V)
+    assert [[lit.name for lit in s] for s in decompose(t)] == [["b", "d"]]
+    aut = t.automaton
+    after_b = aut.step(aut.initial, {"b"})
+    after_ba = aut.step(after_b, {"a"})
+    assert aut.included(after_ba, after_b) and not aut.included(after_b, after_ba)
+    assert any(len(p) == 3 for p in aut.reach_avoid(aut.initial))  # b, a, d is a simple path
+    # a step into a bigger language is kept: (a ; b ; c) | (d ; e) may start with a
+    t = parse_task("ltl:F (a & F (b & F c)) | F (d & F e)", V + ("e",))
+    assert {"de", "abc"} <= {"".join(lit.name for lit in s) for s in decompose(t)}
