@@ -134,8 +134,10 @@ class TrainConfig:
     is ppo_steps / num_envs steps of every world (a multiple is required)."""
     ppo_minibatch: int = 256
     """PPO minibatch size (Table 1: 256)."""
-    ppo_epochs: int = 10
-    """Passes over each rollout (not in Table 1; 10 is PPO's, SB3's and DeepLTL's value)."""
+    ppo_epochs: int = 4
+    """Passes over each rollout (not in Table 1). 4, Brax's PPO default: the updates are 2/3 of a
+    run's time at 4 and the run 2.2x slower at 10 (SB3's, CleanRL's and DeepLTL's value;
+    docs/benchmarks.md, "How fast does PPO train on Navigation?")."""
     gae_lambda: float = 0.95
     """GAE lambda (Table 1: 0.95); the trace is cut where an option ends (docs/agent.md)."""
     ent_coef: float = 0.01
@@ -393,11 +395,13 @@ for _n in (10, 15, 20):
         env=f"letter{_n}", total_steps=10_000_000, eval_tasks=("long:4", "long:6", "long:8")
     )
 
-# Navigation (A.5, A.8) trains with PPO: Table 1's values. The paper gives no epoch count or
-# number of parallel worlds (docs/agent.md, "Navigation: options trained with PPO").
+# Navigation (A.5, A.8) trains with PPO: Table 1's values. The paper gives no epoch count
+# (ppo_epochs) or number of parallel worlds: 64 worlds step fastest (docs/benchmarks.md), and
+# make a rollout of 2048 env steps 32 steps of each world.
 for _name in ("nav1-point", "nav2-point", "nav1-car", "nav2-car"):
     TRAIN_PRESETS[_name] = dict(
         env=_name,
+        num_envs=64,
         total_steps=15_000_000,
         ppo_steps=2048,
         ppo_minibatch=256,

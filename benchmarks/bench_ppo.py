@@ -1,0 +1,99 @@
+"""Speed of PPO option training on the Navigation worlds: env-steps per second including the
+updates, and where the time goes.
+
+    OMP_NUM_THREADS=1 python benchmarks/bench_ppo.py [--env nav1-point] [--envs 16,32,64]
+        [--epochs 10] [--steps-per-env 1500] [--threads 1]
+
+For each number of worlds ``B``, a `PPOTrainer` of the env's preset (Table 1: 2048 env steps per
+update, minibatch 256) runs ``--steps-per-env`` steps of every world from a fresh start (1500
+covers the first wave of 1000-step episode ends, when HER relabels and V's eq. 2 rows arrive),
+after one rollout of warm-up. Printed per B: env-steps/s of the whole loop, and the shares of
+the wall time in the world's step, in acting (the actor and critic forward passes) and in the
+updates (GAE, relabelled rows, eq. 2 targets and the PPO epochs). The machine's load average
+(``/proc/loadavg``) is printed before and after each B: other jobs share the machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import torch
+
+from fdo.agents.config import preset
+from fdo.agents.ppo import PPOTrainer
+
+
+def load() -> str:
+    return " ".join(Path("/proc/loadavg").read_text().split()[:3])
+
+
+class Clock:
+    """Wall time spent inside a method of an object (its instance attribute wrapped)."""
+
+    def __init__(self, obj, name: str):
+        self.seconds = 0.0
+        inner = getattr(obj, name)
+
+        def timed(*args, **kwargs):
+            t = time.perf_counter()
+            try:
+                return inner(*args, **kwargs)
+            finally:
+                self.seconds += time.perf_counter() - t
+
+        setattr(obj, name, timed)
+
+
+def measure(env: str, num_envs: int, epochs: int, steps_per_env: int) -> dict:
+    trainer = PPOTrainer(preset(env, num_envs=num_envs, ppo_epochs=epochs, threads=1))
+    while trainer.stats.updates == 0:  # one rollout and its update: warm caches
+        trainer.step()
+    clocks = {
+        "world": Clock(trainer.world, "step"),
+        "act": Clock(trainer, "act"),
+        "update": Clock(trainer, "run_updates"),
+    }
+    start_steps, start = trainer.stats.env_steps, time.perf_counter()
+    while trainer.stats.env_steps < start_steps + steps_per_env * num_envs:
+        trainer.step()
+    wall = time.perf_counter() - start
+    steps = trainer.stats.env_steps - start_steps
+    out = {"steps_per_s": steps / wall, "wall": wall, "episodes": trainer.stats.episodes}
+    out.update({k: c.seconds / wall for k, c in clocks.items()})
+    out["relabelled"] = trainer.stats.relabelled
+    trainer.world.close()
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--env", default="nav1-point")
+    ap.add_argument("--envs", default="16,32,64")
+    ap.add_argument("--epochs", type=int, default=None, help="PPO epochs (default: the preset's)")
+    ap.add_argument("--steps-per-env", type=int, default=1500)
+    ap.add_argument("--threads", type=int, default=1)
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    epochs = args.epochs or preset(args.env).ppo_epochs
+    print(
+        f"{args.env}, {epochs} PPO epochs, {args.steps_per_env} steps per world, "
+        f"{args.threads} torch thread(s)"
+    )
+    print(
+        "| B | env-steps/s | world | act | update | episodes | relabelled | load before | after |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for b in (int(x) for x in args.envs.split(",")):
+        before = load()
+        r = measure(args.env, b, epochs, args.steps_per_env)
+        print(
+            f"| {b} | {r['steps_per_s']:,.0f} | {r['world']:.0%} | {r['act']:.0%} | "
+            f"{r['update']:.0%} | {r['episodes']} | {r['relabelled']} | {before} | {load()} |",
+            flush=True,
+        )
+
+
+if __name__ == "__main__":
+    main()
