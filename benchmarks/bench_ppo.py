@@ -2,7 +2,7 @@
 updates, and where the time goes.
 
     OMP_NUM_THREADS=1 python benchmarks/bench_ppo.py [--env nav1-point] [--envs 16,32,64]
-        [--epochs 10] [--steps-per-env 1500] [--threads 1]
+        [--epochs 10] [--steps-per-env 1500] [--threads 1] [--profile] [--from CHECKPOINT]
 
 For each number of worlds ``B``, a `PPOTrainer` of the env's preset (Table 1: 2048 env steps per
 update, minibatch 256) runs ``--steps-per-env`` steps of every world from a fresh start (1500
@@ -11,16 +11,23 @@ after one rollout of warm-up. Printed per B: env-steps/s of the whole loop, and 
 the wall time in the world's step, in acting (the actor and critic forward passes) and in the
 updates (GAE, relabelled rows, eq. 2 targets and the PPO epochs). The machine's load average
 (``/proc/loadavg``) is printed before and after each B: other jobs share the machine.
+``--from`` measures a run's ``checkpoint.pt`` going on instead (its own worlds and settings;
+later in a run the curriculum is at longer sequences and HER's rows fill their share of each
+update). ``--profile`` also prints cProfile's view of the measured loop (the functions with the most
+cumulative time) and the mean time of one PPO minibatch step.
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
+import pstats
 import time
 from pathlib import Path
 
 import torch
 
+from fdo.agents.checkpoint import load_trainer
 from fdo.agents.config import preset
 from fdo.agents.ppo import PPOTrainer
 
@@ -46,23 +53,46 @@ class Clock:
         setattr(obj, name, timed)
 
 
-def measure(env: str, num_envs: int, epochs: int, steps_per_env: int) -> dict:
-    trainer = PPOTrainer(preset(env, num_envs=num_envs, ppo_epochs=epochs, threads=1))
-    while trainer.stats.updates == 0:  # one rollout and its update: warm caches
+def measure(
+    env: str, num_envs: int, epochs: int, steps_per_env: int, profile=False, checkpoint=None
+) -> dict:
+    if checkpoint is not None:  # a run's checkpoint, going on past its budget
+        trainer = load_trainer(checkpoint)
+        trainer.config.total_steps = 1 << 62
+    else:
+        trainer = PPOTrainer(preset(env, num_envs=num_envs, ppo_epochs=epochs, threads=1))
+    updates = trainer.stats.updates
+    while trainer.stats.updates == updates:  # one rollout and its update: warm caches
         trainer.step()
     clocks = {
         "world": Clock(trainer.world, "step"),
         "act": Clock(trainer, "act"),
         "update": Clock(trainer, "run_updates"),
+        "minibatch": Clock(trainer, "update"),
     }
-    start_steps, start = trainer.stats.env_steps, time.perf_counter()
+    profiler = cProfile.Profile() if profile else None
+    st = trainer.stats
+    start_steps, updates, episodes, relabelled = (
+        st.env_steps,
+        st.updates,
+        st.episodes,
+        st.relabelled,
+    )
+    start = time.perf_counter()
+    if profiler:
+        profiler.enable()
     while trainer.stats.env_steps < start_steps + steps_per_env * num_envs:
         trainer.step()
     wall = time.perf_counter() - start
+    if profiler:
+        profiler.disable()
+        pstats.Stats(profiler).sort_stats("cumulative").print_stats(20)
+        n = trainer.stats.updates - updates
+        print(f"one PPO minibatch step: {clocks['minibatch'].seconds / n * 1e3:.2f} ms ({n})")
     steps = trainer.stats.env_steps - start_steps
-    out = {"steps_per_s": steps / wall, "wall": wall, "episodes": trainer.stats.episodes}
-    out.update({k: c.seconds / wall for k, c in clocks.items()})
-    out["relabelled"] = trainer.stats.relabelled
+    out = {"steps_per_s": steps / wall, "wall": wall, "episodes": st.episodes - episodes}
+    out.update({k: c.seconds / wall for k, c in clocks.items() if k != "minibatch"})
+    out["relabelled"] = st.relabelled - relabelled
     trainer.world.close()
     return out
 
@@ -74,9 +104,15 @@ def main() -> None:
     ap.add_argument("--epochs", type=int, default=None, help="PPO epochs (default: the preset's)")
     ap.add_argument("--steps-per-env", type=int, default=1500)
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--profile", action="store_true")
+    ap.add_argument("--from", dest="start", default=None, help="a run's checkpoint.pt")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     epochs = args.epochs or preset(args.env).ppo_epochs
+    if args.start:
+        c = load_trainer(args.start).config
+        args.env, args.envs, epochs = c.env, str(c.num_envs), c.ppo_epochs
+        print(f"from {args.start}")
     print(
         f"{args.env}, {epochs} PPO epochs, {args.steps_per_env} steps per world, "
         f"{args.threads} torch thread(s)"
@@ -87,7 +123,7 @@ def main() -> None:
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for b in (int(x) for x in args.envs.split(",")):
         before = load()
-        r = measure(args.env, b, epochs, args.steps_per_env)
+        r = measure(args.env, b, epochs, args.steps_per_env, args.profile, args.start)
         print(
             f"| {b} | {r['steps_per_s']:,.0f} | {r['world']:.0%} | {r['act']:.0%} | "
             f"{r['update']:.0%} | {r['episodes']} | {r['relabelled']} | {before} | {load()} |",
