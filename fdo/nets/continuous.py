@@ -18,8 +18,11 @@ from torch import nn
 
 from fdo.nets.sequence import make_sequence_encoder
 
-MIN_STD = 1e-3
-"""Floor of the actor's standard deviation (softplus(x) + MIN_STD), as DeepLTL's actor."""
+MIN_STD, MAX_STD, INIT_STD = 1e-3, 1.0, 0.8
+"""The actor's standard deviation is MIN_STD + (MAX_STD - MIN_STD) sigmoid(x), 0.8 at the start.
+Bounded by 1: the worlds clip actions to [-1, 1], so a wider Gaussian only piles probability
+on the clip, and an unbounded std (softplus, as DeepLTL's actor) let the entropy bonus widen it
+to about 5.6 within 1M steps of Nav1-Point (docs/benchmarks.md, "Does PPO learn on Nav1-Point?")."""
 
 
 def _orthogonal(layer: nn.Linear, gain: float) -> nn.Linear:
@@ -134,11 +137,12 @@ class GaussianActor(_Conditioned):
         )
         self.mean = _orthogonal(nn.Linear(self.out_dim, action_dim), 0.01)
         self.std = _orthogonal(nn.Linear(self.out_dim, action_dim), 0.01)
-        nn.init.constant_(self.std.bias, math.log(math.e - 1))  # softplus -> std 1 at the start
+        start = (INIT_STD - MIN_STD) / (MAX_STD - MIN_STD)
+        nn.init.constant_(self.std.bias, math.log(start / (1 - start)))  # std INIT_STD
 
     def forward(self, obs, goal, future) -> tuple[torch.Tensor, torch.Tensor]:
         h = self.trunk(obs, goal, future)
-        return self.mean(h), nn.functional.softplus(self.std(h)) + MIN_STD
+        return self.mean(h), MIN_STD + (MAX_STD - MIN_STD) * torch.sigmoid(self.std(h))
 
 
 class OptionValue(_Conditioned):
