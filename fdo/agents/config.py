@@ -150,6 +150,11 @@ class TrainConfig:
     """Truncation of the importance weight pi_old(a | s; xi') / mu(a | s; xi) of a hindsight-
     relabelled row in the policy loss (not in the paper: how relabelled data enters an on-policy
     update, docs/agent.md, "Navigation: options trained with PPO")."""
+    max_std: float | None = None
+    """Upper bound of the actor's standard deviation (a sigmoid; None: unbounded, softplus, as
+    DeepLTL's actor). Not in the paper: the worlds clip actions to [-1, 1], and the entropy
+    bonus widens an unbounded std past the clip (docs/benchmarks.md, "Does PPO learn on
+    Nav1-Point?")."""
     obs_norm: bool = True
     """Normalise observations by running mean and variance, clipped to +-10 (CleanRL's recipe,
     not in the paper; the statistics change only between updates)."""
@@ -220,6 +225,7 @@ class TrainConfig:
             "vf_coef": c.vf_coef > 0,
             "clip_eps": 0.0 < c.clip_eps < 1.0,
             "her_is_clip": c.her_is_clip > 0,
+            "max_std": c.max_std is None or c.max_std > 0.01,
             "perception_hidden": len(c.perception_hidden) >= 1
             and all(h >= 1 for h in c.perception_hidden),
         }

@@ -48,7 +48,9 @@ class PPOAgent(Exportable, torch.nn.Module):
         dim, n = obs_shape[0], self.space.n
         nets = dict(perception=c.perception_hidden, hidden=c.hidden, gcn_steps=c.gcn_steps)
         self.norm = RunningNorm(dim)
-        self.actor = GaussianActor(dim, n, n_actions, c.encoder, c.has_future, **nets)
+        self.actor = GaussianActor(
+            dim, n, n_actions, c.encoder, c.has_future, **nets, max_std=c.max_std
+        )
         self.critic = OptionValue(dim, n, c.encoder, c.has_future, **nets)
         self.v = VectorSequenceValue(dim, n, c.encoder, **nets) if c.has_value else None
 

@@ -18,11 +18,8 @@ from torch import nn
 
 from fdo.nets.sequence import make_sequence_encoder
 
-MIN_STD, MAX_STD, INIT_STD = 1e-3, 1.0, 0.8
-"""The actor's standard deviation is MIN_STD + (MAX_STD - MIN_STD) sigmoid(x), 0.8 at the start.
-Bounded by 1: the worlds clip actions to [-1, 1], so a wider Gaussian only piles probability
-on the clip, and an unbounded std (softplus, as DeepLTL's actor) let the entropy bonus widen it
-to about 5.6 within 1M steps of Nav1-Point (docs/benchmarks.md, "Does PPO learn on Nav1-Point?")."""
+MIN_STD = 1e-3
+"""Floor of the actor's standard deviation."""
 
 
 def _orthogonal(layer: nn.Linear, gain: float) -> nn.Linear:
@@ -131,18 +128,26 @@ class GaussianActor(_Conditioned):
         perception=(256, 256),
         hidden=(64, 64),
         gcn_steps: int = 8,
+        max_std: float | None = None,
     ):
         super().__init__(
             obs_dim, n_subgoals, encoder, True, use_future, perception, hidden, nn.Tanh, gcn_steps
         )
+        self.max_std = max_std
         self.mean = _orthogonal(nn.Linear(self.out_dim, action_dim), 0.01)
         self.std = _orthogonal(nn.Linear(self.out_dim, action_dim), 0.01)
-        start = (INIT_STD - MIN_STD) / (MAX_STD - MIN_STD)
-        nn.init.constant_(self.std.bias, math.log(start / (1 - start)))  # std INIT_STD
+        if max_std is None:  # softplus(x) + MIN_STD, 1 at the start (DeepLTL's actor)
+            bias = math.log(math.e - 1)
+        else:  # MIN_STD + (max_std - MIN_STD) sigmoid(x), 0.8 max_std at the start
+            bias = math.log(0.8 / 0.2)
+        nn.init.constant_(self.std.bias, bias)
 
     def forward(self, obs, goal, future) -> tuple[torch.Tensor, torch.Tensor]:
         h = self.trunk(obs, goal, future)
-        return self.mean(h), MIN_STD + (MAX_STD - MIN_STD) * torch.sigmoid(self.std(h))
+        x = self.std(h)
+        if self.max_std is None:
+            return self.mean(h), nn.functional.softplus(x) + MIN_STD
+        return self.mean(h), MIN_STD + (self.max_std - MIN_STD) * torch.sigmoid(x)
 
 
 class OptionValue(_Conditioned):

@@ -344,6 +344,7 @@ def test_make_trainer_picks_ppo_for_the_navigation_world(monkeypatch):
         ("her_is_clip", float("nan"), "her_is_clip"),
         ("perception_hidden", (), "perception_hidden"),
         ("obs_norm", 1, "obs_norm"),
+        ("max_std", 0.0, "max_std"),
         ("method", "gcn-ltl", "no learner for the continuous world"),
         ("goal_planes", 1, "grid worlds' DQN"),
     ],
@@ -366,3 +367,15 @@ def test_the_nav_presets_hold_table_1():
     )
     assert (c.reward_final, c.her_ratio, c.perception_hidden) == (10.0, 1.0, (256, 256))
     assert c.on_policy and not TrainConfig(env="letter").on_policy
+
+
+def test_a_bounded_actor_keeps_its_std_below_the_bound():
+    trainer = PPOTrainer(tiny(max_std=1.0))
+    with torch.no_grad():
+        trainer.agent.actor.std.bias.fill_(50.0)
+        obs = PointMass(8).reset(seed=0) * 100
+        _, std = trainer.agent.distribution(trainer.agent.features(obs), np.zeros((8, 2), int))
+    assert (std <= 1.0).all() and (std > 0.99).all()
+    unbounded = PPOTrainer(tiny())  # softplus: 1 at the start
+    _, std = unbounded.agent.distribution(unbounded.agent.features(obs), np.zeros((8, 2), int))
+    torch.testing.assert_close(std, torch.ones_like(std), atol=0.02, rtol=0)
