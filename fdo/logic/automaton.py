@@ -343,22 +343,16 @@ class Automaton:
     # ------------------------------------------------------------ paths to acceptance
     def _distances(self) -> np.ndarray:
         """Fewest non-empty events from each state to acceptance (empty steps are free; a
-        large number where acceptance is unreachable), by 0-1 breadth-first search backwards."""
-        n, far = self.n_states, np.iinfo(np.int64).max // 4
-        dist = np.full(n, far, dtype=np.int64)
-        dist[self.accept] = 0
-        empty = self._index[frozenset()]
-        changed = True
-        while changed:  # Bellman-Ford on a tiny graph
-            changed = False
-            for q in range(n):
-                for e, t in enumerate(self.delta[q]):
-                    if t == q:
-                        continue
-                    d = dist[t] + (0 if e == empty else 1)
-                    if d < dist[q]:
-                        dist[q], changed = d, True
-        return dist
+        large number where acceptance is unreachable): Bellman-Ford, all states at once."""
+        far = np.iinfo(np.int64).max // 4
+        dist = np.where(self.accept, 0, far).astype(np.int64)
+        cost = np.ones(len(self.events), dtype=np.int64)
+        cost[self._index[frozenset()]] = 0
+        while True:
+            new = np.minimum(dist, (dist[self.delta] + cost).min(1))
+            if (new == dist).all():
+                return dist
+            dist = new
 
     def included(self, p: int, q: int) -> bool:
         """Whether every continuation accepted from state ``p`` is accepted from ``q``
