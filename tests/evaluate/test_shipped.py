@@ -16,9 +16,12 @@ sd / sqrt(N), sd being the spread of per-episode optimality, and is caught when
           z = 1.3 (caught 9 times in 10); Recursive: SE 0.04, a drop of 0.05 is caught 2 times in
           3 and one of 0.1 19 times in 20 (its spread is mostly the rare failed episode).
 
+  LetterWorld  DeepLTL's five tasks drawn uniformly (``deepltl-letter``), sd 0.08, N = 100: SE
+          0.008, z = 3.6; about 14 ms an episode.
+
 Measured on evaluation seed 99 (1 torch thread): Letter DNF 200 episodes success 1.000,
-optimality 0.989; Recursive 1.000 / 0.966. Room DNF 30: 1.000 / 0.993 (these 30 are easier than
-the 500-task mean, 0.950); Recursive 20: 1.000 / 0.932.
+optimality 0.989; Recursive 1.000 / 0.966. LetterWorld 100: 1.000 / 0.962. Room DNF 30: 1.000 /
+0.993 (these 30 are easier than the 500-task mean, 0.950); Recursive 20: 1.000 / 0.932.
 """
 
 from pathlib import Path
@@ -34,7 +37,7 @@ from fdo.planner import PlannerConfig
 ROOT = Path(__file__).resolve().parents[2]
 SEED = 99
 
-SHIPPED_PLANNER = {"letter": {}, "room": {"score": "q", "symmetric": True}}
+SHIPPED_PLANNER = {"letter": {}, "room": {"score": "q", "symmetric": True}, "letterworld": {}}
 """The planner settings each checkpoint is evaluated with in the README (and ships with)."""
 
 
@@ -45,6 +48,7 @@ SHIPPED_PLANNER = {"letter": {}, "room": {"score": "q", "symmetric": True}}
         ("letter", "recursive", 200, 0.995, 0.945),  # measured 1.000 / 0.966
         ("room", "dnf", 30, 0.96, 0.97),  # measured 1.000 / 0.993
         ("room", "recursive", 20, 0.95, 0.90),  # measured 1.000 / 0.932
+        ("letterworld", "deepltl-letter", 100, 0.99, 0.94),  # measured 1.000 / 0.962
     ],
 )
 def test_shipped_checkpoint_solves_unseen_tasks(name, tasks, episodes, success, optimality):
