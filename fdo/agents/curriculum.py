@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from collections import deque
 
+import numpy as np
+
 
 class Curriculum:
     def __init__(self, max_level: int, threshold: float, window: int):
@@ -47,3 +49,15 @@ class Curriculum:
         self.results = deque((bool(r) for r in state["results"]), maxlen=self.window)
         self.history = [tuple(h) for h in state["history"]]
         self.episodes = int(state["episodes"])
+
+
+def choose_sequences(agent, obs: np.ndarray, candidates: np.ndarray, n_s: int) -> np.ndarray:
+    """Algorithm 1, lines 9-10 with A.10's adversarial scheme: ``candidates`` holds ``n_s``
+    sequences per start state in ``obs`` (rows grouped per state); the one with the lowest
+    V(s_0; xi) is trained (the first when ``n_s`` is 1). Returns one row per state."""
+    n = len(obs)
+    pick = np.zeros(n, dtype=np.int64)
+    if n_s > 1:
+        values = agent.sequence_value(np.repeat(obs, n_s, axis=0), candidates).numpy()
+        pick = values.reshape(n, n_s).argmin(1)
+    return candidates.reshape(n, n_s, -1)[np.arange(n), pick]

@@ -22,6 +22,7 @@ import numpy as np
 import torch
 
 from fdo.agents.base import BaseTrainer, to_tensor
+from fdo.agents.curriculum import choose_sequences
 from fdo.agents.episode import episode_rows, hindsight_sequence
 from fdo.agents.ppo_agent import PPOAgent
 from fdo.agents.ppo_rollout import EPISODE_FIELDS, Rollout, as_tensor, stack_episodes
@@ -93,12 +94,7 @@ class PPOTrainer(BaseTrainer):
         cands = self.space.sample(
             self.rng, len(envs) * n_s, self.curriculum.level, self.width, c.p_negated
         )
-        pick = np.zeros(len(envs), dtype=np.int64)
-        if n_s > 1:  # adversarial scheme (A.10): train the candidate with the lowest value
-            obs = np.repeat(self.obs[envs], n_s, axis=0)
-            values = self.agent.sequence_value(obs, cands).numpy().reshape(len(envs), n_s)
-            pick = values.argmin(1)
-        chosen = cands.reshape(len(envs), n_s, -1)[np.arange(len(envs)), pick]
+        chosen = choose_sequences(self.agent, self.obs[envs], cands, n_s)
         self.ep_seq[envs] = chosen
         self.seq[envs] = chosen
         self.ep_len[envs] = 0

@@ -21,6 +21,7 @@ import torch.nn.functional as F
 from fdo.agents.agent import Agent
 from fdo.agents.base import BaseTrainer, crossed, to_tensor
 from fdo.agents.buffer import EpisodeReplay
+from fdo.agents.curriculum import choose_sequences
 from fdo.agents.episode import episode_rows, hindsight_sequence
 from fdo.agents.targets import (
     clip_target,
@@ -75,13 +76,7 @@ class Trainer(BaseTrainer):
             return
         n_s = self.config.n_candidates
         cands = self._draw_sequences(len(envs) * n_s, self.curriculum.level)
-        if n_s > 1:  # adversarial scheme (A.10): train the candidate with the lowest value
-            obs = np.repeat(self.obs[envs], n_s, axis=0)
-            values = self.agent.sequence_value(obs, cands).numpy().reshape(len(envs), n_s)
-            pick = values.argmin(1)
-        else:
-            pick = np.zeros(len(envs), dtype=np.int64)
-        chosen = cands.reshape(len(envs), n_s, -1)[np.arange(len(envs)), pick]
+        chosen = choose_sequences(self.agent, self.obs[envs], cands, n_s)
         self.ep_seq[envs] = chosen
         self.seq[envs] = chosen
         self.ep_len[envs] = 0
