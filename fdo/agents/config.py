@@ -420,6 +420,9 @@ for _name in ("nav1-point", "nav2-point", "nav1-car", "nav2-car"):
         vf_coef=0.5,
         grad_clip=0.5,
         clip_eps=0.2,
+        # a navigation evaluation runs up to 1000 steps an episode: every 500k steps, not 100k
+        eval_every=500_000,
+        eval_episodes=50,
     )
 
 

@@ -44,7 +44,6 @@ class PPOTrainer(BaseTrainer):
 
     obs_dtype = np.float32
     action_dtype = np.float32
-    evaluable = False  # the planner does not act in continuous worlds yet
 
     def action_size(self) -> int:
         space = self.world.action_space

@@ -13,11 +13,11 @@ from fdo.planner.safety import calibrate_kappa
 
 def evaluate_trainer(trainer, episodes: int) -> dict:
     """One summary per family of ``config.eval_tasks``, in that order, on the fixed
-    ``eval_seed``; option agents first get their unsafe-action threshold fitted to the
-    current critic."""
+    ``eval_seed``; grid option agents first get their unsafe-action threshold fitted to the
+    current critic (a continuous agent's planner shields with its motion model instead)."""
     config = trainer.config
     env_id = resolve_env_id(config.env)
-    if not config.is_formula:
+    if not config.is_formula and hasattr(trainer.agent, "kappa"):  # grid option agents
         trainer.agent.kappa = calibrate_kappa(trainer.agent, env_id)[0]
     return {
         family: summarize(evaluate(trainer.agent, env_id, family, episodes, config.eval_seed))

@@ -90,6 +90,20 @@ GRIDS: dict[str, Grid] = {
             },
         ),
         Grid(
+            "fig8",
+            "Figure 8: FDO against its No-value ablation with the Point robot on Nav1 and Nav2 "
+            "(PPO options)",
+            ("nav1-point", "nav2-point"),
+            {"fdo": {}, "no-value": {"use_value": False}},
+        ),
+        Grid(
+            "fig11",
+            "Figure 11: the Car robot on Nav1: FDO, No-value and the myopic Option baseline "
+            "(PPO options)",
+            ("nav1-car",),
+            {"fdo": {}, "no-value": {"use_value": False}, "option": {"method": "option"}},
+        ),
+        Grid(
             "fig9",
             "Figure 9 (A.6): long horizons, FDO against GCN-LTL on 10x10, 15x15 and 20x20 maps, "
             "evaluated on DNF tasks of 3 terms of depth 4, 6 and 8",

@@ -22,6 +22,7 @@ import numpy as np
 
 from fdo.agents.agent import Agent
 from fdo.agents.formula_agent import FormulaAgent, FormulaPolicy
+from fdo.agents.ppo_agent import PPOAgent
 from fdo.envs import make_batch, resolve_env_id
 from fdo.envs.oracle import optimal_steps
 from fdo.logic import (
@@ -29,6 +30,8 @@ from fdo.logic import (
     TRUE,
     AutomatonTask,
     Formula,
+    Literal,
+    decompose,
     family_sampler,
     is_family,
     is_ltl,
@@ -38,6 +41,7 @@ from fdo.logic import (
 from fdo.logic.ltl import atoms
 from fdo.logic.ltl_tasks import ltl_of
 from fdo.planner import OptionPlanner, PlannerConfig
+from fdo.planner.continuous import ContinuousOptionPlanner
 
 
 @dataclass
@@ -133,26 +137,55 @@ def episode_seed(seed: int, index: int) -> int:
 
 
 def draw_episode(env_id: str, episode_seed_: int, sample: Callable, max_tries: int = 50):
-    """The layout, task and optimum of one episode, redrawn until the task is solvable."""
+    """The layout, task and optimum of one episode, redrawn until the task is solvable. In a
+    continuous world the "optimum" is the yardstick's lower bound on the steps
+    (`yardstick_steps`), and solvable means that bound is within the episode limit."""
     world = make_batch(env_id, 1)
     rng = np.random.default_rng(episode_seed_)
     for attempt in range(max_tries):
         world.reset(seed=episode_seed_ if attempt == 0 else int(rng.integers(2**31 - 1)))
         formula = sample(rng)
-        result = optimal_steps(world.tabular(0), formula, world.max_episode_steps)
-        if result.steps is not None and formula != TRUE:
-            return world.get_layout(0), formula, result.steps
+        if hasattr(world, "tabular"):
+            steps = optimal_steps(world.tabular(0), formula, world.max_episode_steps).steps
+        else:
+            steps = yardstick_steps(world, formula)
+        if steps is not None and steps <= world.max_episode_steps and formula != TRUE:
+            return world.get_layout(0), formula, steps
     raise UnsolvableTask(
         f"no layout of {max_tries} drawn (episode seed {episode_seed_}) lets the task "
         f"{str(formula)!r} be done within {world.max_episode_steps} steps"
     )
 
 
-def make_policy(agent: Agent | FormulaAgent, planner: PlannerConfig | None = None):
+def yardstick_steps(world, formula: Formula) -> int | None:
+    """A lower bound on the steps of ``formula`` from world 0's layout
+    (`fdo.envs.nav.step_lower_bound`) over its subgoal sequences (a negated literal ``!a``
+    reaches any zone of another colour); None if no sequence can be met."""
+    from fdo.envs.nav import step_lower_bound
+
+    props = world.propositions
+
+    def colours(lit: Literal) -> tuple[str, ...]:
+        return tuple(p for p in props if p != lit.name) if lit.negated else (lit.name,)
+
+    seqs = [[colours(lit) for lit in seq] for seq in decompose(formula) if seq]
+    if not seqs:
+        return None
+    return step_lower_bound(world.get_layout(0), seqs, props, world.robot)
+
+
+def make_policy(
+    agent: Agent | FormulaAgent | PPOAgent,
+    planner: PlannerConfig | None = None,
+    env_id: str | None = None,
+):
     """How an agent executes tasks: the MPC option planner (Algorithm 2) with the settings
-    ``planner`` (None: ``PlannerConfig()``) for option agents, greedy Q(s, a; task) for the
-    formula-conditioned baselines, which have no planner to set."""
+    ``planner`` (None: ``PlannerConfig()``) for option agents (in the continuous world
+    ``env_id``, its continuous form), greedy Q(s, a; task) for the formula-conditioned
+    baselines, which have no planner to set."""
     planner = PlannerConfig() if planner is None else planner
+    if isinstance(agent, PPOAgent):
+        return ContinuousOptionPlanner(agent, env_id or resolve_env_id(agent.config.env), planner)
     if isinstance(agent, FormulaAgent):
         if planner != PlannerConfig():
             changed = ", ".join(sorted(planner.changes()))
@@ -170,7 +203,8 @@ def check_world(agent: Agent | FormulaAgent, env_id: str, name: str = "the agent
     both worlds: the critics would read another picture and the subgoals other letters."""
     world = make_batch(env_id, 1)
     mine = (tuple(agent.obs_shape), int(agent.n_actions), tuple(propositions_of(agent)))
-    theirs = (tuple(world.observation_shape), int(world.n_actions), tuple(world.propositions))
+    n_actions = getattr(world, "n_actions", None) or world.action_space.shape[0]
+    theirs = (tuple(world.observation_shape), int(n_actions), tuple(world.propositions))
     if mine == theirs:
         return
     try:
@@ -226,8 +260,9 @@ def run_episodes(
         )
     world = make_batch(env_id, len(layouts))
     obs = world.reset(layouts=layouts)
-    planner = planner or make_policy(agent)
+    planner = planner or make_policy(agent, env_id=env_id)
     planner.reset(formulas, seeds)
+    failed = getattr(world, "failed", None)  # a bounded continuous world's out-of-bounds
     n = len(layouts)
     steps = np.zeros(n, dtype=np.int64)
     if frames is not None:
@@ -241,6 +276,8 @@ def run_episodes(
         actions = planner.act(obs)
         obs, labels = world.step(actions)
         planner.observe(labels)
+        if failed is not None:
+            planner.fail(failed() & live & ~planner.done)
         steps[live] += 1
         if frames is not None and live[0]:
             frames.append(world.render_rgb(0))
@@ -265,7 +302,7 @@ def evaluate(
     planner; ``PlannerConfig.for_agent`` gives the agent's stored ones)."""
     check_world(agent, env_id)
     sample = task_sampler(tasks, propositions_of(agent), env_id)
-    make_policy(agent, planner)  # refuse settings the agent cannot take before drawing
+    make_policy(agent, planner, env_id)  # refuse settings the agent cannot take before drawing
     c = agent.config
     records: list[EpisodeRecord] = []
     for start in range(0, episodes, batch):
@@ -274,7 +311,7 @@ def evaluate(
         drawn = [draw_episode(env_id, s, sample) for s in seeds]
         layouts = [d[0] for d in drawn]
         formulas = [d[1] for d in drawn]
-        policy = make_policy(agent, planner)
+        policy = make_policy(agent, planner, env_id)
         steps, success, _ = run_episodes(agent, env_id, layouts, formulas, policy, seeds=seeds)
         for i, (s, (_, formula, opt), n, ok) in enumerate(zip(seeds, drawn, steps, success)):
             ret = -c.step_cost * int(n) + (c.reward_final if ok else 0.0)

@@ -44,6 +44,17 @@ class PlannerConfig:
     """On a repeated (observation, task) pair, which a greedy policy in a deterministic world
     never leaves, act at random among the allowed actions; episodes that do not cycle are
     unaffected."""
+    stochastic: bool = True
+    """Continuous worlds: act with a sample of the option's Gaussian (as in training; False: with
+    its mean, the median of the clipped action). The per-episode seeds make it repeatable."""
+    shield_horizon: int = 20
+    """Continuous worlds: env steps a candidate action is held for when the shield predicts its
+    path (`fdo.planner.continuous`); 20 Point steps at full speed are 0.6 m."""
+    shield_margin: float = 0.05
+    """Continuous worlds: metres a predicted path must keep outside every zone to avoid."""
+    shield_samples: int = 32
+    """Continuous worlds: candidate actions drawn from the option's Gaussian (beside its mean
+    and the 9 corners, edge midpoints and centre of the action box)."""
     seed: int = 0
     """Seed of the loop-breaking random draws; each episode's own seed is mixed in, so an
     episode acts the same whatever batch it runs in."""
@@ -60,9 +71,18 @@ class PlannerConfig:
                 object.__setattr__(self, "kappa", float(kappa))
         if self.score not in SCORES:
             bad.append(f"score must be one of {', '.join(SCORES)}; got {self.score!r}")
-        for name in ("symmetric", "avoid_unsafe", "avoid_setbacks", "break_loops"):
+        for name in ("symmetric", "avoid_unsafe", "avoid_setbacks", "break_loops", "stochastic"):
             if not isinstance(getattr(self, name), bool):
                 bad.append(f"{name} must be true or false, got {getattr(self, name)!r}")
+        for name in ("shield_horizon", "shield_samples"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+                bad.append(f"{name} must be an integer >= 1, got {value!r}")
+        margin = self.shield_margin
+        if isinstance(margin, bool) or not isinstance(margin, numbers.Real):
+            bad.append(f"shield_margin must be a number, got {margin!r}")
+        elif not math.isfinite(float(margin)):
+            bad.append(f"shield_margin must be finite, got {margin!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, numbers.Integral):
             bad.append(f"seed must be an integer, got {self.seed!r}")
         elif self.seed < 0:

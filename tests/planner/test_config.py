@@ -22,6 +22,10 @@ def test_defaults_are_the_papers_planner_with_the_traps_closed():
         "avoid_unsafe": True,
         "avoid_setbacks": True,
         "break_loops": True,
+        "stochastic": True,
+        "shield_horizon": 20,
+        "shield_margin": 0.05,
+        "shield_samples": 32,
         "seed": 0,
     }
     assert c.changes() == {} and "defaults" in c.describe()

@@ -73,3 +73,34 @@ def pseudo_lidar(
     for g in range(num_groups):  # over colours (a handful), not worlds or zones
         out[:, g] = np.where((groups == g)[..., None], contrib, 0.0).max(axis=1)
     return out
+
+
+def decode_lidar(
+    rings: np.ndarray, gain: float = 1.0, max_dist: float | None = None, alias: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
+    """Where the objects of each ring are, read back from the lidar alone: ``rings (..., N)`` to
+    ``(points (..., N, 2), found (..., N))``, one candidate object per bin, in the robot frame.
+
+    A bin that holds an object's own value is a local maximum of its ring (its neighbours get
+    the aliased fractions ``alias * value`` and ``(1 - alias) * value``, never more), so peaks
+    are objects: the distance inverts the value (``-ln(value) / gain``, or the linear form with
+    ``max_dist``) and the angle within the bin is the alias, ``value[b+1] / value[b]`` and
+    ``1 - value[b-1] / value[b]`` averaged (without aliasing, the bin's centre). Two objects of
+    one colour in neighbouring bins read as the nearer one: the farther is hidden, as it is
+    from the policy."""
+    v = np.asarray(rings, dtype=np.float64)
+    n = v.shape[-1]
+    nxt, prv = np.roll(v, -1, axis=-1), np.roll(v, 1, axis=-1)
+    found = (v > 1e-12) & (v >= nxt) & (v >= prv)
+    safe = np.where(found, v, 1.0)
+    if max_dist is None:
+        dist = -np.log(np.minimum(safe, 1.0)) / gain
+    else:
+        dist = max_dist * (1.0 - safe)
+    if alias:
+        frac = np.clip(0.5 * (nxt / safe + 1.0 - prv / safe), 0.0, 1.0)
+    else:
+        frac = np.full_like(v, 0.5)
+    angle = (np.arange(n) + frac) * (2 * np.pi / n)
+    points = np.stack([dist * np.cos(angle), dist * np.sin(angle)], axis=-1)
+    return points, found

@@ -159,6 +159,20 @@ class BatchedNavWorld:
         low[:col] = -high[:col]
         return gym.spaces.Box(low, high, dtype=np.float32)
 
+    def observation_slices(self) -> dict[str, slice]:
+        """Where each block lies in an observation: every sensor of ``sensor_layout`` by name,
+        ``"lidar"`` (the colour rings, ``len(propositions) * lidar_bins`` values in colour
+        order) and, with a boundary, ``"walls"``."""
+        out, col = {}, 0
+        for key, size in self.sensor_layout:
+            out[key] = slice(col, col + size)
+            col += size
+        n_lidar = len(self.propositions) * self.lidar_bins
+        out["lidar"] = slice(col, col + n_lidar)
+        if self.boundary is not None:
+            out["walls"] = slice(col + n_lidar, col + n_lidar + 4)
+        return out
+
     @property
     def action_space(self) -> gym.spaces.Box:
         return gym.spaces.Box(-1.0, 1.0, (self.model.nu,), dtype=np.float32)

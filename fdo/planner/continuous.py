@@ -1,0 +1,282 @@
+"""Algorithm 2 in a continuous world (Navigation): the same plan / progress / re-plan loop as
+`fdo.planner.mpc`, with the options' Gaussian policies in place of greedy Q, and a rule of its
+own for line 8's "avoid unsafe symbols".
+
+Lines 3-5 and 12-14 are unchanged: decompose the live task into its subgoal sequences, rank
+them by V(s; xi) (``PPOAgent.sequence_value``) and run the first option of the best,
+pi_{xi*[0]}(. | s; xi*[1:]), with its mean action.
+
+Line 8's mask. On a grid the planner masks the actions whose critic value Q_q(s, a; empty) of
+reaching an unsafe symbol q crosses kappa. The on-policy options have no Q(s, a): their critic
+is V_g(s; xi), which cannot tell two actions apart. So the mask here is a *shield* built from
+what the robot itself observes:
+
+* a one-step model of the robot's own motion, ``[v_x, v_y, w_z]' = W [v_x, v_y, w_z, a, 1]``
+  in its body frame (velocimeter and gyro), fitted by least squares to a short random-action
+  run of the same world (`MotionModel.fit`); it knows nothing of the zones or the task;
+* the unsafe colours' zones read back from their lidar rings (`fdo.envs.nav.lidar.decode_lidar`);
+* candidate actions: the option's mean, samples of its Gaussian and the corners and edge
+  midpoints of the action box; each is held for ``shield_horizon`` steps through the model,
+  and a candidate is *safe* if the predicted path keeps ``shield_margin`` metres outside every
+  unsafe zone (whose radius the task's membership rule gives).
+
+The planner acts with the most likely safe candidate under the option's Gaussian (the mean
+whenever it is safe, so the shield never touches an episode that is not about to enter an
+unsafe zone); when none is safe, with the candidate whose path keeps the largest clearance.
+benchmarks/nav_eval.py measures it against no mask (``avoid_unsafe=False``).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import torch
+
+from fdo.envs import make_batch
+from fdo.envs.nav.lidar import decode_lidar
+from fdo.logic import FALSE
+from fdo.planner.config import PlannerConfig
+from fdo.planner.mpc import OptionPlanner
+
+
+class MotionModel:
+    """The robot's body-frame velocity one env step ahead, linear in its present velocity and
+    the action: ``state = (v_x, v_y, w_z)``, ``state' = [state, a, 1] @ W``."""
+
+    def __init__(self, weights: np.ndarray, dt: float, velocity: slice, gyro: slice):
+        self.W, self.dt = np.asarray(weights, dtype=np.float64), float(dt)
+        self.velocity, self.gyro = velocity, gyro
+
+    def state(self, obs: np.ndarray) -> np.ndarray:
+        """``(B, 3)``: the body-frame velocity (m/s) and yaw rate (rad/s) in raw observations."""
+        vel = obs[:, self.velocity][:, :2]
+        yaw_rate = obs[:, self.gyro][:, 2:3]
+        return np.concatenate([vel, yaw_rate], axis=1).astype(np.float64)
+
+    @classmethod
+    @functools.cache
+    def fit(cls, env_id: str, worlds: int = 32, steps: int = 300, seed: int = 0) -> MotionModel:
+        """Least squares on a run of random actions, each held for 1-20 steps (so that both
+        steady motion and changes are in the data)."""
+        world = make_batch(env_id, worlds)
+        sl = world.observation_slices()
+        rng = np.random.default_rng(seed)
+        model = cls(np.zeros((6, 3)), world.robot.dt, sl["velocimeter"], sl["gyro"])
+        obs = world.reset(seed=seed)
+        action = rng.uniform(-1, 1, (worlds, 2))
+        left = rng.integers(1, 21, worlds)
+        xs, ys = [], []
+        for _ in range(steps):
+            change = left <= 0
+            action[change] = rng.uniform(-1, 1, (int(change.sum()), 2))
+            left[change] = rng.integers(1, 21, int(change.sum()))
+            left -= 1
+            before = model.state(obs)
+            obs, _ = world.step(action)
+            xs.append(np.concatenate([before, action, np.ones((worlds, 1))], axis=1))
+            ys.append(model.state(obs))
+        world.close()
+        X, Y = np.concatenate(xs), np.concatenate(ys)
+        model.W = np.linalg.lstsq(X, Y, rcond=None)[0]
+        return model
+
+    def paths(
+        self, state: np.ndarray, actions: np.ndarray, horizon: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(positions (M, horizon, 2), yaw (M,))``: where robots in ``state (M, 3)`` holding
+        ``actions (M, 2)`` will be after 1..horizon steps, in the body frame they have now, and
+        how far they will have turned at the end."""
+        a = np.clip(actions, -1.0, 1.0)
+        M = len(state)
+        const = np.concatenate([a, np.ones((M, 1))], axis=1)
+        pos, yaw, s = np.zeros((M, 2)), np.zeros(M), state.copy()
+        out = np.zeros((M, horizon, 2))
+        for h in range(horizon):  # over the few look-ahead steps, batched over candidates
+            s = np.concatenate([s, const], axis=1) @ self.W
+            c, sn = np.cos(yaw), np.sin(yaw)
+            pos = pos + self.dt * np.stack(
+                [c * s[:, 0] - sn * s[:, 1], sn * s[:, 0] + c * s[:, 1]], 1
+            )
+            yaw = yaw + self.dt * s[:, 2]
+            out[:, h] = pos
+        return out, yaw
+
+
+_DETOUR = 0.1
+"""Metres the way round an unsafe zone keeps beyond the shield's margin."""
+
+
+def waypoint(goal: np.ndarray, zones: np.ndarray, radius: float) -> np.ndarray:
+    """Where to head (robot frame, the robot at the origin) for ``goal`` past discs of
+    ``radius`` at ``zones (Z, 2)``: the goal itself if the straight way is clear; else the
+    tangent point of the nearest disc in the way, on the side nearer the goal's direction (a
+    robot inside a disc heads along its rim, away from its centre, towards the goal's side)."""
+    dist = np.hypot(*goal)
+    if len(zones) == 0 or dist < 1e-9:
+        return goal
+    u = goal / dist
+    along = zones @ u
+    off = np.abs(zones @ np.array([-u[1], u[0]]))
+    blocking = (along > 0) & (along < dist) & (off < radius)
+    inside = np.hypot(zones[:, 0], zones[:, 1]) <= radius
+    blocking |= inside
+    if not blocking.any():
+        return goal
+    k = np.flatnonzero(blocking)[np.argmin(np.hypot(*zones[blocking].T))]
+    c = zones[k]
+    d = np.hypot(*c)
+    side = np.sign(c[0] * goal[1] - c[1] * goal[0]) or 1.0  # towards the goal's side
+    if d <= radius:  # already within the inflated disc: along the rim, away from the centre
+        away = -c / max(d, 1e-9)
+        tangent = np.array([-away[1], away[0]]) * side
+        return 0.3 * (away + tangent) / np.sqrt(2)
+    alpha = np.arcsin(radius / d) * side
+    rot = np.array([[np.cos(alpha), -np.sin(alpha)], [np.sin(alpha), np.cos(alpha)]])
+    return rot @ c / d * np.sqrt(d * d - radius * radius)
+
+
+class ContinuousOptionPlanner(OptionPlanner):
+    """Algorithm 2 for a batch of episodes of a Navigation world ``env_id`` (`OptionPlanner`'s
+    ``reset`` / ``act`` / ``observe``), acting with ``(B, 2)`` continuous actions."""
+
+    def __init__(self, agent, env_id: str, config: PlannerConfig | None = None):
+        config = PlannerConfig() if config is None else config
+        if not isinstance(config, PlannerConfig):
+            raise TypeError(f"config must be a PlannerConfig, got {type(config).__name__}")
+        if config.score != "v" or config.symmetric or config.kappa is not None:
+            raise ValueError(
+                "planner settings score, symmetric and kappa are for grid agents: a continuous "
+                "option agent ranks by V and avoids zones with the shield (shield_*)"
+            )
+        self.config, self.agent, self.critic, self.space = config, agent, agent, agent.space
+        self.kappa = None
+        world = make_batch(env_id, 1)
+        sl = world.observation_slices()
+        self.lidar = sl["lidar"]
+        self.n_colours, self.bins = len(world.propositions), world.lidar_bins
+        self.gain, self.max_dist, self.alias = (
+            world.lidar_gain,
+            world.lidar_max_dist,
+            world.lidar_alias,
+        )
+        self.radius = world.radius
+        self.heading = world.robot.heading_axis
+        self.car = world.robot.free_joint
+        world.close()
+        self.motion = MotionModel.fit(env_id)
+        self.shielded = 0
+        """Actions the shield changed since ``reset`` (the option's mean was unsafe)."""
+
+    def reset(self, formulas, seeds=None) -> None:
+        super().reset(formulas, seeds)
+        self.shielded = 0
+        self.detour = np.zeros(len(formulas), dtype=bool)
+
+    def fail(self, mask: np.ndarray) -> None:
+        """End the episodes of ``mask`` as failures (the robot left a bounded world)."""
+        for b in np.flatnonzero(mask):
+            self.formulas[b] = FALSE
+
+    def _steer(self, ways: np.ndarray) -> np.ndarray:
+        """``(M, 3, A)``: actions that turn towards ``ways (M, 2)`` (robot frame) and drive at
+        full, half and no forward effort, as `fdo.envs.nav.GoToZone` steers."""
+        hx, hy = self.heading
+        error = np.arctan2(ways[:, 1], ways[:, 0]) - np.arctan2(hy, hx)
+        error = (error + np.pi) % (2 * np.pi) - np.pi
+        turn = np.clip(2.0 * error, -1.0, 1.0)
+        out = []
+        for speed in (1.0, 0.5, 0.0):
+            forward = speed * np.clip(np.cos(error), 0.0, 1.0)
+            if self.car:  # the Car mixes forward and turn into its two wheels
+                out.append(np.stack([forward + turn, forward - turn], axis=1))
+            else:
+                out.append(np.stack([forward, turn], axis=1))
+        return np.clip(np.stack(out, axis=1), -1.0, 1.0)
+
+    def _goal_colours(self, b: int) -> list[int]:
+        """The colours that reach the running option's subgoal ``plans[b][0]``."""
+        lit = self.plans[b][0]
+        props = self.space.propositions
+        if lit.negated:
+            return [i for i, p in enumerate(props) if p != lit.name]
+        return [props.index(lit.name)]
+
+    # ------------------------------------------------------------------ line 8
+    @torch.no_grad()
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        live = ~self.done
+        replan = np.flatnonzero(live & self.needs_plan)
+        if len(replan):
+            self._replan(obs, replan)
+            self.detour[replan] = False
+        actions = np.zeros((len(obs), self.agent.n_actions), dtype=np.float64)
+        envs = np.array([b for b in np.flatnonzero(live) if self.plans[b]], dtype=np.int64)
+        if len(envs) == 0:
+            return actions
+        seqs = self._encode([self.option_sequence(self.plans[b]) for b in envs])
+        mean, std = self.agent.distribution(self.agent.features(obs[envs]), seqs)
+        mean, std = mean.numpy().astype(np.float64), std.numpy().astype(np.float64)
+        if self.config.stochastic:  # the option's Gaussian, as in training
+            noise = np.stack([self.rngs[e].standard_normal(mean.shape[1]) for e in envs])
+            mean = mean + std * noise
+        actions[envs] = np.clip(mean, -1.0, 1.0)
+        if self.config.avoid_unsafe:
+            rows = [i for i, b in enumerate(envs) if self.unsafe[b]]
+            if rows:
+                rows = np.array(rows)
+                actions[envs[rows]] = self._shield(
+                    obs[envs[rows]], envs[rows], mean[rows], std[rows]
+                )
+        return actions
+
+    def _shield(self, obs: np.ndarray, envs: np.ndarray, mean: np.ndarray, std: np.ndarray):
+        """The actions of ``envs`` (which have unsafe colours) after the shield."""
+        c = self.config
+        M, A = mean.shape
+        rings = obs[:, self.lidar].reshape(M, self.n_colours, self.bins)
+        points, found = decode_lidar(rings, self.gain, self.max_dist, self.alias)
+        unsafe = [points[i, self.unsafe[b]][found[i, self.unsafe[b]]] for i, b in enumerate(envs)]
+        ways = np.zeros((M, 2))  # where to head: the way round the unsafe zones to the subgoal
+        seen = np.zeros(M, dtype=bool)
+        for i, b in enumerate(envs):  # over shielded episodes (a few), zones batched
+            goals = points[i, self._goal_colours(b)][found[i, self._goal_colours(b)]]
+            if len(goals):
+                goal = goals[np.argmin(np.hypot(goals[:, 0], goals[:, 1]))]
+                ways[i] = waypoint(goal, unsafe[i], self.radius + c.shield_margin + _DETOUR)
+                seen[i] = True
+                if ways[i] is goal or np.array_equal(ways[i], goal):
+                    self.detour[b] = False  # the straight way is clear: the option drives
+        rng = np.random.default_rng([c.seed, self.t])
+        box = np.array([(x, y) for x in (-1.0, 0.0, 1.0) for y in (-1.0, 0.0, 1.0)])
+        samples = mean[:, None] + std[:, None] * rng.standard_normal((M, c.shield_samples, A))
+        steer = self._steer(ways)  # (M, 3, A): towards the way at full, half and no speed
+        cands = np.concatenate(
+            [mean[:, None], steer, np.clip(samples, -1, 1), np.broadcast_to(box, (M, 9, A))],
+            axis=1,
+        )  # (M, K, A)
+        K = cands.shape[1]
+        paths, _ = self.motion.paths(
+            np.repeat(self.motion.state(obs), K, axis=0), cands.reshape(M * K, A), c.shield_horizon
+        )
+        paths = paths.reshape(M, K, c.shield_horizon, 2)
+        clearance = np.full((M, K), np.inf)
+        for i in range(M):
+            if len(unsafe[i]):
+                d = np.linalg.norm(paths[i, :, :, None] - unsafe[i][None, None], axis=-1)
+                clearance[i] = d.min(axis=(1, 2)) - self.radius
+        to_way = np.linalg.norm(paths - ways[:, None, None], axis=-1).min(axis=2)
+        safe = clearance > c.shield_margin
+        # In order: the option's mean if safe; steering for the way round (the first safe of
+        # full, half, no speed) if the subgoal is in sight; the safe candidate that comes
+        # closest to the way; with nothing safe, the one that keeps the largest clearance.
+        rank = np.where(safe, -to_way, -np.inf)
+        rank[:, 1:4] = np.where(safe[:, 1:4] & seen[:, None], [[3e9, 2e9, 1e9]], -np.inf)
+        keep = safe[:, 0] & ~self.detour[envs]
+        rank[:, 0] = np.where(keep, np.inf, -np.inf)
+        best = np.where(safe.any(1), rank.argmax(1), clearance.argmax(1))
+        # Once the option's own action was unsafe, steer round until the way is clear (without
+        # this, the option and the detour take turns and the robot stands still).
+        self.detour[envs] |= ~safe[:, 0] & seen
+        self.shielded += int((best != 0).sum())
+        return cands[np.arange(M), best]
