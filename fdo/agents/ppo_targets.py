@@ -57,6 +57,10 @@ def hindsight_weight(logp_relabelled: np.ndarray, logp_behaviour: np.ndarray, cl
     )
 
 
+LOG_RATIO_CAP = 20.0
+"""|log pi / pi_old| above which a row's ratio is held at exp(+-20) (`clipped_surrogate`)."""
+
+
 def clipped_surrogate(
     logp: torch.Tensor,
     logp_old: torch.Tensor,
@@ -66,7 +70,10 @@ def clipped_surrogate(
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """PPO's clipped objective as a loss, each row weighted (1 on-policy, the hindsight weight
     on relabelled rows); also the approximate KL and the fraction of clipped ratios."""
-    log_ratio = logp - logp_old
+    # A row whose action the policy has made e^20 times likelier (or rarer) over the epochs is
+    # clipped either way; capping the log-ratio keeps exp finite, whose inf would turn the
+    # backward pass into NaN (seen with actions 30 std from the mean of a wide Gaussian).
+    log_ratio = (logp - logp_old).clamp(-LOG_RATIO_CAP, LOG_RATIO_CAP)
     ratio = log_ratio.exp()
     surrogate = torch.minimum(ratio * advantages, ratio.clamp(1 - eps, 1 + eps) * advantages)
     loss = -(weights * surrogate).mean()

@@ -18,7 +18,12 @@ from fdo.agents import PPOAgent, TrainConfig, load_agent, preset
 from fdo.agents import base as base_module
 from fdo.agents.checkpoint import load_trainer, read_safely, save_trainer
 from fdo.agents.ppo import PPOTrainer
-from fdo.agents.ppo_targets import bootstrap_values, hindsight_weight, option_gae
+from fdo.agents.ppo_targets import (
+    bootstrap_values,
+    clipped_surrogate,
+    hindsight_weight,
+    option_gae,
+)
 from fdo.agents.run import make_trainer, train
 
 
@@ -379,3 +384,15 @@ def test_a_bounded_actor_keeps_its_std_below_the_bound():
     unbounded = PPOTrainer(tiny())  # softplus: 1 at the start
     _, std = unbounded.agent.distribution(unbounded.agent.features(obs), np.zeros((8, 2), int))
     torch.testing.assert_close(std, torch.ones_like(std), atol=0.02, rtol=0)
+
+
+def test_clipped_surrogate_stays_finite_for_an_action_far_in_the_tail():
+    """A log-ratio of 103 (float32's exp overflows at 89) once made the gradient NaN."""
+    logp = torch.tensor([-341.6, -4.0], requires_grad=True)
+    logp_old = torch.tensor([-444.2, -4.1])
+    loss, kl, clipped = clipped_surrogate(
+        logp, logp_old, torch.tensor([1.0, -1.0]), torch.ones(2), 0.2
+    )
+    loss.backward()
+    assert torch.isfinite(loss) and torch.isfinite(logp.grad).all() and torch.isfinite(kl)
+    assert clipped == 0.5
