@@ -425,6 +425,10 @@ for _name in ("nav1-point", "nav2-point", "nav1-car", "nav2-car"):
         eval_episodes=50,
     )
 
+# DeepLTL's PointLtl2 world (4 colours, radius 0.4, a boundary) and LTL2Action's ZoneEnv, learnt
+# with the same Table 1 PPO; their tasks are LTL (docs/nav.md).
+TRAIN_PRESETS["pointltl2"] = {**TRAIN_PRESETS["nav1-point"], "env": "pointltl2"}
+TRAIN_PRESETS["zones"] = {**TRAIN_PRESETS["nav1-point"], "env": "zones"}
 
 _WHY = {
     "use_value": "only fdo learns a multi-step value V",
