@@ -22,9 +22,8 @@ from fdo.agents.config import TrainConfig
 CHECKPOINT_FORMAT = "fdo-trainer-v2"
 LEGACY_FORMAT = "fdo-trainer-v1"  # a pickled Trainer object
 
-# how a run executes, not what it computes
+# how a run executes or is watched, not what it learns: a resume may change them
 RUNTIME_FIELDS = {"threads", "checkpoint_every", "snapshot_every", "eval_every", "eval_episodes"}
-"""Fields that say how a run executes or is watched, not what it learns: a resume may change them."""
 EXTENDABLE_FIELDS = {"total_steps"}  # a resume may move the budget (not below the steps taken)
 
 

@@ -34,6 +34,7 @@ from fdo.logic.formula import (
 from fdo.logic.ltl import LTL, nnf, parse_ltl
 from fdo.logic.ltl_tasks import (
     DEEPLTL_LETTER,
+    DEEPLTL_ZONES,
     LTL_FAMILIES,
     TASK_SETS,
     is_ltl,
@@ -76,6 +77,7 @@ def clear_caches() -> None:
 
 __all__ = [
     "DEEPLTL_LETTER",
+    "DEEPLTL_ZONES",
     "FALSE",
     "LTL",
     "LTL_FAMILIES",

@@ -5,6 +5,7 @@ other text a TTL formula (`fdo.logic.parse`). The sets:
 
 * ``deepltl-letter``: DeepLTL's five finite LetterWorld tasks (its
   ``eval_test_tasks_finite.py``), `DEEPLTL_LETTER`.
+* ``deepltl-zones``: DeepLTL's six finite tasks of its PointLtl2 zone world, `DEEPLTL_ZONES`.
 * ``ltl2action-eventually``: LTL2Action's Eventually family: a conjunction of 1-4 sequences
   ``F (s1 & F (s2 & ...))`` of 1-5 steps, each step a proposition (p = .75) or a disjunction of
   two (p = .25), no step repeating a proposition of the step before.
@@ -34,8 +35,20 @@ DEEPLTL_LETTER: tuple[str, ...] = (
 )
 """DeepLTL's finite LetterWorld tasks, in its order."""
 
+DEEPLTL_ZONES: tuple[str, ...] = (
+    "F (green & (!blue U yellow)) & F magenta",
+    "(F blue) & (!blue U (green & F yellow))",
+    "F (blue | green) & F yellow & F magenta",
+    "!(magenta | yellow) U (blue & F green)",
+    "!green U ((blue | magenta) & (!green U yellow))",
+    "((green | blue) => (!yellow U magenta)) U yellow",
+)
+"""DeepLTL's six finite tasks of its PointLtl2 zone world (``fdo/PointLtl2-v0``), in its
+order."""
+
 TASK_SETS: dict[str, tuple[str, ...]] = {
     "deepltl-letter": tuple(LTL_PREFIX + t for t in DEEPLTL_LETTER),
+    "deepltl-zones": tuple(LTL_PREFIX + t for t in DEEPLTL_ZONES),
 }
 """Named fixed sets of tasks (task text, ``ltl:`` marking LTL)."""
 
@@ -138,6 +151,7 @@ LTL_FAMILIES = {
 
 __all__ = [
     "DEEPLTL_LETTER",
+    "DEEPLTL_ZONES",
     "LTL_FAMILIES",
     "LTL_PREFIX",
     "TASK_SETS",

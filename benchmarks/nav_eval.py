@@ -1,0 +1,233 @@
+"""Navigation agents (PPO options) on unseen tasks: zero-shot tables, learning curves from a run's
+snapshots (Figures 8 and 11), and what the planner's shield is worth.
+
+Headline tables (evaluation seeds 1001-1003, which no tuning used; per-episode files beside
+the table):
+
+    .venv/bin/python benchmarks/nav_eval.py eval --checkpoint checkpoints/nav1-point.pt \\
+        --out docs/results/nav1-point --tasks dnf recursive
+    .venv/bin/python benchmarks/nav_eval.py eval --checkpoint checkpoints/pointltl2.pt \\
+        --out docs/results/pointltl2 --tasks deepltl-zones
+
+Learning curves (each snapshot of ``fdo train --snapshot-every N`` of every run given as
+LABEL=RUN; development seed 7):
+
+    .venv/bin/python benchmarks/nav_eval.py curve --runs fdo=RUN1 no-value=RUN2 \\
+        --tasks dnf recursive --out docs/results/fig8
+
+The shield against no mask (development seed 7), on tasks with something to avoid:
+
+    .venv/bin/python benchmarks/nav_eval.py shield --checkpoint CKPT --tasks deepltl-zones
+
+``eval`` writes ``<task>-<seed>.json`` (``fdo eval --json`` files) and ``summary.md``;
+``curve`` writes ``curve.csv`` and ``curve.png``. Steps are those of successful episodes (as
+the peers count them); optimality is the yardstick's lower bound over the steps taken (an
+upper bound on the true optimality, since the bound ignores dynamics and avoidance).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import re
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from fdo.agents import load_agent
+from fdo.evaluate.zero_shot import eval_settings, evaluate, resolve_world, write_records
+from fdo.logic import DEEPLTL_ZONES
+from fdo.planner import PlannerConfig
+
+ZONE_TASKS = {f"deepltl-zones-{i + 1}": "ltl:" + t for i, t in enumerate(DEEPLTL_ZONES)}
+# DeepLTL's published success / mean steps on PointLtl2 (docs: ../shared/design/navigation.md).
+PEERS = {
+    "deepltl-zones-1": ("0.922 / 303", "0.852 / 452", "0.595 / 424"),
+    "deepltl-zones-2": ("0.912 / 300", "0.847 / 451", "0.142 / 417"),
+    "deepltl-zones-3": ("0.962 / 260", "0.892 / 450", "0.667 / 415"),
+    "deepltl-zones-4": ("0.901 / 203", "0.872 / 303", "0.690 / 332"),
+    "deepltl-zones-5": ("0.912 / 187", "0.851 / 291", "0.660 / 293"),
+    "deepltl-zones-6": ("0.978 / 106", "0.894 / 137", "0.930 / 124"),
+}
+
+
+def expand(tasks: list[str]) -> dict[str, str]:
+    """Task names to task text: ``deepltl-zones`` is DeepLTL's six, anything else is itself."""
+    out: dict[str, str] = {}
+    for t in tasks:
+        if t == "deepltl-zones":
+            out.update(ZONE_TASKS)
+        else:
+            out[re.sub(r"[^A-Za-z0-9_-]+", "_", t)[:40]] = t
+    return out
+
+
+def _ci(x) -> tuple[float, float]:
+    x = np.asarray(x, dtype=float)
+    if len(x) < 2:
+        return (float(x.mean()) if len(x) else math.nan), math.nan
+    return float(x.mean()), float(1.96 * x.std(ddof=1) / math.sqrt(len(x)))
+
+
+def _planner(agent, sets: list[str]) -> PlannerConfig:
+    given = {}
+    for item in sets:
+        key, _, value = item.partition("=")
+        given[key] = eval(value, {"__builtins__": {}}, {"true": True, "false": False})
+    return PlannerConfig.for_agent(agent, **given)
+
+
+def cmd_eval(args) -> None:
+    agent = load_agent(args.checkpoint)
+    env = resolve_world(agent, args.env, str(args.checkpoint))
+    planner = _planner(agent, args.set)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    lines = [
+        f"# `{args.checkpoint}` on {env}",
+        "",
+        f"Command: `python benchmarks/nav_eval.py eval --checkpoint {args.checkpoint} --tasks "
+        f"{' '.join(args.tasks)} --seeds {' '.join(map(str, args.seeds))} --episodes "
+        f"{args.episodes}`; planner {planner.describe()}. Success and optimality: mean ± 95% CI "
+        "over all episodes; steps: mean over successful episodes, beside the yardstick's lower "
+        "bound for them. Outcomes: successes / falsified (an avoided zone entered or the "
+        "boundary crossed) / time-outs.",
+        "",
+        "| task | success | steps | lower bound | optimality | per seed | outcomes | DeepLTL "
+        "| GCRL-LTL | LTL2Action |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for name, text in expand(args.tasks).items():
+        pooled, per_seed = [], []
+        for seed in args.seeds:
+            t0 = time.time()
+            records = evaluate(agent, env, text, args.episodes, seed, planner=planner)
+            settings = eval_settings(
+                agent, args.checkpoint, env, text, args.episodes, seed, planner
+            )
+            write_records(out / f"{name}-{seed}.json", settings, records)
+            pooled += records
+            per_seed.append(float(np.mean([r.success for r in records])))
+            print(f"{name} seed {seed}: success {per_seed[-1]:.3f} ({time.time() - t0:.0f} s)")
+        won = [r for r in pooled if r.success]
+        s, o = _ci([r.success for r in pooled]), _ci([r.optimality for r in pooled])
+        n = Counter(r.outcome for r in pooled)
+        peers = PEERS.get(name, ("", "", ""))
+        task = text.removeprefix("ltl:").replace("|", "\\|")
+        lines.append(
+            f"| `{task}` | {s[0]:.3f} ± {s[1]:.3f} | {_ci([r.steps for r in won])[0]:.0f} | "
+            f"{_ci([r.optimal_steps for r in won])[0]:.0f} | {o[0]:.3f} ± {o[1]:.3f} | "
+            + " / ".join(f"{x:.3f}" for x in per_seed)
+            + f" | {n['success']} / {n['falsified']} / {n['timeout']} | "
+            + " | ".join(peers)
+            + " |"
+        )
+    (out / "summary.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+def cmd_shield(args) -> None:
+    agent = load_agent(args.checkpoint)
+    env = resolve_world(agent, args.env, str(args.checkpoint))
+    print("| task | planner | success | steps | successes / falsified / time-outs |")
+    print("| --- | --- | --- | --- | --- |")
+    for text in expand(args.tasks).values():
+        for label, given in (("shield", {}), ("no mask", {"avoid_unsafe": False})):
+            planner = PlannerConfig.for_agent(agent, **given)
+            records = evaluate(agent, env, text, args.episodes, args.seed, planner=planner)
+            n = Counter(r.outcome for r in records)
+            won = [r.steps for r in records if r.success]
+            steps = f"{np.mean(won):.0f}" if won else ""
+            print(
+                f"| `{text.removeprefix('ltl:')}` | {label} | "
+                f"{np.mean([r.success for r in records]):.3f} | {steps} | "
+                f"{n['success']} / {n['falsified']} / {n['timeout']} |",
+                flush=True,
+            )
+
+
+def _snapshots(run: Path) -> list[tuple[int, Path]]:
+    return sorted(
+        (int(re.search(r"agent-(\d+)\.pt$", p.name).group(1)), p)
+        for p in (run / "snapshots").glob("agent-*.pt")
+    )
+
+
+def cmd_curve(args) -> None:
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    tasks = expand(args.tasks)
+    rows = []
+    for spec in args.runs:
+        label, _, run = spec.partition("=")
+        for steps, path in _snapshots(Path(run)):
+            if args.every and steps % args.every:
+                continue
+            agent = load_agent(path)
+            env = resolve_world(agent, args.env, str(path))
+            planner = PlannerConfig.for_agent(agent)
+            row = {"run": label, "env_steps": steps}
+            for name, text in tasks.items():
+                records = evaluate(agent, env, text, args.episodes, args.seed, planner=planner)
+                row[name] = round(float(np.mean([r.success for r in records])), 3)
+            rows.append(row)
+            print(row, flush=True)
+    with open(out / "curve.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.5 * len(tasks), 3.6), squeeze=False)
+    for ax, name in zip(axes[0], tasks):
+        for label in dict.fromkeys(r["run"] for r in rows):
+            mine = [r for r in rows if r["run"] == label]
+            x = [r["env_steps"] / 1e6 for r in mine]
+            ax.plot(x, [r[name] for r in mine], "o-", label=label)
+        ax.axhline(0.95, color="grey", lw=0.8, ls="--")
+        ax.set_title(name)
+        ax.set_xlabel("env steps (M)")
+        ax.set_ylim(0, 1.02)
+    axes[0][0].set_ylabel(f"zero-shot success ({args.episodes} episodes, seed {args.seed})")
+    axes[0][0].legend()
+    fig.tight_layout()
+    fig.savefig(out / "curve.png", dpi=120)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    e = sub.add_parser("eval")
+    e.add_argument("--checkpoint", required=True)
+    e.add_argument("--env", default=None, help="default: the world it was trained on")
+    e.add_argument("--out", required=True)
+    e.add_argument("--tasks", nargs="+", default=["dnf", "recursive"])
+    e.add_argument("--seeds", type=int, nargs="+", default=[1001, 1002, 1003])
+    e.add_argument("--episodes", type=int, default=500)
+    e.add_argument("--set", nargs="*", default=[], help="planner fields, e.g. stochastic=False")
+    s = sub.add_parser("shield")
+    s.add_argument("--checkpoint", required=True)
+    s.add_argument("--env", default=None)
+    s.add_argument("--tasks", nargs="+", default=["deepltl-zones"])
+    s.add_argument("--seed", type=int, default=7)
+    s.add_argument("--episodes", type=int, default=100)
+    c = sub.add_parser("curve")
+    c.add_argument("--runs", nargs="+", required=True, help="LABEL=RUN_DIR")
+    c.add_argument("--env", default=None)
+    c.add_argument("--tasks", nargs="+", default=["dnf", "recursive"])
+    c.add_argument("--out", required=True)
+    c.add_argument("--seed", type=int, default=7)
+    c.add_argument("--episodes", type=int, default=100)
+    c.add_argument("--every", type=int, default=0, help="only snapshots at multiples of this")
+    args = ap.parse_args()
+    {"eval": cmd_eval, "shield": cmd_shield, "curve": cmd_curve}[args.cmd](args)
+
+
+if __name__ == "__main__":
+    main()
