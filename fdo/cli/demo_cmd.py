@@ -48,7 +48,7 @@ def demo(
         agent = load_agent(checkpoint)
         env_id = resolve_world(agent, env, str(checkpoint))
         config = resolve_planner(agent, planner or {})
-        policy = make_policy(agent, config)
+        policy = make_policy(agent, config, env_id)
         sample = task_sampler(tasks, propositions_of(agent), env_id)
         drawn = [draw_episode(env_id, s, sample) for s in seeds]
     except FormulaError as err:
@@ -56,6 +56,7 @@ def demo(
     except (FileNotFoundError, ValueError, UnsolvableTask) as err:
         fail(str(err))
     frames, cells = [], []
+    grid = hasattr(make_batch(env_id, 1), "tabular")  # else continuous: its picture has a trail
     steps, success, history = run_episodes(
         agent,
         env_id,
@@ -63,7 +64,7 @@ def demo(
         [d[1] for d in drawn],
         planner=policy,
         frames=frames,
-        cells=cells,
+        cells=cells if grid else None,
         seeds=seeds,
     )
     table = Table(title=f"{agent.config.method} agent on {env_id}: unseen {tasks} tasks")
@@ -91,9 +92,13 @@ def demo(
     out.mkdir(parents=True, exist_ok=True)
     world = make_batch(env_id, 1)
     world.reset(layouts=[drawn[0][0]])
-    picture = draw_path(frames[0], cells, world.get_layout(0).shape)
+    if grid:
+        picture = draw_path(frames[0], cells, world.get_layout(0).shape)
+        imageio.mimsave(out / "episode.gif", frames, duration=0.25, loop=0)
+    else:  # the last frame draws the robot's trail; the GIF shows every 4th 20 ms step
+        picture = frames[-1]
+        imageio.mimsave(out / "episode.gif", frames[::4], duration=0.08, loop=0)
     imageio.imwrite(out / "episode.png", picture)
-    imageio.mimsave(out / "episode.gif", frames, duration=0.25, loop=0)
     plans = "; ".join(" -> ".join(map(str, p.sequence)) for p in history[0])
     console.print(f"episode 1 ({drawn[0][1]}): plans {plans}")
     console.print(f"wrote {out / 'episode.png'} and {out / 'episode.gif'}")

@@ -90,7 +90,7 @@ def solve(
         layout, formula, optimum = draw_episode(
             env_id, seed, task_sampler(task, propositions_of(agent), env_id)
         )
-        policy = make_policy(agent, config)
+        policy = make_policy(agent, config, env_id)
     except FormulaError as err:
         fail(f"bad task formula: {err}")
     except (FileNotFoundError, ValueError, UnsolvableTask) as err:
@@ -109,7 +109,9 @@ def solve(
         seq = " -> ".join(str(lit) for lit in plan.sequence)
         typer.echo(f"step {plan.step:3d}  task {plan.formula}  plan {seq}  V={plan.value:.3f}")
     verdict = "solved" if success[0] else "FAILED"
-    typer.echo(f"{verdict} in {int(steps[0])} steps (optimum {optimum})")
+    exact = hasattr(world, "tabular")  # a grid's exact optimum, else the yardstick's bound
+    what = "optimum" if exact else "lower bound"
+    typer.echo(f"{verdict} in {int(steps[0])} steps ({what} {optimum})")
     if episode is not None and "steps" in episode and "success" in episode:
         then = "solved" if episode["success"] else "FAILED"
         same = (bool(episode["success"]), int(episode["steps"])) == (bool(success[0]), steps[0])
@@ -119,5 +121,8 @@ def solve(
         )
     if gif:
         gif.parent.mkdir(parents=True, exist_ok=True)
-        imageio.mimsave(gif, frames, duration=0.25, loop=0)
+        if exact:
+            imageio.mimsave(gif, frames, duration=0.25, loop=0)
+        else:  # a continuous world's 20 ms steps: every 4th, in real time
+            imageio.mimsave(gif, frames[::4], duration=0.08, loop=0)
         typer.echo(f"wrote {gif}")

@@ -1,0 +1,37 @@
+"""A Navigation agent through the command line: eval, solve with a GIF, demo."""
+
+import json
+
+import torch
+
+from fdo.agents import PPOAgent, preset
+from fdo.envs import make_batch
+
+from .helpers import invoke
+
+
+def tiny_agent(path):
+    world = make_batch("fdo/Nav1-Point-v0", 1)
+    agent = PPOAgent(preset("nav1-point"), world.observation_shape, 2, world.propositions)
+    torch.save(agent.export(), path)
+    return path
+
+
+def test_eval_solve_and_demo_run_a_navigation_agent(tmp_path):
+    ckpt = tiny_agent(tmp_path / "nav.pt")
+    out = tmp_path / "eval.json"
+    res = invoke("eval", "--checkpoint", ckpt, "--tasks", "green", "--episodes", "2", "--json", out)
+    assert res.exit_code == 0, res.output
+    data = json.loads(out.read_text())
+    assert data["settings"]["env"] == "fdo/Nav1-Point-v0" and len(data["episodes"]) == 2
+    assert all(e["optimal_steps"] >= 1 for e in data["episodes"])  # the yardstick's bound
+    res = invoke(
+        "solve", "--checkpoint", ckpt, "--task", "ltl:!blue U green", "--gif", tmp_path / "e.gif"
+    )
+    assert res.exit_code == 0, res.output
+    assert "lower bound" in res.output and (tmp_path / "e.gif").stat().st_size > 1000
+    res = invoke(
+        "demo", "--checkpoint", ckpt, "--episodes", "1", "--tasks", "green", "--out", tmp_path / "d"
+    )
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "d" / "episode.png").exists()
