@@ -2,10 +2,12 @@
 
 import json
 
+import pytest
 import torch
 
 from fdo.agents import PPOAgent, preset
 from fdo.envs import make_batch
+from fdo.envs.nav import BatchedNavWorld
 
 from .helpers import invoke
 
@@ -17,7 +19,19 @@ def tiny_agent(path):
     return path
 
 
-def test_eval_solve_and_demo_run_a_navigation_agent(tmp_path):
+@pytest.fixture
+def short_episodes(monkeypatch):
+    """Episodes of 60 steps: an untrained agent would otherwise run all 1000 of each."""
+    init = BatchedNavWorld.__init__
+
+    def short(self, *args, **kwargs):
+        init(self, *args, **kwargs)
+        self.max_episode_steps = 60
+
+    monkeypatch.setattr(BatchedNavWorld, "__init__", short)
+
+
+def test_eval_solve_and_demo_run_a_navigation_agent(tmp_path, short_episodes):
     ckpt = tiny_agent(tmp_path / "nav.pt")
     out = tmp_path / "eval.json"
     res = invoke("eval", "--checkpoint", ckpt, "--tasks", "green", "--episodes", "2", "--json", out)
