@@ -4,26 +4,29 @@ own for line 8's "avoid unsafe symbols".
 
 Lines 3-5 and 12-14 are unchanged: decompose the live task into its subgoal sequences, rank
 them by V(s; xi) (``PPOAgent.sequence_value``) and run the first option of the best,
-pi_{xi*[0]}(. | s; xi*[1:]), with its mean action.
+pi_{xi*[0]}(. | s; xi*[1:]), sampled (``stochastic``) or with its mean.
 
 Line 8's mask. On a grid the planner masks the actions whose critic value Q_q(s, a; empty) of
 reaching an unsafe symbol q crosses kappa. The on-policy options have no Q(s, a): their critic
 is V_g(s; xi), which cannot tell two actions apart. So the mask here is a *shield* built from
 what the robot itself observes:
 
-* a one-step model of the robot's own motion, ``[v_x, v_y, w_z]' = W [v_x, v_y, w_z, a, 1]``
+* a one-step model of the robot's own motion, ``[v_x, v_y, w_z]' = [v_x, v_y, w_z, a, 1] W``
   in its body frame (velocimeter and gyro), fitted by least squares to a short random-action
   run of the same world (`MotionModel.fit`); it knows nothing of the zones or the task;
-* the unsafe colours' zones read back from their lidar rings (`fdo.envs.nav.lidar.decode_lidar`);
-* candidate actions: the option's mean, samples of its Gaussian and the corners and edge
-  midpoints of the action box; each is held for ``shield_horizon`` steps through the model,
-  and a candidate is *safe* if the predicted path keeps ``shield_margin`` metres outside every
-  unsafe zone (whose radius the task's membership rule gives).
+* the zones to avoid and the option's subgoal read back from their lidar rings
+  (`fdo.envs.nav.lidar.decode_lidar`);
+* candidate actions: the option's own, samples of its Gaussian and the 9 corners, edge
+  midpoints and centre of the action box; each is held for ``shield_horizon`` steps through
+  the model, and a candidate is *safe* if the predicted path keeps ``shield_margin`` metres
+  outside every zone to avoid (whose radius the task's membership rule gives).
 
-The planner acts with the most likely safe candidate under the option's Gaussian (the mean
-whenever it is safe, so the shield never touches an episode that is not about to enter an
-unsafe zone); when none is safe, with the candidate whose path keeps the largest clearance.
-benchmarks/nav_eval.py measures it against no mask (``avoid_unsafe=False``).
+The option's own action is kept whenever it is safe, so the shield never touches an episode
+that is not about to enter a zone to avoid. Otherwise the planner takes the safe candidate
+whose path comes closest to the way round (`waypoint`: the tangent point of the nearest zone
+in the way to the subgoal); with nothing safe, the one whose path keeps the largest clearance.
+docs/agent.md records what else was tried; benchmarks/nav_eval.py measures the shield against
+no mask (``avoid_unsafe=False``).
 """
 
 from __future__ import annotations
@@ -161,8 +164,6 @@ class ContinuousOptionPlanner(OptionPlanner):
             world.lidar_alias,
         )
         self.radius = world.radius
-        self.heading = world.robot.heading_axis
-        self.car = world.robot.free_joint
         world.close()
         self.motion = MotionModel.fit(env_id)
         self.shielded = 0
@@ -171,28 +172,11 @@ class ContinuousOptionPlanner(OptionPlanner):
     def reset(self, formulas, seeds=None) -> None:
         super().reset(formulas, seeds)
         self.shielded = 0
-        self.detour = np.zeros(len(formulas), dtype=bool)
 
     def fail(self, mask: np.ndarray) -> None:
         """End the episodes of ``mask`` as failures (the robot left a bounded world)."""
         for b in np.flatnonzero(mask):
             self.formulas[b] = FALSE
-
-    def _steer(self, ways: np.ndarray) -> np.ndarray:
-        """``(M, 3, A)``: actions that turn towards ``ways (M, 2)`` (robot frame) and drive at
-        full, half and no forward effort, as `fdo.envs.nav.GoToZone` steers."""
-        hx, hy = self.heading
-        error = np.arctan2(ways[:, 1], ways[:, 0]) - np.arctan2(hy, hx)
-        error = (error + np.pi) % (2 * np.pi) - np.pi
-        turn = np.clip(2.0 * error, -1.0, 1.0)
-        out = []
-        for speed in (1.0, 0.5, 0.0):
-            forward = speed * np.clip(np.cos(error), 0.0, 1.0)
-            if self.car:  # the Car mixes forward and turn into its two wheels
-                out.append(np.stack([forward + turn, forward - turn], axis=1))
-            else:
-                out.append(np.stack([forward, turn], axis=1))
-        return np.clip(np.stack(out, axis=1), -1.0, 1.0)
 
     def _goal_colours(self, b: int) -> list[int]:
         """The colours that reach the running option's subgoal ``plans[b][0]``."""
@@ -209,7 +193,6 @@ class ContinuousOptionPlanner(OptionPlanner):
         replan = np.flatnonzero(live & self.needs_plan)
         if len(replan):
             self._replan(obs, replan)
-            self.detour[replan] = False
         actions = np.zeros((len(obs), self.agent.n_actions), dtype=np.float64)
         envs = np.array([b for b in np.flatnonzero(live) if self.plans[b]], dtype=np.int64)
         if len(envs) == 0:
@@ -238,22 +221,16 @@ class ContinuousOptionPlanner(OptionPlanner):
         points, found = decode_lidar(rings, self.gain, self.max_dist, self.alias)
         unsafe = [points[i, self.unsafe[b]][found[i, self.unsafe[b]]] for i, b in enumerate(envs)]
         ways = np.zeros((M, 2))  # where to head: the way round the unsafe zones to the subgoal
-        seen = np.zeros(M, dtype=bool)
-        for i, b in enumerate(envs):  # over shielded episodes (a few), zones batched
+        for i, b in enumerate(envs):  # over shielded episodes, zones batched
             goals = points[i, self._goal_colours(b)][found[i, self._goal_colours(b)]]
             if len(goals):
                 goal = goals[np.argmin(np.hypot(goals[:, 0], goals[:, 1]))]
                 ways[i] = waypoint(goal, unsafe[i], self.radius + c.shield_margin + _DETOUR)
-                seen[i] = True
-                if ways[i] is goal or np.array_equal(ways[i], goal):
-                    self.detour[b] = False  # the straight way is clear: the option drives
         rng = np.random.default_rng([c.seed, self.t])
         box = np.array([(x, y) for x in (-1.0, 0.0, 1.0) for y in (-1.0, 0.0, 1.0)])
         samples = mean[:, None] + std[:, None] * rng.standard_normal((M, c.shield_samples, A))
-        steer = self._steer(ways)  # (M, 3, A): towards the way at full, half and no speed
         cands = np.concatenate(
-            [mean[:, None], steer, np.clip(samples, -1, 1), np.broadcast_to(box, (M, 9, A))],
-            axis=1,
+            [mean[:, None], np.clip(samples, -1, 1), np.broadcast_to(box, (M, 9, A))], axis=1
         )  # (M, K, A)
         K = cands.shape[1]
         paths, _ = self.motion.paths(
@@ -267,16 +244,10 @@ class ContinuousOptionPlanner(OptionPlanner):
                 clearance[i] = d.min(axis=(1, 2)) - self.radius
         to_way = np.linalg.norm(paths - ways[:, None, None], axis=-1).min(axis=2)
         safe = clearance > c.shield_margin
-        # In order: the option's mean if safe; steering for the way round (the first safe of
-        # full, half, no speed) if the subgoal is in sight; the safe candidate that comes
-        # closest to the way; with nothing safe, the one that keeps the largest clearance.
+        # The option's own action if safe; else the safe candidate whose path comes closest to
+        # the way round; with nothing safe, the one that keeps the largest clearance.
         rank = np.where(safe, -to_way, -np.inf)
-        rank[:, 1:4] = np.where(safe[:, 1:4] & seen[:, None], [[3e9, 2e9, 1e9]], -np.inf)
-        keep = safe[:, 0] & ~self.detour[envs]
-        rank[:, 0] = np.where(keep, np.inf, -np.inf)
+        rank[:, 0] = np.where(safe[:, 0], np.inf, -np.inf)
         best = np.where(safe.any(1), rank.argmax(1), clearance.argmax(1))
-        # Once the option's own action was unsafe, steer round until the way is clear (without
-        # this, the option and the detour take turns and the robot stands still).
-        self.detour[envs] |= ~safe[:, 0] & seen
         self.shielded += int((best != 0).sum())
         return cands[np.arange(M), best]
