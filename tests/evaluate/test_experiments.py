@@ -350,3 +350,30 @@ def _stop_and_check(proc, progress: Path) -> None:
             continue
         state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
         assert state == "Z", f"worker {pid} still running after the grid stopped"
+
+
+def test_the_navigation_grids_run_ppo_options(tmp_path):
+    fig8 = grid_jobs(GRIDS["fig8"], tmp_path, 1)
+    assert sorted((j.config["env"], j.variant) for j in fig8) == [
+        ("nav1-point", "fdo"),
+        ("nav1-point", "no-value"),
+        ("nav2-point", "fdo"),
+        ("nav2-point", "no-value"),
+    ]
+    assert all(j.config["total_steps"] == 15_000_000 for j in fig8), "Table 1's budget"
+    fig11 = {j.variant: j.config for j in grid_jobs(GRIDS["fig11"], tmp_path, 1)}
+    assert fig11["option"]["method"] == "option" and fig11["no-value"]["use_value"] is False
+    assert {c["env"] for c in fig11.values()} == {"nav1-car"}
+    (job,) = grid_jobs(
+        GRIDS["fig8"],
+        tmp_path,
+        1,
+        2048,
+        {"eval_every": 2048, "eval_episodes": 1, "eval_tasks": ("dnf",), "max_level": 1},
+        ["nav1-point"],
+        ["no-value"],
+    )
+    result = run_job(job)
+    assert result.status == "finished", result.error
+    rows = (Path(job.out) / "evals.csv").read_text().splitlines()
+    assert rows[0].startswith("env_steps,family") and rows[1].startswith("2048,dnf,1,")
