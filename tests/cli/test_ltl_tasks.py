@@ -87,3 +87,17 @@ def test_the_oracle_gives_ltl_and_ttl_the_same_optimum():
     strict = optimal_steps(model, parse_task("ltl:F (a & F b) & !d U b", props), 75).steps
     loose = optimal_steps(model, parse_task("ltl:F (a & F b)", props), 75).steps
     assert strict is None or strict >= loose
+
+
+def test_deepltl_zone_tasks_build_over_the_pointltl2_world():
+    from fdo.logic import TASK_SETS
+
+    world = make_batch("fdo/PointLtl2-v0", 1)
+    tasks = TASK_SETS["deepltl-zones"]
+    assert len(tasks) == 6
+    for text in tasks:
+        task = parse_task(text, world.propositions)
+        assert task.sequences(), text
+    # the last one is met by reaching yellow straight away
+    last = parse_task(tasks[-1], world.propositions)
+    assert [str(lit) for lit in last.sequences()[0]] == ["yellow"]
