@@ -189,12 +189,8 @@ class ContinuousOptionPlanner(OptionPlanner):
     # ------------------------------------------------------------------ line 8
     @torch.no_grad()
     def act(self, obs: np.ndarray) -> np.ndarray:
-        live = ~self.done
-        replan = np.flatnonzero(live & self.needs_plan)
-        if len(replan):
-            self._replan(obs, replan)
+        envs = np.array(self._acting(obs), dtype=np.int64)
         actions = np.zeros((len(obs), self.agent.n_actions), dtype=np.float64)
-        envs = np.array([b for b in np.flatnonzero(live) if self.plans[b]], dtype=np.int64)
         if len(envs) == 0:
             return actions
         seqs = self._encode([self.option_sequence(self.plans[b]) for b in envs])

@@ -130,15 +130,19 @@ class OptionPlanner:
             self.history[b].append(Plan(self.t, self.formulas[b], cands[best], float(values[best])))
         self.needs_plan[envs] = False
 
-    # ------------------------------------------------------------------ line 8
-    @torch.no_grad()
-    def act(self, obs: np.ndarray) -> np.ndarray:
+    def _acting(self, obs: np.ndarray) -> list[int]:
+        """Re-plan the live episodes that need it; the live episodes that have a plan."""
         live = ~self.done
         replan = np.flatnonzero(live & self.needs_plan)
         if len(replan):
             self._replan(obs, replan)
+        return [b for b in np.flatnonzero(live) if self.plans[b]]
+
+    # ------------------------------------------------------------------ line 8
+    @torch.no_grad()
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        envs = self._acting(obs)
         actions = np.zeros(len(obs), dtype=np.int64)
-        envs = [b for b in np.flatnonzero(live) if self.plans[b]]
         if not envs:
             return actions
         plans = [self.option_sequence(self.plans[b]) for b in envs]
