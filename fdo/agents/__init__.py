@@ -1,6 +1,7 @@
 """Option training (paper Algorithm 1): config, agent, replay, HER, curriculum, trainer; and the
-formula-conditioned baselines of A.4 (``formula_agent``, ``ltl_dqn``); PPO options for the
-continuous worlds (``ppo_agent``, ``ppo``).
+formula-conditioned baselines of A.4 (``formula_agent``, ``ltl_dqn``; in the continuous worlds
+``formula_ppo_agent``, ``formula_ppo``); PPO options for the continuous worlds (``ppo_agent``,
+``ppo``).
 
 ``base`` is the loop every learner shares, ``train`` Algorithm 1, ``targets`` the paper's
 equations, ``checkpoint`` the files a run reads and writes, ``run`` the run driver.
@@ -12,18 +13,28 @@ from fdo.agents.checkpoint import CHECKPOINT_FORMAT, CheckpointError, read_safel
 from fdo.agents.config import FORMULA_METHODS, TRAIN_PRESETS, TrainConfig, preset
 from fdo.agents.formula_agent import FORMAT as FORMULA_AGENT_FORMAT
 from fdo.agents.formula_agent import FormulaAgent
+from fdo.agents.formula_ppo_agent import FORMAT as FORMULA_PPO_AGENT_FORMAT
+from fdo.agents.formula_ppo_agent import FormulaPPOAgent
 from fdo.agents.ppo_agent import FORMAT as PPO_AGENT_FORMAT
 from fdo.agents.ppo_agent import PPOAgent
 
+AnyAgent = Agent | FormulaAgent | PPOAgent | FormulaPPOAgent
 
-def agent_from_export(data) -> Agent | FormulaAgent | PPOAgent:
+AGENT_CLASSES = {
+    FORMULA_AGENT_FORMAT: FormulaAgent,
+    PPO_AGENT_FORMAT: PPOAgent,
+    FORMULA_PPO_AGENT_FORMAT: FormulaPPOAgent,
+}
+"""The agent class of each ``agent.pt`` format tag (any other: the option agent, ``Agent``)."""
+
+
+def agent_from_export(data) -> AnyAgent:
     """The agent of an exported dict (``agent.pt``'s content), of whichever kind it is."""
     kind = data.get("format") if isinstance(data, dict) else None
-    cls = {FORMULA_AGENT_FORMAT: FormulaAgent, PPO_AGENT_FORMAT: PPOAgent}.get(kind, Agent)
-    return cls.from_export(data)
+    return AGENT_CLASSES.get(kind, Agent).from_export(data)
 
 
-def load_agent(path) -> Agent | FormulaAgent | PPOAgent:
+def load_agent(path) -> AnyAgent:
     """An agent from ``agent.pt`` (weights only) or a resumable ``checkpoint.pt``. Files are
     read weights-only (they cannot run code); anything else is a ValueError naming the file."""
     data = read_safely(path)
@@ -42,6 +53,7 @@ __all__ = [
     "Agent",
     "CheckpointError",
     "FormulaAgent",
+    "FormulaPPOAgent",
     "PPOAgent",
     "TrainConfig",
     "TrainingError",

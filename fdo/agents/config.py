@@ -19,7 +19,8 @@ from fdo.logic.sampling import family_sampler
 
 Method = Literal["fdo", "option", "gcn-ltl", "gru-ltl"]
 FORMULA_METHODS = ("gcn-ltl", "gru-ltl")
-"""The formula-conditioned DQN baselines of A.4 (``fdo.agents.ltl_dqn``), which have no options."""
+"""The formula-conditioned baselines of A.4, which have no options: a DQN on the grids
+(``fdo.agents.ltl_dqn``), PPO in the continuous worlds (``fdo.agents.formula_ppo``)."""
 Encoder = Literal["gcn", "gru"]
 
 
@@ -32,7 +33,8 @@ class TrainConfig:
     """'fdo': future-dependent options with V (the paper's method). 'option': the myopic Option
     baseline of A.4 (options ignore the future, no multi-step value function). 'gcn-ltl' /
     'gru-ltl': the A.4 baselines, a DQN Q(s, a; task) on the progressed task through an R-GCN /
-    on the unprogressed task through a GRU (no options, HER, V or curriculum)."""
+    on the unprogressed task through a GRU (no options, HER, V or curriculum); in a continuous
+    world a PPO actor-critic pi(a | s; task), V(s; task) on the same inputs."""
     encoder: Encoder | None = None
     """Sequence encoder for xi: the chain GCN (paper) or a bidirectional GRU (A.5 ablation).
     None: the method's own (GRU for gru-ltl, GCN otherwise); the formula baselines fix it."""
@@ -247,18 +249,14 @@ class TrainConfig:
             self._check_on_policy()
 
     def _check_on_policy(self) -> None:
-        """A continuous world trains with PPO (``fdo.agents.ppo``): its rollout must split evenly
-        over the worlds, and the DQN's own switches mean nothing there."""
+        """A continuous world trains with PPO (options: ``fdo.agents.ppo``; GCN-LTL / GRU-LTL:
+        ``fdo.agents.formula_ppo``): its rollout must split evenly over the worlds, and the
+        DQN's own switches mean nothing there."""
         if self.ppo_steps % self.num_envs:
             raise ValueError(
                 f"invalid training config: ppo_steps={self.ppo_steps} is not a multiple of "
                 f"num_envs={self.num_envs} (a rollout is ppo_steps / num_envs steps of every "
                 "world)"
-            )
-        if self.is_formula:
-            raise ValueError(
-                f"invalid training config: method {self.method!r} has no learner for the "
-                f"continuous world {self.env!r} (its PPO learner trains options: fdo, option)"
             )
         dqn_only = dict(
             goal_planes=0, q_return_bound=False, v_q_floor=False, double_q=False, cnn_bf16=False
@@ -307,7 +305,7 @@ class TrainConfig:
     # ------------------------------------------------------------------ what the method is
     @property
     def is_formula(self) -> bool:
-        """A formula-conditioned DQN baseline (GCN-LTL, GRU-LTL): no options."""
+        """A formula-conditioned baseline (GCN-LTL, GRU-LTL): no options."""
         return self.method in FORMULA_METHODS
 
     @property
@@ -327,8 +325,8 @@ class TrainConfig:
 
     @property
     def on_policy(self) -> bool:
-        """The world has continuous (Box) actions (a ``ROBOT_SPECS`` id of ``fdo.envs``), so the
-        PPO learner trains it (``fdo.agents.ppo``), not the DQN."""
+        """The world has continuous (Box) actions (a ``ROBOT_SPECS`` id of ``fdo.envs``), so a
+        PPO learner trains it (``fdo.agents.ppo``, ``fdo.agents.formula_ppo``), not the DQN."""
         from fdo.envs.registry import ROBOT_SPECS, resolve_env_id
 
         try:

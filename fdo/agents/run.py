@@ -82,10 +82,15 @@ def _truncate(path: Path, env_steps: int) -> None:
 
 def make_trainer(config: TrainConfig) -> BaseTrainer:
     """Algorithm 1 for the option methods; the formula-conditioned DQN for GCN-LTL / GRU-LTL;
-    PPO options (`fdo.agents.ppo.PPOTrainer`) in a world with continuous actions."""
+    in a world with continuous actions, PPO options (`fdo.agents.ppo.PPOTrainer`) or the
+    formula-conditioned PPO (`fdo.agents.formula_ppo.FormulaPPOTrainer`)."""
     from fdo.agents.ltl_dqn import FormulaTrainer
     from fdo.agents.train import Trainer
 
+    if config.on_policy and config.is_formula:  # Box actions, GCN-LTL / GRU-LTL: PPO on phi
+        from fdo.agents.formula_ppo import FormulaPPOTrainer
+
+        return FormulaPPOTrainer(config)
     if config.on_policy:  # Box actions (the Navigation worlds): options trained with PPO
         from fdo.agents.ppo import PPOTrainer
 

@@ -1,7 +1,7 @@
 """Zero-shot evaluation: unseen DNF / Recursive tasks (A.3) or long-horizon DNF tasks (A.6,
 ``long:D``) on fresh layouts, run by the MPC option planner (or, for the GCN-LTL / GRU-LTL
-baselines, their greedy formula-conditioned policy), each episode scored against the exact
-optimum (``fdo.envs.oracle``).
+baselines, their formula-conditioned policy: greedy Q on the grids, the Gaussian actor in a
+continuous world), each episode scored against the exact optimum (``fdo.envs.oracle``).
 
 Every episode has its own seed, from which both its layout and (for sampled families) its task
 are drawn, so any single episode can be replayed with ``fdo solve --seed``, or straight from the
@@ -22,6 +22,7 @@ import numpy as np
 
 from fdo.agents.agent import Agent
 from fdo.agents.formula_agent import FormulaAgent, FormulaPolicy
+from fdo.agents.formula_ppo_agent import FormulaGaussianPolicy, FormulaPPOAgent
 from fdo.agents.ppo_agent import PPOAgent
 from fdo.envs import make_batch, resolve_env_id
 from fdo.envs.oracle import optimal_steps
@@ -174,16 +175,33 @@ def yardstick_steps(world, formula: Formula) -> int | None:
     return step_lower_bound(world.get_layout(0), seqs, props, world.robot)
 
 
+AnyAgent = Agent | FormulaAgent | PPOAgent | FormulaPPOAgent
+
+GAUSSIAN_SETTINGS = frozenset({"stochastic", "seed"})
+"""The planner settings a continuous formula agent takes: sample its Gaussian or act with its
+mean, and the seed mixed into each episode's generator."""
+
+
 def make_policy(
-    agent: Agent | FormulaAgent | PPOAgent,
+    agent: AnyAgent,
     planner: PlannerConfig | None = None,
     env_id: str | None = None,
 ):
     """How an agent executes tasks: the MPC option planner (Algorithm 2) with the settings
     ``planner`` (None: ``PlannerConfig()``) for option agents (in the continuous world
     ``env_id``, its continuous form), greedy Q(s, a; task) for the formula-conditioned
-    baselines, which have no planner to set."""
+    baselines on the grids, which have no planner to set, and pi(a | s; task) for them in a
+    continuous world (of the settings, only ``stochastic`` and ``seed``)."""
     planner = PlannerConfig() if planner is None else planner
+    if isinstance(agent, FormulaPPOAgent):
+        changed = set(planner.changes()) - GAUSSIAN_SETTINGS
+        if changed:
+            raise ValueError(
+                f"planner settings ({', '.join(sorted(changed))}) need an option agent; "
+                f"{agent.config.method} executes tasks with its Gaussian pi(a | s; task) "
+                f"(it takes only {', '.join(sorted(GAUSSIAN_SETTINGS))})"
+            )
+        return FormulaGaussianPolicy(agent, planner.stochastic, planner.seed)
     if isinstance(agent, PPOAgent):
         return ContinuousOptionPlanner(agent, env_id or resolve_env_id(agent.config.env), planner)
     if isinstance(agent, FormulaAgent):
@@ -197,7 +215,7 @@ def make_policy(
     return OptionPlanner(agent, planner)
 
 
-def check_world(agent: Agent | FormulaAgent, env_id: str, name: str = "the agent") -> None:
+def check_world(agent: AnyAgent, env_id: str, name: str = "the agent") -> None:
     """Refuse (``ValueError``) a world whose observations, actions or propositions are not the
     ones the agent (called ``name`` in the message, e.g. its checkpoint) was trained on, naming
     both worlds: the critics would read another picture and the subgoals other letters."""
@@ -224,9 +242,7 @@ def check_world(agent: Agent | FormulaAgent, env_id: str, name: str = "the agent
     )
 
 
-def resolve_world(
-    agent: Agent | FormulaAgent, env: str | None = None, name: str = "the agent"
-) -> str:
+def resolve_world(agent: AnyAgent, env: str | None = None, name: str = "the agent") -> str:
     """The registered id of the world to run ``agent`` in (default: the one it was trained on),
     checked against the agent (``check_world``)."""
     env_id = resolve_env_id(env or agent.config.env)
@@ -234,16 +250,16 @@ def resolve_world(
     return env_id
 
 
-def propositions_of(agent: Agent | FormulaAgent) -> tuple[str, ...]:
-    return agent.propositions if isinstance(agent, FormulaAgent) else agent.space.propositions
+def propositions_of(agent: AnyAgent) -> tuple[str, ...]:
+    return agent.propositions if agent.config.is_formula else agent.space.propositions
 
 
 def run_episodes(
-    agent: Agent | FormulaAgent,
+    agent: AnyAgent,
     env_id: str,
     layouts: list,
     formulas: list[Formula],
-    planner: OptionPlanner | FormulaPolicy | None = None,
+    planner: OptionPlanner | FormulaPolicy | FormulaGaussianPolicy | None = None,
     frames: list | None = None,
     cells: list | None = None,
     seeds: list[int] | None = None,
@@ -253,7 +269,7 @@ def run_episodes(
     ``frames`` / ``cells``, if given, collect episode 0's pictures and agent cells; ``seeds``
     are the episodes' own seeds, for the policy's random draws."""
     check_world(agent, env_id)
-    if isinstance(agent, FormulaAgent) and any(isinstance(f, AutomatonTask) for f in formulas):
+    if agent.config.is_formula and any(isinstance(f, AutomatonTask) for f in formulas):
         raise ValueError(
             f"{agent.config.method} reads TTL formulas; LTL tasks need an option agent (fdo, "
             "option), whose planner runs the task's automaton"
@@ -288,7 +304,7 @@ def run_episodes(
 
 
 def evaluate(
-    agent: Agent | FormulaAgent,
+    agent: AnyAgent,
     env_id: str,
     tasks: str = "dnf",
     episodes: int = 100,
@@ -323,7 +339,7 @@ def evaluate(
 
 
 def eval_settings(
-    agent: Agent | FormulaAgent,
+    agent: AnyAgent,
     checkpoint: str | Path | None,
     env_id: str,
     tasks: str,

@@ -1,0 +1,189 @@
+"""The GCN-LTL and GRU-LTL baselines (A.4) in a continuous world (Navigation): a Gaussian actor
+pi(a | s; phi) and a critic V(s; phi) conditioned on the task formula, and the policy that
+executes a task with them.
+
+The nets are those of the option learner (``fdo.nets.continuous``): perception MLP on the
+normalised observation, ++ the task's embedding, -> head MLP (Tanh and a Gaussian for the actor,
+ReLU and one value for the critic). The task's embedding is the formula encoder of the grid
+baselines (``fdo.nets.formula``: the R-GCN for GCN-LTL, the GRU for GRU-LTL), one per net, and
+what it reads is `FormulaAgent.condition`'s: the progressed task (GCN-LTL) or the task as given
+(GRU-LTL). ``fdo.agents.formula_ppo`` trains it with PPO; ``agent.pt`` holds it weights-only
+(tag ``fdo-formula-ppo-agent-v1``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+
+from fdo.agents.config import FORMULA_METHODS, TrainConfig
+from fdo.agents.export import Exportable
+from fdo.agents.formula_agent import FormulaAgent, FormulaPolicy
+from fdo.agents.ppo_agent import PPOAgent
+from fdo.logic import FALSE, Formula
+from fdo.nets.continuous import (
+    GaussianActor,
+    OptionValue,
+    RunningNorm,
+    gaussian_entropy,
+    gaussian_log_prob,
+)
+from fdo.nets.formula import make_formula_encoder
+
+FORMAT = "fdo-formula-ppo-agent-v1"
+
+TASK_DIM = 32
+"""Width of the task's embedding (A.9: 32-d, as the grid baselines' encoders)."""
+
+
+class _OnTask:
+    """A net of ``fdo.nets.continuous`` conditioned on a task formula: it is built with a
+    subgoal slot ``TASK_DIM`` wide and no future, and that slot holds enc(phi) instead of a
+    one-hot, so the trunk is perception(s) ++ enc(phi) -> head MLP."""
+
+    def trunk(self, obs: torch.Tensor, embedding: torch.Tensor, future=None) -> torch.Tensor:
+        return self.head(torch.cat([self.perception(obs), embedding], dim=1))
+
+    def forward(self, obs: torch.Tensor, formulas: Sequence[Formula]):
+        return super().forward(obs, self.formula_encoder(list(formulas)), None)
+
+
+class FormulaActor(_OnTask, GaussianActor):
+    """pi(a | s; phi): mean and std of a Gaussian over the action vector (A.9's actor)."""
+
+    def __init__(
+        self, obs_dim, action_dim, propositions, encoder, perception, hidden, gcn_steps, max_std
+    ):
+        super().__init__(
+            obs_dim,
+            TASK_DIM,
+            action_dim,
+            use_future=False,
+            perception=perception,
+            hidden=hidden,
+            max_std=max_std,
+        )
+        self.formula_encoder = make_formula_encoder(encoder, propositions, TASK_DIM, gcn_steps)
+
+
+class FormulaValue(_OnTask, OptionValue):
+    """V(s; phi): the critic of the task MDP, one value per row."""
+
+    def __init__(self, obs_dim, propositions, encoder, perception, hidden, gcn_steps):
+        super().__init__(obs_dim, TASK_DIM, use_future=False, perception=perception, hidden=hidden)
+        self.formula_encoder = make_formula_encoder(encoder, propositions, TASK_DIM, gcn_steps)
+
+
+class FormulaPPOAgent(Exportable, torch.nn.Module):
+    """pi(a | s; phi) and V(s; phi) over one observation normaliser (GCN-LTL, GRU-LTL)."""
+
+    FORMAT = FORMAT
+    condition = FormulaAgent.condition  # the progressed task (GCN-LTL) or the given (GRU-LTL)
+    features = PPOAgent.features  # the observations normalised as the option learner's
+
+    def __init__(
+        self,
+        config: TrainConfig,
+        obs_shape: tuple[int, ...],
+        n_actions: int,
+        propositions: tuple[str, ...],
+    ):
+        super().__init__()
+        if not config.is_formula:
+            raise ValueError(f"FormulaPPOAgent is for {FORMULA_METHODS}, not {config.method!r}")
+        if len(obs_shape) != 1:
+            raise ValueError(f"the PPO agent reads vector observations, not shape {obs_shape}")
+        self.config = c = config
+        self.obs_shape = tuple(obs_shape)
+        self.n_actions = n_actions  # the action vector's length (Box actions)
+        self.propositions = tuple(propositions)
+        self.progresses = c.progresses_task
+        dim = obs_shape[0]
+        nets = dict(
+            propositions=self.propositions,
+            encoder=c.encoder,
+            perception=c.perception_hidden,
+            hidden=c.hidden,
+            gcn_steps=c.gcn_steps,
+        )
+        self.norm = RunningNorm(dim)
+        self.actor = FormulaActor(dim, n_actions, **nets, max_std=c.max_std)
+        self.critic = FormulaValue(dim, **nets)
+        self.v = None  # no multi-step value (A.4)
+
+    def distribution(self, x: torch.Tensor, formulas) -> tuple[torch.Tensor, torch.Tensor]:
+        """Mean and std of pi(. | s; phi) for normalised observations ``x``."""
+        return self.actor(x, formulas)
+
+    def evaluate(self, x: torch.Tensor, formulas, actions: torch.Tensor):
+        """log pi(a | s; phi), its entropy and V(s; phi), for a PPO loss."""
+        mean, std = self.actor(x, formulas)
+        return (
+            gaussian_log_prob(mean, std, actions),
+            gaussian_entropy(std),
+            self.critic(x, formulas),
+        )
+
+    @torch.no_grad()
+    def act(self, obs, formulas, noise: np.ndarray | None = None):
+        """Actions, their log-probabilities and V(s; phi) for every row. ``noise`` (standard
+        normal, the caller's generator) samples the Gaussian; None acts with its mean."""
+        x = self.features(obs)
+        mean, std = self.actor(x, formulas)
+        actions = mean if noise is None else mean + std * torch.from_numpy(noise).float()
+        logp = gaussian_log_prob(mean, std, actions)
+        return actions.numpy(), logp.numpy(), self.critic(x, formulas).numpy()
+
+    @torch.no_grad()
+    def value(self, obs, formulas) -> torch.Tensor:
+        """V(s; phi)."""
+        return self.critic(self.features(obs), formulas)
+
+    def sync_targets(self) -> None:
+        """No lagged copies: an on-policy update reads the nets as they were at collection."""
+
+
+class FormulaGaussianPolicy:
+    """Task execution with pi(a | s; phi) for a batch of episodes of a continuous world.
+
+    The interface of the option planners (``reset``, ``act``, ``observe``, ``fail``, ``done``,
+    ``formulas``, ``history``), so ``fdo.evaluate`` runs either. ``formulas`` holds each task
+    progressed on every step's label, which decides success. Actions are samples of the
+    Gaussian from a generator of each episode's own seed (``stochastic``, as in training) or its
+    mean, clipped to the action box.
+    """
+
+    done = FormulaPolicy.done
+    observe = FormulaPolicy.observe  # progress every live task on the step's label
+
+    def __init__(self, agent: FormulaPPOAgent, stochastic: bool = True, seed: int = 0):
+        self.agent, self.stochastic, self.seed = agent, stochastic, seed
+
+    def reset(self, formulas: list[Formula], seeds: list[int] | None = None) -> None:
+        self.tasks = list(formulas)
+        self.formulas = list(formulas)
+        self.history: list[list] = [[] for _ in formulas]  # no plans to show
+        seeds = range(len(formulas)) if seeds is None else seeds
+        self.rngs = [np.random.default_rng([self.seed, int(s)]) for s in seeds]
+
+    def fail(self, mask: np.ndarray) -> None:
+        """End the episodes of ``mask`` as failures (the robot left a bounded world)."""
+        for b in np.flatnonzero(mask):
+            self.formulas[b] = FALSE
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        actions = np.zeros((len(obs), self.agent.n_actions), dtype=np.float64)
+        live = np.flatnonzero(~self.done)
+        if len(live) == 0:
+            return actions
+        phi = [self.agent.condition(self.tasks[b], self.formulas[b]) for b in live]
+        mean, std = self.agent.distribution(self.agent.features(obs[live]), phi)
+        mean, std = mean.numpy().astype(np.float64), std.numpy().astype(np.float64)
+        if self.stochastic:  # a ~ pi(. | s; phi), as in training
+            noise = np.stack([self.rngs[b].standard_normal(mean.shape[1]) for b in live])
+            mean = mean + std * noise
+        actions[live] = np.clip(mean, -1.0, 1.0)
+        return actions
