@@ -85,4 +85,7 @@ def describe_planner(agent, config: PlannerConfig) -> str:
 
     if isinstance(agent, FormulaAgent):
         return f"none ({agent.config.method} acts greedily on Q(s, a; task))"
+    if agent.config.is_formula:  # a continuous world's formula baseline (PPO)
+        how = "samples" if config.stochastic else "the mean"
+        return f"none ({agent.config.method} acts with {how} of its Gaussian pi(a | s; task))"
     return config.describe()

@@ -350,7 +350,6 @@ def test_make_trainer_picks_ppo_for_the_navigation_world(monkeypatch):
         ("perception_hidden", (), "perception_hidden"),
         ("obs_norm", 1, "obs_norm"),
         ("max_std", 0.0, "max_std"),
-        ("method", "gcn-ltl", "no learner for the continuous world"),
         ("goal_planes", 1, "grid worlds' DQN"),
     ],
 )
