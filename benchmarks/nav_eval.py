@@ -10,7 +10,8 @@ the table):
         --out docs/results/pointltl2 --tasks deepltl-zones
 
 Learning curves (each snapshot of ``fdo train --snapshot-every N`` of every run given as
-LABEL=RUN; development seed 7):
+LABEL=RUN, and the rows of earlier ``curve.csv`` files given with ``--csv``; development seed
+7):
 
     .venv/bin/python benchmarks/nav_eval.py curve --runs fdo=RUN1 no-value=RUN2 \\
         --tasks dnf recursive --out docs/results/fig8
@@ -161,6 +162,13 @@ def cmd_curve(args) -> None:
     out.mkdir(parents=True, exist_ok=True)
     tasks = expand(args.tasks)
     rows = []
+    for path in args.csv:  # curves evaluated before (e.g. of a run stopped earlier), joined
+        with open(path) as f:
+            for r in csv.DictReader(f):
+                rows.append(
+                    {"run": r["run"], "env_steps": int(r["env_steps"])}
+                    | {name: float(r[name]) for name in tasks}
+                )
     for spec in args.runs:
         label, _, run = spec.partition("=")
         for steps, path in _snapshots(Path(run)):
@@ -218,7 +226,8 @@ def main() -> None:
     s.add_argument("--seed", type=int, default=7)
     s.add_argument("--episodes", type=int, default=100)
     c = sub.add_parser("curve")
-    c.add_argument("--runs", nargs="+", required=True, help="LABEL=RUN_DIR")
+    c.add_argument("--runs", nargs="*", default=[], help="LABEL=RUN_DIR")
+    c.add_argument("--csv", nargs="*", default=[], help="curve.csv files to draw beside")
     c.add_argument("--env", default=None)
     c.add_argument("--tasks", nargs="+", default=["dnf", "recursive"])
     c.add_argument("--out", required=True)
