@@ -65,3 +65,15 @@ def test_shipped_checkpoint_solves_unseen_tasks(name, tasks, episodes, success, 
     assert s.episodes == episodes
     assert s.success[0] >= success, s
     assert s.optimality[0] >= optimality, s
+
+
+def test_shipped_navigation_agent_solves_unseen_tasks():
+    """checkpoints/nav1-point.pt (PPO options, the continuous planner with its shield) on 40 DNF
+    episodes of seed 99: measured success 0.950, yardstick optimality 0.302, about 20 s. A
+    continuous episode is costlier, hence fewer episodes and looser thresholds; optimality is the
+    yardstick's lower bound over the steps (docs/benchmarks.md, "Navigation")."""
+    torch.set_num_threads(1)
+    agent = load_agent(ROOT / "checkpoints" / "nav1-point.pt")
+    assert agent.config.env == "nav1-point"
+    s = summarize(evaluate(agent, resolve_env_id(agent.config.env), "dnf", 40, SEED))
+    assert s.success[0] >= 0.9 and s.optimality[0] >= 0.27, s
