@@ -35,7 +35,13 @@ from fdo.agents.formula_ppo_agent import FormulaPPOAgent
 from fdo.agents.ltl_dqn import FormulaTrainer
 from fdo.agents.ppo import PPOTrainer
 from fdo.agents.ppo_rollout import Rollout, as_tensor
-from fdo.agents.ppo_targets import bootstrap_values, clipped_surrogate, normalise, option_gae
+from fdo.agents.ppo_targets import (
+    bootstrap_values,
+    clipped_surrogate,
+    normalise,
+    option_gae,
+    update_stats,
+)
 
 
 class FormulaRollout(Rollout):
@@ -140,12 +146,7 @@ class FormulaPPOTrainer(FormulaTrainer):
         loss = policy_loss + c.vf_coef * critic_loss - c.ent_coef * entropy.mean()
         self.optimizer_step(loss)
         self.stats.q_loss = float(critic_loss.detach())
-        self.last_update.update(
-            policy_loss=float(policy_loss.detach()),
-            entropy=float(entropy.mean().detach()),
-            approx_kl=float(kl),
-            clip_fraction=float(clipped),
-        )
+        self.last_update.update(update_stats(policy_loss, entropy, kl, clipped))
 
     @torch.no_grad()
     def _rollout_rows(self) -> dict:

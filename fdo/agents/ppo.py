@@ -34,6 +34,7 @@ from fdo.agents.ppo_targets import (
     normalise,
     option_gae,
     remaining,
+    update_stats,
 )
 from fdo.agents.targets import clip_target, myopic_reward, v_target
 
@@ -207,12 +208,7 @@ class PPOTrainer(BaseTrainer):
             self.stats.v_loss = float(v_loss.detach())
         self.optimizer_step(loss)
         self.stats.q_loss = float(critic_loss.detach())
-        self.last_update.update(
-            policy_loss=float(policy_loss.detach()),
-            entropy=float(entropy.mean().detach()),
-            approx_kl=float(kl),
-            clip_fraction=float(clipped),
-        )
+        self.last_update.update(update_stats(policy_loss, entropy, kl, clipped))
 
     # ------------------------------------------------------------------ the update's rows
     @torch.no_grad()

@@ -57,6 +57,16 @@ def hindsight_weight(logp_relabelled: np.ndarray, logp_behaviour: np.ndarray, cl
     )
 
 
+def update_stats(policy_loss, entropy, kl, clipped) -> dict:
+    """What a PPO minibatch step reports (``progress.csv``'s PPO columns)."""
+    return dict(
+        policy_loss=float(policy_loss.detach()),
+        entropy=float(entropy.mean().detach()),
+        approx_kl=float(kl),
+        clip_fraction=float(clipped),
+    )
+
+
 LOG_RATIO_CAP = 20.0
 """|log pi / pi_old| above which a row's ratio is held at exp(+-20) (`clipped_surrogate`)."""
 
