@@ -1,7 +1,8 @@
 """Zero-shot evaluation: unseen DNF / Recursive tasks (A.3) or long-horizon DNF tasks (A.6,
 ``long:D``) on fresh layouts, run by the MPC option planner (or, for the GCN-LTL / GRU-LTL
 baselines, their formula-conditioned policy: greedy Q on the grids, the Gaussian actor in a
-continuous world), each episode scored against the exact optimum (``fdo.envs.oracle``).
+continuous world), each episode scored against the exact optimum (``fdo.envs.oracle``; in a
+continuous world, against the yardstick's lower bound, `yardstick_steps`).
 
 Every episode has its own seed, from which both its layout and (for sampled families) its task
 are drawn, so any single episode can be replayed with ``fdo solve --seed``, or straight from the
