@@ -20,6 +20,10 @@ The shield against no mask (development seed 7), on tasks with something to avoi
 
     .venv/bin/python benchmarks/nav_eval.py shield --checkpoint CKPT --tasks deepltl-zones
 
+The shield's motion model against the worlds' own motion:
+
+    .venv/bin/python benchmarks/nav_eval.py motion
+
 ``eval`` writes ``<task>-<seed>.json`` (``fdo eval --json`` files) and ``summary.md``;
 ``curve`` writes ``curve.csv`` and ``curve.png``. Steps are those of successful episodes (as
 the peers count them); optimality is the yardstick's lower bound over the steps taken (an
@@ -150,6 +154,35 @@ def cmd_shield(args) -> None:
             )
 
 
+def cmd_motion(args) -> None:
+    """How far the shield's motion model is off: from 64 worlds after 20 random steps, hold a
+    random action for ``--horizon`` steps, and compare the predicted body-frame displacement
+    with the world's."""
+    from fdo.envs import make_batch
+    from fdo.planner.continuous import MotionModel
+
+    print("| world | moved (median, m) | error (median, m) | error (90th pct, m) |")
+    print("| --- | --- | --- | --- |")
+    for env in args.envs:
+        model, world = MotionModel.fit(env), make_batch(env, 64)
+        rng = np.random.default_rng(args.seed)
+        obs = world.reset(seed=args.seed)
+        for _ in range(20):
+            obs, _ = world.step(rng.uniform(-1, 1, (64, 2)))
+        action = rng.uniform(-1, 1, (64, 2))
+        pos, mat = (x.copy() for x in world.robot_frame())
+        predicted = model.paths(model.state(obs), action, args.horizon)[:, -1]
+        for _ in range(args.horizon):
+            world.step(action)
+        d = (world.robot_frame()[0] - pos)[:, :2]
+        actual = np.einsum("bi,bij->bj", d, mat[:, :2, :2])  # into the starting body frame
+        err = np.hypot(*(predicted - actual).T)
+        print(
+            f"| {env} | {np.median(np.hypot(*actual.T)):.3f} | {np.median(err):.3f} "
+            f"| {np.percentile(err, 90):.3f} |"
+        )
+
+
 def _snapshots(run: Path) -> list[tuple[int, Path]]:
     return sorted(
         (int(re.search(r"agent-(\d+)\.pt$", p.name).group(1)), p)
@@ -234,8 +267,13 @@ def main() -> None:
     c.add_argument("--seed", type=int, default=7)
     c.add_argument("--episodes", type=int, default=100)
     c.add_argument("--every", type=int, default=0, help="only snapshots at multiples of this")
+    m = sub.add_parser("motion")
+    m.add_argument("--envs", nargs="+", default=["fdo/Nav1-Point-v0", "fdo/Nav1-Car-v0"])
+    m.add_argument("--horizon", type=int, default=20)
+    m.add_argument("--seed", type=int, default=5)
     args = ap.parse_args()
-    {"eval": cmd_eval, "shield": cmd_shield, "curve": cmd_curve}[args.cmd](args)
+    commands = {"eval": cmd_eval, "shield": cmd_shield, "curve": cmd_curve, "motion": cmd_motion}
+    commands[args.cmd](args)
 
 
 if __name__ == "__main__":

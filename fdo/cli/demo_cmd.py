@@ -26,7 +26,7 @@ def demo(
     import imageio.v2 as imageio
 
     from fdo.agents import load_agent
-    from fdo.envs import make_batch
+    from fdo.envs import ExactWorld, make_batch
     from fdo.evaluate import summarize
     from fdo.evaluate.zero_shot import (
         EpisodeRecord,
@@ -56,7 +56,7 @@ def demo(
     except (FileNotFoundError, ValueError, UnsolvableTask) as err:
         fail(str(err))
     frames, cells = [], []
-    grid = hasattr(make_batch(env_id, 1), "tabular")  # else continuous: its picture has a trail
+    grid = isinstance(make_batch(env_id, 1), ExactWorld)  # else continuous: a trail picture
     steps, success, history = run_episodes(
         agent,
         env_id,

@@ -54,7 +54,7 @@ def solve(
     import imageio.v2 as imageio
 
     from fdo.agents import load_agent
-    from fdo.envs import make_batch
+    from fdo.envs import ExactWorld, make_batch
     from fdo.evaluate.zero_shot import (
         UnsolvableTask,
         draw_episode,
@@ -109,7 +109,7 @@ def solve(
         seq = " -> ".join(str(lit) for lit in plan.sequence)
         typer.echo(f"step {plan.step:3d}  task {plan.formula}  plan {seq}  V={plan.value:.3f}")
     verdict = "solved" if success[0] else "FAILED"
-    exact = hasattr(world, "tabular")  # a grid's exact optimum, else the yardstick's bound
+    exact = isinstance(world, ExactWorld)  # a grid's exact optimum, else the yardstick's bound
     what = "optimum" if exact else "lower bound"
     typer.echo(f"{verdict} in {int(steps[0])} steps ({what} {optimum})")
     if episode is not None and "steps" in episode and "success" in episode:

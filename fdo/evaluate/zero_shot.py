@@ -25,7 +25,7 @@ from fdo.agents.agent import Agent
 from fdo.agents.formula_agent import FormulaAgent, FormulaPolicy
 from fdo.agents.formula_ppo_agent import FormulaGaussianPolicy, FormulaPPOAgent
 from fdo.agents.ppo_agent import PPOAgent
-from fdo.envs import make_batch, resolve_env_id
+from fdo.envs import ExactWorld, make_batch, resolve_env_id
 from fdo.envs.oracle import optimal_steps
 from fdo.logic import (
     FALSE,
@@ -147,7 +147,7 @@ def draw_episode(env_id: str, episode_seed_: int, sample: Callable, max_tries: i
     for attempt in range(max_tries):
         world.reset(seed=episode_seed_ if attempt == 0 else int(rng.integers(2**31 - 1)))
         formula = sample(rng)
-        if hasattr(world, "tabular"):
+        if isinstance(world, ExactWorld):
             steps = optimal_steps(world.tabular(0), formula, world.max_episode_steps).steps
         else:
             steps = yardstick_steps(world, formula)

@@ -84,12 +84,9 @@ class MotionModel:
         model.W = np.linalg.lstsq(X, Y, rcond=None)[0]
         return model
 
-    def paths(
-        self, state: np.ndarray, actions: np.ndarray, horizon: int
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """``(positions (M, horizon, 2), yaw (M,))``: where robots in ``state (M, 3)`` holding
-        ``actions (M, 2)`` will be after 1..horizon steps, in the body frame they have now, and
-        how far they will have turned at the end."""
+    def paths(self, state: np.ndarray, actions: np.ndarray, horizon: int) -> np.ndarray:
+        """``(M, horizon, 2)``: where robots in ``state (M, 3)`` holding ``actions (M, 2)`` will
+        be after 1..horizon steps, in the body frame they have now."""
         a = np.clip(actions, -1.0, 1.0)
         M = len(state)
         const = np.concatenate([a, np.ones((M, 1))], axis=1)
@@ -103,10 +100,10 @@ class MotionModel:
             )
             yaw = yaw + self.dt * s[:, 2]
             out[:, h] = pos
-        return out, yaw
+        return out
 
 
-_DETOUR = 0.1
+_CLEARANCE = 0.1
 """Metres the way round an unsafe zone keeps beyond the shield's margin."""
 
 
@@ -221,7 +218,7 @@ class ContinuousOptionPlanner(OptionPlanner):
             goals = points[i, self._goal_colours(b)][found[i, self._goal_colours(b)]]
             if len(goals):
                 goal = goals[np.argmin(np.hypot(goals[:, 0], goals[:, 1]))]
-                ways[i] = waypoint(goal, unsafe[i], self.radius + c.shield_margin + _DETOUR)
+                ways[i] = waypoint(goal, unsafe[i], self.radius + c.shield_margin + _CLEARANCE)
         rng = np.random.default_rng([c.seed, self.t])
         box = np.array([(x, y) for x in (-1.0, 0.0, 1.0) for y in (-1.0, 0.0, 1.0)])
         samples = mean[:, None] + std[:, None] * rng.standard_normal((M, c.shield_samples, A))
@@ -229,7 +226,7 @@ class ContinuousOptionPlanner(OptionPlanner):
             [mean[:, None], np.clip(samples, -1, 1), np.broadcast_to(box, (M, 9, A))], axis=1
         )  # (M, K, A)
         K = cands.shape[1]
-        paths, _ = self.motion.paths(
+        paths = self.motion.paths(
             np.repeat(self.motion.state(obs), K, axis=0), cands.reshape(M * K, A), c.shield_horizon
         )
         paths = paths.reshape(M, K, c.shield_horizon, 2)

@@ -59,11 +59,12 @@ def test_observation_slices_cover_the_observation():
 
 def test_motion_model_drives_forward_and_turns_the_right_way():
     model = MotionModel.fit(NAV1)
-    still = np.zeros((2, 3))
-    paths, yaw = model.paths(still, np.array([[1.0, 0.0], [0.0, 1.0]]), 30)
-    ahead, turned = paths[0, -1], paths[1, -1]
+    still = np.zeros((3, 3))
+    paths = model.paths(still, np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]), 30)
+    ahead, in_place, left = paths[:, -1]
     assert ahead[0] > 0.3 and abs(ahead[1]) < 0.05  # forward is the Point's +x
-    assert np.hypot(*turned) < 0.05 and yaw[1] > 1.0  # (0, 1) turns counter-clockwise in place
+    assert np.hypot(*in_place) < 0.05  # (0, 1) only turns
+    assert left[1] > 0.1  # (1, 1) curves counter-clockwise, to the robot's left
 
 
 def test_waypoint_goes_straight_when_clear_and_round_a_disc_in_the_way():
