@@ -19,7 +19,10 @@ what the robot itself observes:
 * candidate actions: the option's own, samples of its Gaussian and the 9 corners, edge
   midpoints and centre of the action box; each is held for ``shield_horizon`` steps through
   the model, and a candidate is *safe* if the predicted path keeps ``shield_margin`` metres
-  outside every zone to avoid (whose radius the task's membership rule gives).
+  outside every zone to avoid (whose radius the task's membership rule gives);
+* in a bounded world (PointLtl2's ±3.3, which ends an episode as a failure) also inside the
+  boundary: the robot's position comes from the four wall sensors and its heading from the
+  magnetometer (a compass), so the path can be put in the world frame (`world_pose`).
 
 The option's own action is kept whenever it is safe, so the shield never touches an episode
 that is not about to enter a zone to avoid. Otherwise the planner takes the safe candidate
@@ -38,6 +41,7 @@ import torch
 
 from fdo.envs import make_batch
 from fdo.envs.nav.lidar import decode_lidar
+from fdo.envs.nav.robots import MAGNETIC
 from fdo.logic import FALSE
 from fdo.planner.config import PlannerConfig
 from fdo.planner.mpc import OptionPlanner
@@ -103,6 +107,18 @@ class MotionModel:
         return out
 
 
+def world_pose(obs: np.ndarray, walls: slice, magnetometer: slice, field: np.ndarray):
+    """``(B, 2)`` position and ``(B,)`` yaw of robots in a bounded world, from raw
+    observations: the wall sensors ``exp(-|x - b|), exp(-|x + b|), exp(-|y - b|), exp(-|y + b|)``
+    give ``x = (ln s_0 - ln s_1) / 2`` (and y alike) inside the boundary; the magnetometer
+    reads the world's ``field`` in the body frame, turned by minus the yaw."""
+    s = np.log(np.maximum(obs[:, walls].astype(np.float64), 1e-300))
+    pos = 0.5 * np.stack([s[:, 0] - s[:, 1], s[:, 2] - s[:, 3]], axis=1)
+    m = obs[:, magnetometer].astype(np.float64)
+    yaw = np.arctan2(field[1], field[0]) - np.arctan2(m[:, 1], m[:, 0])
+    return pos, yaw
+
+
 _CLEARANCE = 0.1
 """Metres the way round an unsafe zone keeps beyond the shield's margin."""
 
@@ -161,6 +177,10 @@ class ContinuousOptionPlanner(OptionPlanner):
             world.lidar_alias,
         )
         self.radius = world.radius
+        self.boundary = world.boundary
+        if self.boundary is not None:
+            self.walls, self.magnetometer = sl["walls"], sl["magnetometer"]
+            self.field = np.array([float(v) for v in MAGNETIC.split()])
         world.close()
         self.motion = MotionModel.fit(env_id)
         self.shielded = 0
@@ -198,7 +218,8 @@ class ContinuousOptionPlanner(OptionPlanner):
             mean = mean + std * noise
         actions[envs] = np.clip(mean, -1.0, 1.0)
         if self.config.avoid_unsafe:
-            rows = [i for i, b in enumerate(envs) if self.unsafe[b]]
+            bounded = self.boundary is not None
+            rows = [i for i, b in enumerate(envs) if self.unsafe[b] or bounded]
             if rows:
                 rows = np.array(rows)
                 actions[envs[rows]] = self._shield(
@@ -207,7 +228,7 @@ class ContinuousOptionPlanner(OptionPlanner):
         return actions
 
     def _shield(self, obs: np.ndarray, envs: np.ndarray, mean: np.ndarray, std: np.ndarray):
-        """The actions of ``envs`` (which have unsafe colours) after the shield."""
+        """The actions of ``envs`` (which have unsafe colours, or a boundary) after the shield."""
         c = self.config
         M, A = mean.shape
         rings = obs[:, self.lidar].reshape(M, self.n_colours, self.bins)
@@ -223,7 +244,12 @@ class ContinuousOptionPlanner(OptionPlanner):
         box = np.array([(x, y) for x in (-1.0, 0.0, 1.0) for y in (-1.0, 0.0, 1.0)])
         samples = mean[:, None] + std[:, None] * rng.standard_normal((M, c.shield_samples, A))
         cands = np.concatenate(
-            [mean[:, None], np.clip(samples, -1, 1), np.broadcast_to(box, (M, 9, A))], axis=1
+            [
+                np.clip(mean[:, None], -1, 1),
+                np.clip(samples, -1, 1),
+                np.broadcast_to(box, (M, 9, A)),
+            ],
+            axis=1,
         )  # (M, K, A)
         K = cands.shape[1]
         paths = self.motion.paths(
@@ -235,6 +261,13 @@ class ContinuousOptionPlanner(OptionPlanner):
             if len(unsafe[i]):
                 d = np.linalg.norm(paths[i, :, :, None] - unsafe[i][None, None], axis=-1)
                 clearance[i] = d.min(axis=(1, 2)) - self.radius
+        if self.boundary is not None:  # the path in the world frame, inside the boundary
+            pos, yaw = world_pose(obs, self.walls, self.magnetometer, self.field)
+            c_, s_ = np.cos(yaw)[:, None, None], np.sin(yaw)[:, None, None]
+            wx = pos[:, 0, None, None] + c_ * paths[..., 0] - s_ * paths[..., 1]
+            wy = pos[:, 1, None, None] + s_ * paths[..., 0] + c_ * paths[..., 1]
+            inside = self.boundary - np.maximum(np.abs(wx), np.abs(wy)).max(axis=2)
+            clearance = np.minimum(clearance, inside)
         to_way = np.linalg.norm(paths - ways[:, None, None], axis=-1).min(axis=2)
         safe = clearance > c.shield_margin
         # The option's own action if safe; else the safe candidate whose path comes closest to

@@ -9,10 +9,11 @@ from fdo.agents import PPOAgent, preset
 from fdo.envs import make_batch
 from fdo.envs.nav import NavLayout
 from fdo.envs.nav.lidar import decode_lidar, ego_xy, pseudo_lidar
+from fdo.envs.nav.robots import MAGNETIC
 from fdo.evaluate.zero_shot import evaluate, run_episodes, yardstick_steps
 from fdo.logic import parse_task
 from fdo.planner import PlannerConfig
-from fdo.planner.continuous import ContinuousOptionPlanner, MotionModel, waypoint
+from fdo.planner.continuous import ContinuousOptionPlanner, MotionModel, waypoint, world_pose
 
 NAV1 = "fdo/Nav1-Point-v0"
 
@@ -55,6 +56,22 @@ def test_observation_slices_cover_the_observation():
         assert ends[0][0] == 0 and ends[-1][1] == world.observation_shape[0]
         assert all(a[1] == b[0] for a, b in zip(ends, ends[1:]))
         assert sl["lidar"].stop - sl["lidar"].start == len(world.propositions) * 16
+
+
+@pytest.mark.parametrize("env", ["fdo/PointLtl2-v0"])
+def test_world_pose_reads_position_and_heading_from_walls_and_compass(env):
+    world = make_batch(env, 50)
+    obs = world.reset(seed=4)
+    rng = np.random.default_rng(0)
+    for _ in range(30):  # somewhere else, turned
+        obs, _ = world.step(rng.uniform(-1, 1, (50, 2)))
+    sl = world.observation_slices()
+    field = np.array([float(v) for v in MAGNETIC.split()])
+    pos, yaw = world_pose(obs, sl["walls"], sl["magnetometer"], field)
+    true_pos, mat = world.robot_frame()
+    true_yaw = np.arctan2(mat[:, 1, 0], mat[:, 0, 0])
+    assert np.abs(pos - true_pos[:, :2]).max() < 1e-3
+    assert np.abs(np.angle(np.exp(1j * (yaw - true_yaw)))).max() < 0.01  # float32 sensors
 
 
 def test_motion_model_drives_forward_and_turns_the_right_way():
@@ -134,14 +151,13 @@ def test_the_shield_keeps_a_straight_option_out_of_the_zone_to_avoid(shift):
     assert outcomes[True][0] is True and outcomes[True][2] > 0
 
 
-def test_the_planner_acts_in_the_box_and_ends_failures_out_of_bounds():
+def test_the_shield_keeps_a_robot_inside_the_boundary_which_ends_it_unshielded():
     world = make_batch("fdo/PointLtl2-v0", 1)
     config = preset("nav1-point", env="fdo/PointLtl2-v0")
     agent = PPOAgent(config, world.observation_shape, 2, world.propositions)
     with torch.no_grad():  # full speed ahead, whatever it sees
         agent.actor.mean.weight.zero_()
         agent.actor.mean.bias.copy_(torch.tensor([5.0, 0.0]))
-    planner = ContinuousOptionPlanner(agent, "fdo/PointLtl2-v0", PlannerConfig(stochastic=False))
     layout = NavLayout(
         robot=(2.0, 0.0),
         heading=0.0,
@@ -151,12 +167,18 @@ def test_the_planner_acts_in_the_box_and_ends_failures_out_of_bounds():
         radius=0.4,
     )
     task = parse_task("ltl:F magenta", agent.propositions)
-    planner.reset([task])
-    obs = world.reset(layouts=[layout])
-    action = planner.act(obs)
-    assert action.shape == (1, 2) and np.abs(action).max() <= 1.0
-    steps, success, _ = run_episodes(agent, "fdo/PointLtl2-v0", [layout], [task], planner)
-    assert not success[0] and str(planner.formulas[0]) == "false" and steps[0] < 200
+    outcomes = {}
+    for avoid in (False, True):
+        planner = ContinuousOptionPlanner(
+            agent, "fdo/PointLtl2-v0", PlannerConfig(stochastic=False, avoid_unsafe=avoid)
+        )
+        planner.reset([task])
+        action = planner.act(world.reset(layouts=[layout]))
+        assert action.shape == (1, 2) and np.abs(action).max() <= 1.0
+        steps, success, _ = run_episodes(agent, "fdo/PointLtl2-v0", [layout], [task], planner)
+        outcomes[avoid] = (int(steps[0]), str(planner.formulas[0]), planner.shielded)
+    assert outcomes[False][1] == "false" and outcomes[False][0] < 200  # out of bounds
+    assert outcomes[True][1] != "false" and outcomes[True][0] > 500 and outcomes[True][2] > 0
 
 
 def test_evaluation_in_a_navigation_world_scores_against_the_yardstick():
