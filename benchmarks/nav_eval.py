@@ -11,7 +11,8 @@ the table):
 
 Learning curves (each snapshot of ``fdo train --snapshot-every N`` of every run given as
 LABEL=RUN, and the rows of earlier ``curve.csv`` files given with ``--csv``; development seed
-7):
+7), or of the evaluations a run made while training (``--evals LABEL=RUN/evals.csv``, its
+``eval_seed``; pass that seed and ``eval_episodes`` for the axis label):
 
     .venv/bin/python benchmarks/nav_eval.py curve --runs fdo=RUN1 no-value=RUN2 \\
         --tasks dnf recursive --out docs/results/fig8
@@ -202,6 +203,16 @@ def cmd_curve(args) -> None:
                     {"run": r["run"], "env_steps": int(r["env_steps"])}
                     | {name: float(r[name]) for name in tasks}
                 )
+    for spec in args.evals:  # a run's own evaluations during training (evals.csv), as they are
+        label, _, path = spec.partition("=")
+        by_steps: dict[int, dict] = {}
+        with open(path) as f:
+            for r in csv.DictReader(f):
+                if r["family"] in tasks:
+                    steps = int(r["env_steps"])
+                    by_steps.setdefault(steps, {"run": label, "env_steps": steps})
+                    by_steps[steps][r["family"]] = float(r["success"])
+        rows += [r for _, r in sorted(by_steps.items()) if all(n in r for n in tasks)]
     for spec in args.runs:
         label, _, run = spec.partition("=")
         for steps, path in _snapshots(Path(run)):
@@ -261,6 +272,9 @@ def main() -> None:
     c = sub.add_parser("curve")
     c.add_argument("--runs", nargs="*", default=[], help="LABEL=RUN_DIR")
     c.add_argument("--csv", nargs="*", default=[], help="curve.csv files to draw beside")
+    c.add_argument(
+        "--evals", nargs="*", default=[], help="LABEL=evals.csv: a run's evaluations in training"
+    )
     c.add_argument("--env", default=None)
     c.add_argument("--tasks", nargs="+", default=["dnf", "recursive"])
     c.add_argument("--out", required=True)
