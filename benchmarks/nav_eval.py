@@ -34,6 +34,7 @@ upper bound on the true optimality, since the bound ignores dynamics and avoidan
 from __future__ import annotations
 
 import argparse
+import ast
 import csv
 import math
 import re
@@ -82,7 +83,8 @@ def _planner(agent, sets: list[str]) -> PlannerConfig:
     given = {}
     for item in sets:
         key, _, value = item.partition("=")
-        given[key] = eval(value, {"__builtins__": {}}, {"true": True, "false": False})
+        words = {"true": True, "false": False, "none": None}
+        given[key] = words[value.lower()] if value.lower() in words else ast.literal_eval(value)
     return PlannerConfig.for_agent(agent, **given)
 
 
