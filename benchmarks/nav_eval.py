@@ -25,7 +25,8 @@ The shield's motion model against the worlds' own motion:
 
     .venv/bin/python benchmarks/nav_eval.py motion
 
-``eval`` writes ``<task>-<seed>.json`` (``fdo eval --json`` files) and ``summary.md``;
+``eval`` writes ``<task>-<seed>.json`` (``fdo eval --json`` files) and ``summary.md``
+(``summary DIR`` writes it again from the files, e.g. of evaluations split over processes);
 ``curve`` writes ``curve.csv`` and ``curve.png``. Steps are those of successful episodes (as
 the peers count them); optimality is the yardstick's lower bound over the steps taken (an
 upper bound on the true optimality, since the bound ignores dynamics and avoidance).
@@ -36,6 +37,7 @@ from __future__ import annotations
 import argparse
 import ast
 import csv
+import json
 import math
 import re
 import time
@@ -88,18 +90,28 @@ def _planner(agent, sets: list[str]) -> PlannerConfig:
     return PlannerConfig.for_agent(agent, **given)
 
 
-def cmd_eval(args) -> None:
-    agent = load_agent(args.checkpoint)
-    env = resolve_world(agent, args.env, str(args.checkpoint))
-    planner = _planner(agent, args.set)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    lines = [
-        f"# `{args.checkpoint}` on {env}",
+def _row(name: str, text: str, pooled: list[dict], per_seed: list[float]) -> str:
+    """One table row from the episode records (as dicts) of a task over its seeds."""
+    won = [r for r in pooled if r["success"]]
+    s, o = _ci([r["success"] for r in pooled]), _ci([r["optimality"] for r in pooled])
+    n = Counter(r["outcome"] for r in pooled)
+    peers = PEERS.get(name, ("", "", ""))
+    task = text.removeprefix("ltl:").replace("|", "\\|")
+    return (
+        f"| `{task}` | {s[0]:.3f} ± {s[1]:.3f} | {_ci([r['steps'] for r in won])[0]:.0f} | "
+        f"{_ci([r['optimal_steps'] for r in won])[0]:.0f} | {o[0]:.3f} ± {o[1]:.3f} | "
+        + " / ".join(f"{x:.3f}" for x in per_seed)
+        + f" | {n['success']} / {n['falsified']} / {n['timeout']} | "
+        + " | ".join(peers)
+        + " |"
+    )
+
+
+def _table(title: str, command: str, planner: str, rows: list[str]) -> list[str]:
+    return [
+        f"# {title}",
         "",
-        f"Command: `python benchmarks/nav_eval.py eval --checkpoint {args.checkpoint} --tasks "
-        f"{' '.join(args.tasks)} --seeds {' '.join(map(str, args.seeds))} --episodes "
-        f"{args.episodes}`; planner {planner.describe()}. Success and optimality: mean ± 95% CI "
+        f"Command: `{command}`; planner {planner}. Success and optimality: mean ± 95% CI "
         "over all episodes; steps: mean over successful episodes, beside the yardstick's lower "
         "bound for them. Outcomes: successes / falsified (an avoided zone entered or the "
         "boundary crossed) / time-outs.",
@@ -107,7 +119,41 @@ def cmd_eval(args) -> None:
         "| task | success | steps | lower bound | optimality | per seed | outcomes | DeepLTL "
         "| GCRL-LTL | LTL2Action |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        *rows,
     ]
+
+
+def cmd_summary(args) -> None:
+    """summary.md again from a folder's ``<task>-<seed>.json`` files (e.g. of ``eval`` runs
+    split over processes by seed or task and written into one folder)."""
+    out = Path(args.dir)
+    rows, planner, command = [], "", ""
+    for name, text in expand(args.tasks).items():
+        pooled, per_seed = [], []
+        for seed in args.seeds:
+            data = json.loads((out / f"{name}-{seed}.json").read_text())
+            pooled += data["episodes"]
+            per_seed.append(float(np.mean([r["success"] for r in data["episodes"]])))
+            st = data["settings"]
+            planner = json.dumps(st["planner"])
+            command = (
+                f"python benchmarks/nav_eval.py eval --checkpoint {st['checkpoint']} --tasks "
+                f"{' '.join(args.tasks)} --seeds {' '.join(map(str, args.seeds))} --episodes "
+                f"{st['episodes']}"
+            )
+        rows.append(_row(name, text, pooled, per_seed))
+    lines = _table(f"`{out}`, joined", command, planner, rows)
+    (out / "summary.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+def cmd_eval(args) -> None:
+    agent = load_agent(args.checkpoint)
+    env = resolve_world(agent, args.env, str(args.checkpoint))
+    planner = _planner(agent, args.set)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
     for name, text in expand(args.tasks).items():
         pooled, per_seed = [], []
         for seed in args.seeds:
@@ -116,23 +162,18 @@ def cmd_eval(args) -> None:
             settings = eval_settings(
                 agent, args.checkpoint, env, text, args.episodes, seed, planner
             )
-            write_records(out / f"{name}-{seed}.json", settings, records)
-            pooled += records
+            path = out / f"{name}-{seed}.json"
+            write_records(path, settings, records)
+            pooled += json.loads(path.read_text())["episodes"]  # as `summary` reads them
             per_seed.append(float(np.mean([r.success for r in records])))
             print(f"{name} seed {seed}: success {per_seed[-1]:.3f} ({time.time() - t0:.0f} s)")
-        won = [r for r in pooled if r.success]
-        s, o = _ci([r.success for r in pooled]), _ci([r.optimality for r in pooled])
-        n = Counter(r.outcome for r in pooled)
-        peers = PEERS.get(name, ("", "", ""))
-        task = text.removeprefix("ltl:").replace("|", "\\|")
-        lines.append(
-            f"| `{task}` | {s[0]:.3f} ± {s[1]:.3f} | {_ci([r.steps for r in won])[0]:.0f} | "
-            f"{_ci([r.optimal_steps for r in won])[0]:.0f} | {o[0]:.3f} ± {o[1]:.3f} | "
-            + " / ".join(f"{x:.3f}" for x in per_seed)
-            + f" | {n['success']} / {n['falsified']} / {n['timeout']} | "
-            + " | ".join(peers)
-            + " |"
-        )
+        rows.append(_row(name, text, pooled, per_seed))
+    command = (
+        f"python benchmarks/nav_eval.py eval --checkpoint {args.checkpoint} --tasks "
+        f"{' '.join(args.tasks)} --seeds {' '.join(map(str, args.seeds))} --episodes "
+        f"{args.episodes}"
+    )
+    lines = _table(f"`{args.checkpoint}` on {env}", command, planner.describe(), rows)
     (out / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
@@ -283,12 +324,22 @@ def main() -> None:
     c.add_argument("--seed", type=int, default=7)
     c.add_argument("--episodes", type=int, default=100)
     c.add_argument("--every", type=int, default=0, help="only snapshots at multiples of this")
+    j = sub.add_parser("summary", help="summary.md from an eval folder's per-episode files")
+    j.add_argument("dir")
+    j.add_argument("--tasks", nargs="+", default=["dnf", "recursive"])
+    j.add_argument("--seeds", type=int, nargs="+", default=[1001, 1002, 1003])
     m = sub.add_parser("motion")
     m.add_argument("--envs", nargs="+", default=["fdo/Nav1-Point-v0", "fdo/Nav1-Car-v0"])
     m.add_argument("--horizon", type=int, default=20)
     m.add_argument("--seed", type=int, default=5)
     args = ap.parse_args()
-    commands = {"eval": cmd_eval, "shield": cmd_shield, "curve": cmd_curve, "motion": cmd_motion}
+    commands = {
+        "eval": cmd_eval,
+        "shield": cmd_shield,
+        "curve": cmd_curve,
+        "motion": cmd_motion,
+        "summary": cmd_summary,
+    }
     commands[args.cmd](args)
 
 

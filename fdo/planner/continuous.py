@@ -107,15 +107,19 @@ class MotionModel:
         return out
 
 
-def world_pose(obs: np.ndarray, walls: slice, magnetometer: slice, field: np.ndarray):
+_FIELD = np.array([float(v) for v in MAGNETIC.split()])
+"""The worlds' magnetic field (world frame), which the magnetometer reads in the body frame."""
+
+
+def world_pose(obs: np.ndarray, walls: slice, magnetometer: slice):
     """``(B, 2)`` position and ``(B,)`` yaw of robots in a bounded world, from raw
     observations: the wall sensors ``exp(-|x - b|), exp(-|x + b|), exp(-|y - b|), exp(-|y + b|)``
     give ``x = (ln s_0 - ln s_1) / 2`` (and y alike) inside the boundary; the magnetometer
-    reads the world's ``field`` in the body frame, turned by minus the yaw."""
+    reads the world's field in the body frame, turned by minus the yaw."""
     s = np.log(np.maximum(obs[:, walls].astype(np.float64), 1e-300))
     pos = 0.5 * np.stack([s[:, 0] - s[:, 1], s[:, 2] - s[:, 3]], axis=1)
     m = obs[:, magnetometer].astype(np.float64)
-    yaw = np.arctan2(field[1], field[0]) - np.arctan2(m[:, 1], m[:, 0])
+    yaw = np.arctan2(_FIELD[1], _FIELD[0]) - np.arctan2(m[:, 1], m[:, 0])
     return pos, yaw
 
 
@@ -180,7 +184,6 @@ class ContinuousOptionPlanner(OptionPlanner):
         self.boundary = world.boundary
         if self.boundary is not None:
             self.walls, self.magnetometer = sl["walls"], sl["magnetometer"]
-            self.field = np.array([float(v) for v in MAGNETIC.split()])
         world.close()
         self.motion = MotionModel.fit(env_id)
         self.shielded = 0
@@ -262,7 +265,7 @@ class ContinuousOptionPlanner(OptionPlanner):
                 d = np.linalg.norm(paths[i, :, :, None] - unsafe[i][None, None], axis=-1)
                 clearance[i] = d.min(axis=(1, 2)) - self.radius
         if self.boundary is not None:  # the path in the world frame, inside the boundary
-            pos, yaw = world_pose(obs, self.walls, self.magnetometer, self.field)
+            pos, yaw = world_pose(obs, self.walls, self.magnetometer)
             c_, s_ = np.cos(yaw)[:, None, None], np.sin(yaw)[:, None, None]
             wx = pos[:, 0, None, None] + c_ * paths[..., 0] - s_ * paths[..., 1]
             wy = pos[:, 1, None, None] + s_ * paths[..., 0] + c_ * paths[..., 1]

@@ -9,7 +9,6 @@ from fdo.agents import PPOAgent, preset
 from fdo.envs import make_batch
 from fdo.envs.nav import NavLayout
 from fdo.envs.nav.lidar import decode_lidar, ego_xy, pseudo_lidar
-from fdo.envs.nav.robots import MAGNETIC
 from fdo.evaluate.zero_shot import evaluate, run_episodes, yardstick_steps
 from fdo.logic import parse_task
 from fdo.planner import PlannerConfig
@@ -58,16 +57,14 @@ def test_observation_slices_cover_the_observation():
         assert sl["lidar"].stop - sl["lidar"].start == len(world.propositions) * 16
 
 
-@pytest.mark.parametrize("env", ["fdo/PointLtl2-v0"])
-def test_world_pose_reads_position_and_heading_from_walls_and_compass(env):
-    world = make_batch(env, 50)
+def test_world_pose_reads_position_and_heading_from_walls_and_compass():
+    world = make_batch("fdo/PointLtl2-v0", 50)
     obs = world.reset(seed=4)
     rng = np.random.default_rng(0)
     for _ in range(30):  # somewhere else, turned
         obs, _ = world.step(rng.uniform(-1, 1, (50, 2)))
     sl = world.observation_slices()
-    field = np.array([float(v) for v in MAGNETIC.split()])
-    pos, yaw = world_pose(obs, sl["walls"], sl["magnetometer"], field)
+    pos, yaw = world_pose(obs, sl["walls"], sl["magnetometer"])
     true_pos, mat = world.robot_frame()
     true_yaw = np.arctan2(mat[:, 1, 0], mat[:, 0, 0])
     assert np.abs(pos - true_pos[:, :2]).max() < 1e-3
