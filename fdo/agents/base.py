@@ -182,11 +182,15 @@ class BaseTrainer(abc.ABC):
         random = self.rng.integers(0, self.n_actions, size=len(obs))
         return np.where(explore, random, greedy)
 
+    def world_action(self, actions: np.ndarray) -> np.ndarray:
+        """What the world receives for the actions ``act`` chose (and the episode stores)."""
+        return actions
+
     def step(self) -> None:
         """One step of every env of the batch, the episodes it ended, and the updates due."""
         B = self.config.num_envs
         actions = self.act(self.obs, self.conditions(), self.epsilon())
-        obs, labels = self.world.step(actions)
+        obs, labels = self.world.step(self.world_action(actions))
         rows, t = np.arange(B), self.ep_len.copy()
         self.ep_actions[rows, t] = actions
         self.ep_obs[rows, t + 1] = obs

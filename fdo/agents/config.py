@@ -157,6 +157,11 @@ class TrainConfig:
     DeepLTL's actor). Not in the paper: the worlds clip actions to [-1, 1], and the entropy
     bonus widens an unbounded std past the clip (docs/benchmarks.md, "Does PPO learn on
     Nav1-Point?")."""
+    action_squash: str = "clip"
+    """How the actor's Gaussian sample becomes the world's action: ``clip`` (the world clips it
+    to [-1, 1]; the paper's form) or ``tanh`` (a squashed Gaussian, a = tanh(u), whose entropy
+    bonus is the squashed action's and so bounded). Not in the paper (docs/agent.md,
+    "Navigation: options trained with PPO")."""
     obs_norm: bool = True
     """Normalise observations by running mean and variance, clipped to +-10 (CleanRL's recipe,
     not in the paper; the statistics change only between updates)."""
@@ -228,6 +233,7 @@ class TrainConfig:
             "clip_eps": 0.0 < c.clip_eps < 1.0,
             "her_is_clip": c.her_is_clip > 0,
             "max_std": c.max_std is None or c.max_std > 0.01,
+            "action_squash": c.action_squash in ("clip", "tanh"),
             "perception_hidden": len(c.perception_hidden) >= 1
             and all(h >= 1 for h in c.perception_hidden),
         }

@@ -38,6 +38,7 @@ from fdo.agents.ppo_rollout import Rollout, as_tensor
 from fdo.agents.ppo_targets import (
     bootstrap_values,
     clipped_surrogate,
+    entropy_noise,
     normalise,
     option_gae,
     update_stats,
@@ -104,7 +105,10 @@ class FormulaPPOTrainer(FormulaTrainer):
         r, t = self.buffer, self.buffer.t
         r.obs[t], r.actions[t], r.logp[t], r.value[t] = obs, actions, logp, value
         r.formulas[t] = list(conditions)
-        return actions  # the world clips them to its box
+        return actions  # Gaussian samples u; the world gets world_action(u)
+
+    def world_action(self, actions: np.ndarray) -> np.ndarray:
+        return self.agent.to_world(actions)  # clipped, or squashed by tanh
 
     def record_step(self, labels: np.ndarray, t: np.ndarray):
         success, terminal = super().record_step(labels, t)  # progress; -c, + R_F on true
@@ -138,7 +142,8 @@ class FormulaPPOTrainer(FormulaTrainer):
         """One minibatch: PPO's clipped loss and the critic's regression, one Adam step."""
         c, idx = self.config, torch.from_numpy(rows)
         formulas = [data["formulas"][i] for i in rows]
-        logp, entropy, value = self.agent.evaluate(x[idx], formulas, data["actions"][idx])
+        noise = entropy_noise(self.rng, len(rows), self.n_actions, c.action_squash)
+        logp, entropy, value = self.agent.evaluate(x[idx], formulas, data["actions"][idx], noise)
         policy_loss, kl, clipped = clipped_surrogate(
             logp, data["logp"][idx], normalise(data["adv"][idx]), torch.ones(len(rows)), c.clip_eps
         )

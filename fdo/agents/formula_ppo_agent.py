@@ -27,8 +27,9 @@ from fdo.nets.continuous import (
     GaussianActor,
     OptionValue,
     RunningNorm,
-    gaussian_entropy,
+    action_entropy,
     gaussian_log_prob,
+    to_world,
 )
 from fdo.nets.formula import make_formula_encoder
 
@@ -117,14 +118,19 @@ class FormulaPPOAgent(Exportable, torch.nn.Module):
         """Mean and std of pi(. | s; phi) for normalised observations ``x``."""
         return self.actor(x, formulas)
 
-    def evaluate(self, x: torch.Tensor, formulas, actions: torch.Tensor):
-        """log pi(a | s; phi), its entropy and V(s; phi), for a PPO loss."""
+    def evaluate(self, x: torch.Tensor, formulas, actions: torch.Tensor, noise=None):
+        """log pi(u | s; phi) of the Gaussian samples ``actions``, the action's entropy and
+        V(s; phi), for a PPO loss (as `fdo.agents.PPOAgent.evaluate`)."""
         mean, std = self.actor(x, formulas)
         return (
             gaussian_log_prob(mean, std, actions),
-            gaussian_entropy(std),
+            action_entropy(mean, std, self.config.action_squash, noise),
             self.critic(x, formulas),
         )
+
+    def to_world(self, u):
+        """The world's actions of Gaussian samples ``u`` (``action_squash``: clip or tanh)."""
+        return to_world(u, self.config.action_squash)
 
     @torch.no_grad()
     def act(self, obs, formulas, noise: np.ndarray | None = None):
@@ -185,5 +191,5 @@ class FormulaGaussianPolicy:
         if self.stochastic:  # a ~ pi(. | s; phi), as in training
             noise = np.stack([self.rngs[b].standard_normal(mean.shape[1]) for b in live])
             mean = mean + std * noise
-        actions[live] = np.clip(mean, -1.0, 1.0)
+        actions[live] = self.agent.to_world(mean)
         return actions

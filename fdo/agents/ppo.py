@@ -30,6 +30,7 @@ from fdo.agents.ppo_targets import (
     bootstrap_values,
     clipped_surrogate,
     columns,
+    entropy_noise,
     hindsight_weight,
     normalise,
     option_gae,
@@ -116,7 +117,10 @@ class PPOTrainer(BaseTrainer):
             value,
         )
         self.ep_logp[np.arange(len(obs)), self.ep_len] = logp
-        return actions  # the world clips them to its box
+        return actions  # Gaussian samples u; the world gets world_action(u)
+
+    def world_action(self, actions: np.ndarray) -> np.ndarray:
+        return self.agent.to_world(actions)  # clipped, or squashed by tanh
 
     def record_step(self, labels: np.ndarray, t: np.ndarray):
         c, r, rows = self.config, self.buffer, np.arange(len(t))
@@ -192,8 +196,9 @@ class PPOTrainer(BaseTrainer):
         """One minibatch: PPO's clipped loss, the option critic's and V's regressions, one
         Adam step on their sum (as the grid learner sums Q's and V's losses)."""
         c, agent, idx = self.config, self.agent, torch.from_numpy(rows)
+        noise = entropy_noise(self.rng, len(rows), self.n_actions, c.action_squash)
         logp, entropy, value = agent.evaluate(
-            data["x"][idx], data["seq"][idx], data["actions"][idx]
+            data["x"][idx], data["seq"][idx], data["actions"][idx], noise
         )
         policy_loss, kl, clipped = clipped_surrogate(
             logp, data["logp"][idx], normalise(data["adv"][idx]), data["weight"][idx], c.clip_eps

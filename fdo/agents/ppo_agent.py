@@ -18,8 +18,9 @@ from fdo.nets.continuous import (
     OptionValue,
     RunningNorm,
     VectorSequenceValue,
-    gaussian_entropy,
+    action_entropy,
     gaussian_log_prob,
+    to_world,
 )
 
 FORMAT = "fdo-ppo-agent-v1"
@@ -75,20 +76,28 @@ class PPOAgent(Exportable, torch.nn.Module):
         """Mean and std of pi_{xi[0]}(. | s; xi[1:]) for normalised observations ``x``."""
         return self.actor(x, *self.split(sequences))
 
-    def evaluate(self, x: torch.Tensor, sequences, actions: torch.Tensor):
-        """log pi(a | s; xi), its entropy and V_g(s; xi), for a PPO loss."""
+    def evaluate(self, x: torch.Tensor, sequences, actions: torch.Tensor, noise=None):
+        """log pi(u | s; xi) of the Gaussian samples ``actions``, the entropy of the action
+        (`fdo.nets.continuous.action_entropy`, ``noise`` for its estimate) and V_g(s; xi), for
+        a PPO loss. With ``tanh`` the Jacobian of the squash is left out of the log-probability:
+        it does not depend on the weights, so PPO's ratio is the same without it."""
         goal, future = self.split(sequences)
         mean, std = self.actor(x, goal, future)
         return (
             gaussian_log_prob(mean, std, actions),
-            gaussian_entropy(std),
+            action_entropy(mean, std, self.config.action_squash, noise),
             self.critic(x, goal, future),
         )
 
+    def to_world(self, u):
+        """The world's actions of Gaussian samples ``u`` (``action_squash``: clip or tanh)."""
+        return to_world(u, self.config.action_squash)
+
     @torch.no_grad()
     def act(self, obs, sequences, noise: np.ndarray | None = None):
-        """Actions, their log-probabilities and V_g(s; xi) for every row. ``noise`` (standard
-        normal, the caller's generator) samples the Gaussian; None acts with its mean."""
+        """Gaussian samples u, their log-probabilities and V_g(s; xi) for every row (the world
+        gets ``to_world(u)``). ``noise`` (standard normal, the caller's generator) samples the
+        Gaussian; None acts with its mean."""
         x = self.features(obs)
         goal, future = self.split(sequences)
         mean, std = self.actor(x, goal, future)

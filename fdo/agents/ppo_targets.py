@@ -107,3 +107,11 @@ def columns(lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
     t = np.arange(int(lengths.sum())) - np.repeat(starts, lengths)
     return t, col
+
+
+def entropy_noise(rng: np.random.Generator, rows: int, dim: int, squash: str):
+    """Standard normal noise for the squashed action's entropy estimate of ``rows`` minibatch
+    rows (`fdo.nets.continuous.action_entropy`); None where the entropy is exact (``clip``)."""
+    if squash != "tanh":
+        return None
+    return torch.from_numpy(rng.standard_normal((rows, dim)).astype(np.float32))

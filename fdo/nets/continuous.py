@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -207,12 +208,41 @@ def gaussian_entropy(std: torch.Tensor) -> torch.Tensor:
     return (0.5 + 0.5 * math.log(2 * math.pi) + std.log()).sum(-1)
 
 
+SQUASHES = ("clip", "tanh")
+"""How a Gaussian sample u becomes the world's action in [-1, 1]: ``clip`` (the world clips it;
+the paper's and DeepLTL's form) or ``tanh`` (a = tanh(u), SAC's squashed Gaussian)."""
+
+
+def to_world(u, squash: str):
+    """The world's action of the Gaussian sample ``u`` (NumPy or torch) under ``squash``."""
+    if squash == "tanh":
+        return torch.tanh(u) if isinstance(u, torch.Tensor) else np.tanh(u)
+    return u.clamp(-1.0, 1.0) if isinstance(u, torch.Tensor) else np.clip(u, -1.0, 1.0)
+
+
+def action_entropy(mean, std, squash: str, noise: torch.Tensor | None = None) -> torch.Tensor:
+    """The entropy the PPO bonus rewards: the Gaussian's for ``clip``; for ``tanh`` the squashed
+    action's, H(tanh U) = H(U) + E[log(1 - tanh(U)^2)], the expectation estimated at one
+    reparameterised sample u = mean + std * noise (at the mean if ``noise`` is None). Unlike
+    the Gaussian's it is bounded (by the uniform's, log 2 per dimension), so the bonus cannot
+    widen the std without end once the world saturates the action."""
+    h = gaussian_entropy(std)
+    if squash != "tanh":
+        return h
+    u = mean if noise is None else mean + std * noise
+    log_jacobian = 2.0 * (math.log(2.0) - u - nn.functional.softplus(-2.0 * u))
+    return h + log_jacobian.sum(-1)
+
+
 __all__ = [
+    "SQUASHES",
     "GaussianActor",
     "OptionValue",
     "RunningNorm",
     "VectorSequenceValue",
+    "action_entropy",
     "gaussian_entropy",
     "gaussian_log_prob",
     "mlp",
+    "to_world",
 ]

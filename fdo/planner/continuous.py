@@ -219,7 +219,7 @@ class ContinuousOptionPlanner(OptionPlanner):
         if self.config.stochastic:  # the option's Gaussian, as in training
             noise = np.stack([self.rngs[e].standard_normal(mean.shape[1]) for e in envs])
             mean = mean + std * noise
-        actions[envs] = np.clip(mean, -1.0, 1.0)
+        actions[envs] = self.agent.to_world(mean)
         if self.config.avoid_unsafe:
             bounded = self.boundary is not None
             rows = [i for i, b in enumerate(envs) if self.unsafe[b] or bounded]
@@ -248,8 +248,8 @@ class ContinuousOptionPlanner(OptionPlanner):
         samples = mean[:, None] + std[:, None] * rng.standard_normal((M, c.shield_samples, A))
         cands = np.concatenate(
             [
-                np.clip(mean[:, None], -1, 1),
-                np.clip(samples, -1, 1),
+                self.agent.to_world(mean[:, None]),
+                self.agent.to_world(samples),
                 np.broadcast_to(box, (M, 9, A)),
             ],
             axis=1,
