@@ -202,3 +202,14 @@ def test_ltl_tasks_and_option_planner_settings_are_refused(trained):
         evaluate(agent, NAV, "ltl:F green", episodes=1)
     with pytest.raises(ValueError, match="avoid_unsafe.*need an option agent"):
         make_policy(agent, PlannerConfig(avoid_unsafe=False), NAV)
+
+
+def test_a_tanh_formula_actor_hands_the_world_the_tanh_of_its_samples(monkeypatch):
+    trainer = FormulaPPOTrainer(tiny(action_squash="tanh"))
+    sent = []
+    step = trainer.world.step
+    monkeypatch.setattr(trainer.world, "step", lambda a: sent.append(a.copy()) or step(a))
+    run(trainer, 3 * trainer.config.num_envs)
+    np.testing.assert_allclose(np.stack(sent), np.tanh(trainer.buffer.actions[:3]), rtol=1e-6)
+    run(trainer, 2 * trainer.config.ppo_steps)  # two updates on the squashed entropy
+    assert np.isfinite(trainer.last_update["entropy"])

@@ -8,6 +8,7 @@ take minutes; one test runs the real Nav1-Point world through the run driver's d
 
 import csv
 import json
+import math
 
 import gymnasium as gym
 import numpy as np
@@ -395,3 +396,23 @@ def test_clipped_surrogate_stays_finite_for_an_action_far_in_the_tail():
     loss.backward()
     assert torch.isfinite(loss) and torch.isfinite(logp.grad).all() and torch.isfinite(kl)
     assert clipped == 0.5
+
+
+def test_a_tanh_actor_stores_its_samples_and_hands_the_world_their_tanh(monkeypatch):
+    trainer = PPOTrainer(tiny(action_squash="tanh", seed=3))
+    sent = []
+    step = trainer.world.step
+    monkeypatch.setattr(trainer.world, "step", lambda a: sent.append(a.copy()) or step(a))
+    for _ in range(4):
+        trainer.step()
+    stored = trainer.buffer.actions[:4]
+    np.testing.assert_allclose(np.stack(sent), np.tanh(stored), rtol=1e-6)
+    assert np.abs(stored).max() > 1.0  # the samples themselves are not in the box
+    run(trainer, 2_000)  # updates run on the squashed entropy, and stay finite
+    assert np.isfinite(trainer.last_update["entropy"])
+    assert trainer.last_update["entropy"] < 2 * math.log(2)  # the bounded entropy
+
+
+def test_bad_action_squash_is_refused():
+    with pytest.raises(ValueError, match="action_squash"):
+        tiny(action_squash="sigmoid")

@@ -199,3 +199,19 @@ def test_continuous_planner_refuses_grid_settings():
         ContinuousOptionPlanner(agent, NAV1, PlannerConfig(score="q"))
     with pytest.raises(ValueError, match="shield_horizon"):
         PlannerConfig(shield_horizon=0)
+
+
+@pytest.mark.parametrize("squash", ["clip", "tanh"])
+def test_the_planner_hands_the_world_the_squashed_mean(squash):
+    world = make_batch(NAV1, 2)
+    agent = PPOAgent(
+        preset("nav1-point", action_squash=squash), world.observation_shape, 2, world.propositions
+    )
+    with torch.no_grad():
+        agent.actor.mean.weight.zero_()
+        agent.actor.mean.bias.copy_(torch.tensor([0.5, -2.0]))
+    planner = ContinuousOptionPlanner(agent, NAV1, PlannerConfig(stochastic=False))
+    planner.reset([parse_task("green", agent.propositions)] * 2)
+    action = planner.act(world.reset(seed=0))
+    expected = np.tanh([0.5, -2.0]) if squash == "tanh" else [0.5, -1.0]
+    np.testing.assert_allclose(action, [expected] * 2, rtol=1e-6)
