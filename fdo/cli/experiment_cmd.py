@@ -49,7 +49,9 @@ def _seeds(text: str) -> int | list[int]:
 
 
 def experiment(
-    name: str = typer.Argument(..., help="grid: fig5, fig7 or fig9; or fig10 (heat maps)"),
+    name: str = typer.Argument(
+        ..., help="grid: fig5, fig7, fig8, fig9 or fig11; or fig10 (heat maps)"
+    ),
     out: Path | None = typer.Option(
         None, help="output folder: OUT/<world>/<method>/seed<k> (fig10: default runs/fig10)"
     ),

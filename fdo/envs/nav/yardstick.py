@@ -104,24 +104,37 @@ def step_lower_bound(
     spec = ROBOTS[robot] if isinstance(robot, str) else robot
     per_step = spec.top_speed * spec.dt
     zones = layout.zone_array()
-    best: float | None = None
+    combos: set[tuple[int, ...]] = set()
     for sequence in sequences:
         options = [_zones_of(layout, _colour_set(g, propositions)) for g in sequence]
         if any(not o for o in options):
             continue
         if not options:
             return 0
-        combos = {_drop_repeats(c) for c in itertools.product(*options)}
-        by_length: dict[int, list[tuple[int, ...]]] = {}
-        for combo in combos:
-            by_length.setdefault(len(combo), []).append(combo)
-        for group in by_length.values():
-            lower, _, _ = touring_bounds(layout.robot, zones[np.array(group)], layout.radius)
-            value = float(lower.min())
-            best = value if best is None else min(best, value)
-    if best is None:
+        combos |= {_drop_repeats(c) for c in itertools.product(*options)}
+    if not combos:
         return None
+    by_length: dict[int, list[tuple[int, ...]]] = {}
+    for combo in sorted(combos):
+        by_length.setdefault(len(combo), []).append(combo)
+    groups = [zones[np.array(g)] for g in by_length.values()]
+    # A few sweeps of every zone sequence first: a sequence whose (valid) lower bound already
+    # exceeds the shortest feasible path found cannot be the best, so only the others are
+    # refined to convergence. The bound stays a lower bound: a pruned sequence's optimum is
+    # above the best path, whose own sequence is kept.
+    rough = [touring_bounds(layout.robot, g, layout.radius, sweeps=_ROUGH_SWEEPS) for g in groups]
+    shortest = min(float(upper.min()) for _, upper, _ in rough)
+    best = math.inf
+    for g, (lower, _, _) in zip(groups, rough):
+        keep = lower <= shortest
+        if keep.any():
+            refined, _, _ = touring_bounds(layout.robot, g[keep], layout.radius)
+            best = min(best, float(refined.min()))
     return max(1, math.ceil(best / per_step - 1e-9))
+
+
+_ROUGH_SWEEPS = 8
+"""Sweeps of every zone sequence before the ones that cannot be the shortest are dropped."""
 
 
 def _colour_set(subgoal: Subgoal, propositions: Sequence[str] | None) -> set[int]:

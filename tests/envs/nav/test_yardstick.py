@@ -51,3 +51,21 @@ def test_the_bound_takes_the_best_zone_of_each_colour_and_any_colour_of_a_set():
     assert step_lower_bound(layout, [["blue"]], COLOURS) is None
     assert step_lower_bound(layout, [[0, 0]], COLOURS) == 25  # the same zone twice is free
     assert step_lower_bound(layout, [["green"]], COLOURS, robot="car") == np.ceil(0.75 / 0.048)
+
+
+def test_dropping_sequences_that_cannot_be_shortest_keeps_the_bound():
+    """The bound over many zone sequences equals the least fully refined bound of them all,
+    on random Nav2-like layouts (5 colours x 2 zones) and four-subgoal DNF-like tasks."""
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        centres = rng.uniform(-2.5, 2.5, (10, 2))
+        layout = NavLayout.make(centres, np.repeat(np.arange(5), 2), 0.3, (0, 0))
+        sequences = [list(rng.choice(5, 4, replace=False)) for _ in range(3)]
+        every = []
+        for seq in sequences:
+            for pick in np.ndindex(*(2,) * len(seq)):
+                zones = [2 * c + k for c, k in zip(seq, pick)]
+                lower, _, _ = touring_bounds((0, 0), centres[zones][None], 0.3)
+                every.append(lower[0])
+        expected = int(np.ceil(min(every) / 0.03 - 1e-9))
+        assert step_lower_bound(layout, [[int(c) for c in s] for s in sequences]) == expected
