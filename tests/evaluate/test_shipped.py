@@ -77,3 +77,13 @@ def test_shipped_navigation_agent_solves_unseen_tasks():
     assert agent.config.env == "nav1-point"
     s = summarize(evaluate(agent, resolve_env_id(agent.config.env), "dnf", 40, SEED))
     assert s.success[0] >= 0.9 and s.optimality[0] >= 0.27, s
+
+
+def test_shipped_car_agent_solves_unseen_tasks():
+    """checkpoints/nav1-car.pt (the Car robot, PPO options) on 30 DNF episodes of seed 99:
+    measured success 1.000, yardstick optimality 0.220, about 20 s."""
+    torch.set_num_threads(1)
+    agent = load_agent(ROOT / "checkpoints" / "nav1-car.pt")
+    assert agent.config.env == "nav1-car"
+    s = summarize(evaluate(agent, resolve_env_id(agent.config.env), "dnf", 30, SEED))
+    assert s.success[0] >= 0.9 and s.optimality[0] >= 0.18, s
