@@ -6,7 +6,9 @@ All three share one layout (Figure 12): perception MLP [256, 256] (ReLU) on the 
 MLP [64, 64]. The critics' heads are ReLU with one output; the actor's is Tanh (A.9: "the same
 architecture as the critic except the Tanh activation"), and two separate linear layers give
 the Gaussian's mean and standard deviation. Weights start orthogonal (sqrt 2 gain in hidden
-layers, 0.01 on the actor's mean, 1 on the value outputs: the usual PPO recipe).
+layers, 0.01 on the actor's mean, 1 on the value outputs: the usual PPO recipe). A sample u of
+the Gaussian reaches the world clipped to the action box, or squashed by tanh (`to_world`,
+with the entropy its bonus rewards in `action_entropy`).
 """
 
 from __future__ import annotations
@@ -208,13 +210,9 @@ def gaussian_entropy(std: torch.Tensor) -> torch.Tensor:
     return (0.5 + 0.5 * math.log(2 * math.pi) + std.log()).sum(-1)
 
 
-SQUASHES = ("clip", "tanh")
-"""How a Gaussian sample u becomes the world's action in [-1, 1]: ``clip`` (the world clips it;
-the paper's and DeepLTL's form) or ``tanh`` (a = tanh(u), SAC's squashed Gaussian)."""
-
-
 def to_world(u, squash: str):
-    """The world's action of the Gaussian sample ``u`` (NumPy or torch) under ``squash``."""
+    """The world's action in [-1, 1] of the Gaussian sample ``u`` (NumPy or torch): ``clip``
+    (the paper's and DeepLTL's form) or ``tanh`` (SAC's squashed Gaussian)."""
     if squash == "tanh":
         return torch.tanh(u) if isinstance(u, torch.Tensor) else np.tanh(u)
     return u.clamp(-1.0, 1.0) if isinstance(u, torch.Tensor) else np.clip(u, -1.0, 1.0)
@@ -235,7 +233,6 @@ def action_entropy(mean, std, squash: str, noise: torch.Tensor | None = None) ->
 
 
 __all__ = [
-    "SQUASHES",
     "GaussianActor",
     "OptionValue",
     "RunningNorm",
