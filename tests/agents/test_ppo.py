@@ -8,7 +8,6 @@ take minutes; one test runs the real Nav1-Point world through the run driver's d
 
 import csv
 import json
-import math
 
 import gymnasium as gym
 import numpy as np
@@ -410,7 +409,9 @@ def test_a_tanh_actor_stores_its_samples_and_hands_the_world_their_tanh(monkeypa
     assert np.abs(stored).max() > 1.0  # the samples themselves are not in the box
     run(trainer, 2_000)  # updates run on the squashed entropy, and stay finite
     assert np.isfinite(trainer.last_update["entropy"])
-    assert trainer.last_update["entropy"] < 2 * math.log(2)  # the bounded entropy
+    # the squashed entropy (about 1.2 nats at std 1, at most 2 log 2 = 1.39 bar the estimate's
+    # noise), not the Gaussian's (2.84 at std 1)
+    assert trainer.last_update["entropy"] < 2.0
 
 
 def test_bad_action_squash_is_refused():

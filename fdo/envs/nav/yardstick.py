@@ -43,16 +43,21 @@ Subgoal = str | int | Collection[str | int]
 
 
 def touring_bounds(
-    start: Sequence[float], centres: np.ndarray, radius: float, sweeps: int = 200
+    start: Sequence[float],
+    centres: np.ndarray,
+    radius: float,
+    sweeps: int = 200,
+    points: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Shortest paths from ``start`` through discs ``centres (K, n, 2)`` of ``radius``, in order,
-    for ``K`` disc sequences at once: ``(lower (K,), upper (K,), points (K, n, 2))``."""
+    for ``K`` disc sequences at once: ``(lower (K,), upper (K,), points (K, n, 2))``. The sweeps
+    start from ``points`` (a feasible path of an earlier call), else from the centres."""
     C = np.asarray(centres, dtype=np.float64)
     K, n = C.shape[:2]
     p0 = np.broadcast_to(np.asarray(start, dtype=np.float64), (K, 2))
     if n == 0:
         return np.zeros(K), np.zeros(K), C.copy()
-    P = C.copy()
+    P = C.copy() if points is None else np.array(points, dtype=np.float64)
     for sweep in range(sweeps):
         for i in range(n):
             a = p0 if i == 0 else P[:, i - 1]
@@ -125,10 +130,10 @@ def step_lower_bound(
     rough = [touring_bounds(layout.robot, g, layout.radius, sweeps=_ROUGH_SWEEPS) for g in groups]
     shortest = min(float(upper.min()) for _, upper, _ in rough)
     best = math.inf
-    for g, (lower, _, _) in zip(groups, rough):
+    for g, (lower, _, path) in zip(groups, rough):
         keep = lower <= shortest
-        if keep.any():
-            refined, _, _ = touring_bounds(layout.robot, g[keep], layout.radius)
+        if keep.any():  # the refinement goes on from the rough paths
+            refined, _, _ = touring_bounds(layout.robot, g[keep], layout.radius, points=path[keep])
             best = min(best, float(refined.min()))
     return max(1, math.ceil(best / per_step - 1e-9))
 
