@@ -162,6 +162,12 @@ class TrainConfig:
     to [-1, 1]; the paper's form) or ``tanh`` (a squashed Gaussian, a = tanh(u), whose entropy
     bonus is the squashed action's and so bounded). Not in the paper (docs/agent.md,
     "Navigation: options trained with PPO")."""
+    actor_mean: str = "linear"
+    """The actor's mean: ``linear`` (a linear layer on the Tanh head) or ``tanh`` (that layer
+    through a Tanh, so the mean stays in the action box, as DeepLTL's actor). With a linear
+    mean and clipped actions, mean and std can grow together without changing what the world
+    gets, and the entropy bonus drives them there (docs/agent.md, "Navigation: options trained
+    with PPO")."""
     obs_norm: bool = True
     """Normalise observations by running mean and variance, clipped to +-10 (CleanRL's recipe,
     not in the paper; the statistics change only between updates)."""
@@ -234,6 +240,7 @@ class TrainConfig:
             "her_is_clip": c.her_is_clip > 0,
             "max_std": c.max_std is None or c.max_std > 0.01,
             "action_squash": c.action_squash in ("clip", "tanh"),
+            "actor_mean": c.actor_mean in ("linear", "tanh"),
             "perception_hidden": len(c.perception_hidden) >= 1
             and all(h >= 1 for h in c.perception_hidden),
         }

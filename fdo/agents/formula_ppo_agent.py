@@ -55,7 +55,16 @@ class FormulaActor(_OnTask, GaussianActor):
     """pi(a | s; phi): mean and std of a Gaussian over the action vector (A.9's actor)."""
 
     def __init__(
-        self, obs_dim, action_dim, propositions, encoder, perception, hidden, gcn_steps, max_std
+        self,
+        obs_dim,
+        action_dim,
+        propositions,
+        encoder,
+        perception,
+        hidden,
+        gcn_steps,
+        max_std,
+        mean="linear",
     ):
         super().__init__(
             obs_dim,
@@ -65,6 +74,7 @@ class FormulaActor(_OnTask, GaussianActor):
             perception=perception,
             hidden=hidden,
             max_std=max_std,
+            mean=mean,
         )
         self.formula_encoder = make_formula_encoder(encoder, propositions, TASK_DIM, gcn_steps)
 
@@ -110,7 +120,7 @@ class FormulaPPOAgent(Exportable, torch.nn.Module):
             gcn_steps=c.gcn_steps,
         )
         self.norm = RunningNorm(dim)
-        self.actor = FormulaActor(dim, n_actions, **nets, max_std=c.max_std)
+        self.actor = FormulaActor(dim, n_actions, **nets, max_std=c.max_std, mean=c.actor_mean)
         self.critic = FormulaValue(dim, **nets)
         self.v = None  # no multi-step value (A.4)
 

@@ -50,7 +50,7 @@ class PPOAgent(Exportable, torch.nn.Module):
         nets = dict(perception=c.perception_hidden, hidden=c.hidden, gcn_steps=c.gcn_steps)
         self.norm = RunningNorm(dim)
         self.actor = GaussianActor(
-            dim, n, n_actions, c.encoder, c.has_future, **nets, max_std=c.max_std
+            dim, n, n_actions, c.encoder, c.has_future, **nets, max_std=c.max_std, mean=c.actor_mean
         )
         self.critic = OptionValue(dim, n, c.encoder, c.has_future, **nets)
         self.v = VectorSequenceValue(dim, n, c.encoder, **nets) if c.has_value else None

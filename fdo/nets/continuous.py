@@ -132,11 +132,14 @@ class GaussianActor(_Conditioned):
         hidden=(64, 64),
         gcn_steps: int = 8,
         max_std: float | None = None,
+        mean: str = "linear",
     ):
         super().__init__(
             obs_dim, n_subgoals, encoder, True, use_future, perception, hidden, nn.Tanh, gcn_steps
         )
-        self.max_std = max_std
+        if mean not in ("linear", "tanh"):
+            raise ValueError(f"the actor's mean is linear or tanh, got {mean!r}")
+        self.max_std, self.tanh_mean = max_std, mean == "tanh"
         self.mean = _orthogonal(nn.Linear(self.out_dim, action_dim), 0.01)
         self.std = _orthogonal(nn.Linear(self.out_dim, action_dim), 0.01)
         if max_std is None:  # softplus(x) + MIN_STD, 1 at the start (DeepLTL's actor)
@@ -147,10 +150,12 @@ class GaussianActor(_Conditioned):
 
     def forward(self, obs, goal, future) -> tuple[torch.Tensor, torch.Tensor]:
         h = self.trunk(obs, goal, future)
-        x = self.std(h)
+        mean, x = self.mean(h), self.std(h)
+        if self.tanh_mean:  # within the action box: only the std can sharpen the action
+            mean = torch.tanh(mean)
         if self.max_std is None:
-            return self.mean(h), nn.functional.softplus(x) + MIN_STD
-        return self.mean(h), MIN_STD + (self.max_std - MIN_STD) * torch.sigmoid(x)
+            return mean, nn.functional.softplus(x) + MIN_STD
+        return mean, MIN_STD + (self.max_std - MIN_STD) * torch.sigmoid(x)
 
 
 class OptionValue(_Conditioned):
