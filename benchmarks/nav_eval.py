@@ -227,6 +227,66 @@ def cmd_motion(args) -> None:
         )
 
 
+def point_controller(world, colour: int, done: np.ndarray) -> np.ndarray:
+    """A privileged proportional controller for the Point (it reads the true zone and robot
+    positions, which no agent sees): turn towards the nearest zone of ``colour`` and drive at
+    it, forwards or backwards, whichever needs the smaller turn; slow while the turn is large."""
+    pos, mat = world.robot_frame()
+    yaw = np.arctan2(mat[:, 1, 0], mat[:, 0, 0])
+    centres, colours = world.zones()
+    d = np.where((colours == colour)[..., None], centres - pos[:, None, :2], np.inf)
+    target = d[np.arange(len(d)), np.argmin(np.hypot(d[..., 0], d[..., 1]), axis=1)]
+    error = (np.arctan2(target[:, 1], target[:, 0]) - yaw + np.pi) % (2 * np.pi) - np.pi
+    back = np.abs(error) > np.pi / 2
+    error = np.where(back, (error + 2 * np.pi) % (2 * np.pi) - np.pi, error)  # the rear's
+    speed = np.where(np.abs(error) < 0.6, 1.0, 0.2) * np.where(back, -1.0, 1.0)
+    actions = np.stack([speed, np.clip(3.0 * error, -1.0, 1.0)], axis=1)
+    actions[done] = 0.0
+    return actions
+
+
+def cmd_reach(args) -> None:
+    """How fast the agent's options reach one zone, against `point_controller` on the same
+    episodes (development seed 7): steps over the yardstick's lower bound, so the bound's
+    slack (dynamics it ignores) and the options' own are told apart."""
+    from fdo.envs import make_batch
+    from fdo.evaluate.zero_shot import draw_episode, episode_seed, task_sampler
+
+    agent = load_agent(args.checkpoint)
+    env = resolve_world(agent, args.env, str(args.checkpoint))
+    if make_batch(env, 1).robot.name != "point":
+        raise SystemExit(f"reach: the controller drives a Point; {env} has another robot")
+    print(f"`{args.checkpoint}` on {env}, {args.episodes} episodes per colour, seed {args.seed}")
+    print("| subgoal | policy | success | steps (median) | steps / lower bound (median) |")
+    print("| --- | --- | --- | --- | --- |")
+    for colour, name in enumerate(make_batch(env, 1).propositions):
+        records = evaluate(agent, env, name, args.episodes, args.seed)
+        sample = task_sampler(name, agent.space.propositions, env)
+        drawn = [
+            draw_episode(env, episode_seed(args.seed, i), sample) for i in range(args.episodes)
+        ]
+        bound = np.array([d[2] for d in drawn])
+        world = make_batch(env, args.episodes)
+        world.reset(layouts=[d[0] for d in drawn])
+        steps, done = np.zeros(args.episodes, dtype=np.int64), np.zeros(args.episodes, bool)
+        for t in range(world.max_episode_steps):
+            _, labels = world.step(point_controller(world, colour, done))
+            hit = (labels == colour) & ~done
+            steps[hit], done = t + 1, done | hit
+            if done.all():
+                break
+        agent_steps = np.array([r.steps for r in records if r.success])
+        agent_bound = np.array([r.optimal_steps for r in records if r.success])
+        for label, ok, st, lb in (
+            ("the agent's option", np.mean([r.success for r in records]), agent_steps, agent_bound),
+            ("proportional controller", done.mean(), steps[done], bound[done]),
+        ):
+            print(
+                f"| {name} | {label} | {ok:.2f} | {np.median(st):.0f} | {np.median(st / lb):.2f} |",
+                flush=True,
+            )
+
+
 def _snapshots(run: Path) -> list[tuple[int, Path]]:
     return sorted(
         (int(re.search(r"agent-(\d+)\.pt$", p.name).group(1)), p)
@@ -332,8 +392,14 @@ def main() -> None:
     m.add_argument("--envs", nargs="+", default=["fdo/Nav1-Point-v0", "fdo/Nav1-Car-v0"])
     m.add_argument("--horizon", type=int, default=20)
     m.add_argument("--seed", type=int, default=5)
+    r = sub.add_parser("reach", help="the options' speed to one zone against a controller")
+    r.add_argument("--checkpoint", required=True)
+    r.add_argument("--env", default=None)
+    r.add_argument("--episodes", type=int, default=50)
+    r.add_argument("--seed", type=int, default=7)
     args = ap.parse_args()
     commands = {
+        "reach": cmd_reach,
         "eval": cmd_eval,
         "shield": cmd_shield,
         "curve": cmd_curve,

@@ -162,6 +162,11 @@ class TrainConfig:
     to [-1, 1]; the paper's form) or ``tanh`` (a squashed Gaussian, a = tanh(u), whose entropy
     bonus is the squashed action's and so bounded). Not in the paper (docs/agent.md,
     "Navigation: options trained with PPO")."""
+    entropy_std_cap: float | None = None
+    """The entropy bonus counts each action dimension's std only up to this (None: the whole
+    Gaussian's entropy; clipped actions only). Past the cap the bonus stops widening the std,
+    which with a linear mean and clipped actions it otherwise does without end, the mean
+    growing with it (docs/agent.md, "Navigation: options trained with PPO"). Not in the paper."""
     actor_mean: str = "linear"
     """The actor's mean: ``linear`` (a linear layer on the Tanh head) or ``tanh`` (that layer
     through a Tanh, so the mean stays in the action box, as DeepLTL's actor). With a linear
@@ -241,6 +246,8 @@ class TrainConfig:
             "max_std": c.max_std is None or c.max_std > 0.01,
             "action_squash": c.action_squash in ("clip", "tanh"),
             "actor_mean": c.actor_mean in ("linear", "tanh"),
+            "entropy_std_cap": c.entropy_std_cap is None
+            or (c.entropy_std_cap > 0 and c.action_squash == "clip"),
             "perception_hidden": len(c.perception_hidden) >= 1
             and all(h >= 1 for h in c.perception_hidden),
         }

@@ -134,7 +134,9 @@ class FormulaPPOAgent(Exportable, torch.nn.Module):
         mean, std = self.actor(x, formulas)
         return (
             gaussian_log_prob(mean, std, actions),
-            action_entropy(mean, std, self.config.action_squash, noise),
+            action_entropy(
+                mean, std, self.config.action_squash, noise, self.config.entropy_std_cap
+            ),
             self.critic(x, formulas),
         )
 

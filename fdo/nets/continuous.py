@@ -223,15 +223,19 @@ def to_world(u, squash: str):
     return u.clamp(-1.0, 1.0) if isinstance(u, torch.Tensor) else np.clip(u, -1.0, 1.0)
 
 
-def action_entropy(mean, std, squash: str, noise: torch.Tensor | None = None) -> torch.Tensor:
+def action_entropy(
+    mean, std, squash: str, noise: torch.Tensor | None = None, std_cap: float | None = None
+) -> torch.Tensor:
     """The entropy the PPO bonus rewards: the Gaussian's for ``clip``; for ``tanh`` the squashed
     action's, H(tanh U) = H(U) + E[log(1 - tanh(U)^2)], the expectation estimated at one
     reparameterised sample u = mean + std * noise (at the mean if ``noise`` is None). Unlike
     the Gaussian's it is bounded (by the uniform's, log 2 per dimension), so the bonus cannot
-    widen the std without end once the world saturates the action."""
-    h = gaussian_entropy(std)
+    widen the std without end once the world saturates the action. ``std_cap`` (``clip``
+    only): the Gaussian's entropy with each std counted up to the cap, so that past it the bonus
+    has no gradient."""
     if squash != "tanh":
-        return h
+        return gaussian_entropy(std if std_cap is None else std.clamp(max=std_cap))
+    h = gaussian_entropy(std)
     u = mean if noise is None else mean + std * noise
     log_jacobian = 2.0 * (math.log(2.0) - u - nn.functional.softplus(-2.0 * u))
     return h + log_jacobian.sum(-1)

@@ -350,6 +350,8 @@ def test_make_trainer_picks_ppo_for_the_navigation_world(monkeypatch):
         ("perception_hidden", (), "perception_hidden"),
         ("obs_norm", 1, "obs_norm"),
         ("max_std", 0.0, "max_std"),
+        ("actor_mean", "relu", "actor_mean"),
+        ("entropy_std_cap", 0.0, "entropy_std_cap"),
         ("goal_planes", 1, "grid worlds' DQN"),
     ],
 )
@@ -385,6 +387,25 @@ def test_a_bounded_actor_keeps_its_std_below_the_bound():
     torch.testing.assert_close(std, torch.ones_like(std), atol=0.02, rtol=0)
 
 
+def test_a_tanh_mean_stays_in_the_action_box_and_the_linear_one_does_not():
+    obs = PointMass(8).reset(seed=0) * 100
+    seqs = np.zeros((8, 2), int)
+    means = {}
+    for form in ("linear", "tanh"):
+        trainer = PPOTrainer(tiny(actor_mean=form))
+        with torch.no_grad():
+            trainer.agent.actor.mean.weight.mul_(1e4)
+            mean, _ = trainer.agent.distribution(trainer.agent.features(obs), seqs)
+        means[form] = mean
+    assert means["tanh"].abs().max() <= 1.0
+    assert means["linear"].abs().max() > 5.0
+    # the same weights: the tanh mean is the linear one through tanh
+    torch.testing.assert_close(means["tanh"], torch.tanh(means["linear"]))
+    trainer = PPOTrainer(tiny(actor_mean="tanh", seed=2))
+    run(trainer, 2_000)  # updates through the bounded mean stay finite
+    assert np.isfinite(trainer.last_update["entropy"])
+
+
 def test_clipped_surrogate_stays_finite_for_an_action_far_in_the_tail():
     """A log-ratio of 103 (float32's exp overflows at 89) once made the gradient NaN."""
     logp = torch.tensor([-341.6, -4.0], requires_grad=True)
@@ -412,6 +433,12 @@ def test_a_tanh_actor_stores_its_samples_and_hands_the_world_their_tanh(monkeypa
     # the squashed entropy (about 1.2 nats at std 1, at most 2 log 2 = 1.39 bar the estimate's
     # noise), not the Gaussian's (2.84 at std 1)
     assert trainer.last_update["entropy"] < 2.0
+
+
+def test_an_entropy_cap_is_for_clipped_actions_only():
+    assert tiny(entropy_std_cap=1.0).entropy_std_cap == 1.0
+    with pytest.raises(ValueError, match="entropy_std_cap"):
+        tiny(entropy_std_cap=1.0, action_squash="tanh")
 
 
 def test_bad_action_squash_is_refused():

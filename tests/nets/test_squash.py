@@ -50,6 +50,16 @@ def test_the_tanh_entropy_gradient_stops_widening_the_std():
     assert log_std.grad.item() < 0  # the bonus narrows it
 
 
+def test_a_capped_entropy_stops_rewarding_a_std_past_the_cap():
+    std = torch.tensor([[0.5, 4.0]], requires_grad=True)
+    h = action_entropy(torch.zeros(1, 2), std, "clip", std_cap=1.0)
+    torch.testing.assert_close(h, gaussian_entropy(torch.tensor([[0.5, 1.0]])))
+    h.sum().backward()
+    torch.testing.assert_close(std.grad, torch.tensor([[2.0, 0.0]]))  # d log(std) below only
+    uncapped = action_entropy(torch.zeros(1, 2), torch.tensor([[0.5, 4.0]]), "clip")
+    assert uncapped.item() > h.item()
+
+
 def test_the_world_action_of_a_sample():
     u = np.array([[-3.0, 0.2], [0.5, 7.0]])
     np.testing.assert_allclose(to_world(u, "clip"), [[-1.0, 0.2], [0.5, 1.0]])
