@@ -45,6 +45,7 @@ from collections import Counter
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from fdo.agents import load_agent
 from fdo.evaluate.zero_shot import eval_settings, evaluate, resolve_world, write_records
@@ -287,6 +288,35 @@ def cmd_reach(args) -> None:
             )
 
 
+def cmd_actor(args) -> None:
+    """The actor's Gaussian along a run: median |mean|, std and |mean| / std per action
+    dimension over 64 worlds x 50 steps of the agent acting on sequences of two subgoals. With
+    clipped actions what the world gets depends on |mean| / std where the Gaussian is wider
+    than the box, so mean and std growing together is a drift that changes no behaviour."""
+    from fdo.envs import make_batch
+
+    print(
+        "| checkpoint | median \\|mean\\| | median std | median \\|mean\\| / std | entropy (nats) |"
+    )
+    print("| --- | --- | --- | --- | --- |")
+    for path in args.checkpoints:
+        agent = load_agent(path)
+        world = make_batch(resolve_world(agent, args.env, str(path)), 64)
+        obs, rng = world.reset(seed=args.seed), np.random.default_rng(args.seed)
+        seqs = torch.from_numpy(agent.space.sample(rng, 64, 2, agent.config.max_level + 1, 0.0))
+        means, stds = [], []
+        for _ in range(50):
+            with torch.no_grad():
+                mean, std = (t.numpy() for t in agent.distribution(agent.features(obs), seqs))
+            means.append(mean)
+            stds.append(std)
+            obs, _ = world.step(agent.to_world(mean + std * rng.standard_normal(mean.shape)))
+        m, sd = np.abs(np.concatenate(means)), np.concatenate(stds)
+        entropy = float(np.mean((0.5 + 0.5 * np.log(2 * np.pi) + np.log(sd)).sum(1)))
+        fmt = lambda x: " / ".join(f"{v:.2f}" for v in np.median(x, 0))  # noqa: E731
+        print(f"| `{path}` | {fmt(m)} | {fmt(sd)} | {fmt(m / sd)} | {entropy:.2f} |", flush=True)
+
+
 def _snapshots(run: Path) -> list[tuple[int, Path]]:
     return sorted(
         (int(re.search(r"agent-(\d+)\.pt$", p.name).group(1)), p)
@@ -397,8 +427,13 @@ def main() -> None:
     r.add_argument("--env", default=None)
     r.add_argument("--episodes", type=int, default=50)
     r.add_argument("--seed", type=int, default=7)
+    a = sub.add_parser("actor", help="the actor's mean and std along a run's snapshots")
+    a.add_argument("checkpoints", nargs="+")
+    a.add_argument("--env", default=None)
+    a.add_argument("--seed", type=int, default=3)
     args = ap.parse_args()
     commands = {
+        "actor": cmd_actor,
         "reach": cmd_reach,
         "eval": cmd_eval,
         "shield": cmd_shield,
