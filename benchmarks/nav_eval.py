@@ -50,6 +50,7 @@ import torch
 from fdo.agents import load_agent
 from fdo.evaluate.zero_shot import eval_settings, evaluate, resolve_world, write_records
 from fdo.logic import DEEPLTL_ZONES
+from fdo.nets.continuous import gaussian_entropy
 from fdo.planner import PlannerConfig
 
 ZONE_TASKS = {f"deepltl-zones-{i + 1}": "ltl:" + t for i, t in enumerate(DEEPLTL_ZONES)}
@@ -249,26 +250,42 @@ def point_controller(world, colour: int, done: np.ndarray) -> np.ndarray:
 def cmd_reach(args) -> None:
     """How fast the agent's options reach one zone, against `point_controller` on the same
     episodes (development seed 7): steps over the yardstick's lower bound, so the bound's
-    slack (dynamics it ignores) and the options' own are told apart."""
+    slack (dynamics it ignores) and the options' own are told apart. First, how tightly the
+    Point itself turns at full speed (action (-1, 1) held, after 200 steps to settle)."""
     from fdo.envs import make_batch
-    from fdo.evaluate.zero_shot import draw_episode, episode_seed, task_sampler
+    from fdo.evaluate.zero_shot import draw_episode, episode_seed, run_episodes, task_sampler
 
     agent = load_agent(args.checkpoint)
     env = resolve_world(agent, args.env, str(args.checkpoint))
-    if make_batch(env, 1).robot.name != "point":
+    probe = make_batch(env, 1)
+    if probe.robot.name != "point":
         raise SystemExit(f"reach: the controller drives a Point; {env} has another robot")
-    print(f"`{args.checkpoint}` on {env}, {args.episodes} episodes per colour, seed {args.seed}")
+    probe.reset(seed=args.seed)
+    xy, yaw = [], []
+    for _ in range(400):
+        probe.step(np.array([[-1.0, 1.0]]))
+        pos, mat = probe.robot_frame()
+        xy.append(pos[0, :2].copy())
+        yaw.append(np.arctan2(mat[0, 1, 0], mat[0, 0, 0]))
+    rate = abs(np.diff(np.unwrap(yaw[200:]))).mean() / probe.robot.dt
+    speed = np.linalg.norm(np.diff(xy[200:], axis=0), axis=1).mean() / probe.robot.dt
+    print(
+        f"`{args.checkpoint}` on {env}, {args.episodes} episodes per colour, seed {args.seed}; "
+        f"the Point at (-1, 1): {speed:.2f} m/s, yaw rate {rate:.2f} rad/s, turn radius "
+        f"{speed / rate:.2f} m"
+    )
     print("| subgoal | policy | success | steps (median) | steps / lower bound (median) |")
     print("| --- | --- | --- | --- | --- |")
-    for colour, name in enumerate(make_batch(env, 1).propositions):
-        records = evaluate(agent, env, name, args.episodes, args.seed)
+    for colour, name in enumerate(probe.propositions):
         sample = task_sampler(name, agent.space.propositions, env)
-        drawn = [
-            draw_episode(env, episode_seed(args.seed, i), sample) for i in range(args.episodes)
-        ]
-        bound = np.array([d[2] for d in drawn])
+        seeds = [episode_seed(args.seed, i) for i in range(args.episodes)]
+        drawn = [draw_episode(env, s, sample) for s in seeds]
+        layouts, bound = [d[0] for d in drawn], np.array([d[2] for d in drawn])
+        agent_steps, agent_done, _ = run_episodes(
+            agent, env, layouts, [d[1] for d in drawn], seeds=seeds
+        )
         world = make_batch(env, args.episodes)
-        world.reset(layouts=[d[0] for d in drawn])
+        world.reset(layouts=layouts)
         steps, done = np.zeros(args.episodes, dtype=np.int64), np.zeros(args.episodes, bool)
         for t in range(world.max_episode_steps):
             _, labels = world.step(point_controller(world, colour, done))
@@ -276,14 +293,13 @@ def cmd_reach(args) -> None:
             steps[hit], done = t + 1, done | hit
             if done.all():
                 break
-        agent_steps = np.array([r.steps for r in records if r.success])
-        agent_bound = np.array([r.optimal_steps for r in records if r.success])
-        for label, ok, st, lb in (
-            ("the agent's option", np.mean([r.success for r in records]), agent_steps, agent_bound),
-            ("proportional controller", done.mean(), steps[done], bound[done]),
+        for label, st, ok in (
+            ("the agent's option", agent_steps, agent_done),
+            ("proportional controller", steps, done),
         ):
             print(
-                f"| {name} | {label} | {ok:.2f} | {np.median(st):.0f} | {np.median(st / lb):.2f} |",
+                f"| {name} | {label} | {ok.mean():.2f} | {np.median(st[ok]):.0f} | "
+                f"{np.median(st[ok] / bound[ok]):.2f} |",
                 flush=True,
             )
 
@@ -312,7 +328,7 @@ def cmd_actor(args) -> None:
             stds.append(std)
             obs, _ = world.step(agent.to_world(mean + std * rng.standard_normal(mean.shape)))
         m, sd = np.abs(np.concatenate(means)), np.concatenate(stds)
-        entropy = float(np.mean((0.5 + 0.5 * np.log(2 * np.pi) + np.log(sd)).sum(1)))
+        entropy = float(gaussian_entropy(torch.from_numpy(sd)).mean())
         fmt = lambda x: " / ".join(f"{v:.2f}" for v in np.median(x, 0))  # noqa: E731
         print(f"| `{path}` | {fmt(m)} | {fmt(sd)} | {fmt(m / sd)} | {entropy:.2f} |", flush=True)
 
