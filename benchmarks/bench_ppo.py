@@ -3,6 +3,7 @@ updates, and where the time goes.
 
     OMP_NUM_THREADS=1 python benchmarks/bench_ppo.py [--env nav1-point] [--envs 16,32,64]
         [--epochs 10] [--steps-per-env 1500] [--threads 1] [--profile] [--from CHECKPOINT]
+        [--against REV]
 
 For each number of worlds ``B``, a `PPOTrainer` of the env's preset (Table 1: 2048 env steps per
 update, minibatch 256) runs ``--steps-per-env`` steps of every world from a fresh start (1500
@@ -13,15 +14,21 @@ updates (GAE, relabelled rows, eq. 2 targets and the PPO epochs). The machine's 
 (``/proc/loadavg``) is printed before and after each B: other jobs share the machine.
 ``--from`` measures a run's ``checkpoint.pt`` going on instead (its own worlds and settings;
 later in a run the curriculum is at longer sequences and HER's rows fill their share of each
-update). ``--profile`` also prints cProfile's view of the measured loop (the functions with the most
-cumulative time) and the mean time of one PPO minibatch step.
+update). ``--against REV`` runs the benchmark twice in turn in a git worktree of ``REV`` and in
+this tree (REV, this, REV, this: the machine's load drifts), each in its own process: the figure
+of record. ``--profile`` also prints cProfile's view of the measured loop (the functions with
+the most cumulative time) and the mean time of one PPO minibatch step.
 """
 
 from __future__ import annotations
 
 import argparse
 import cProfile
+import os
 import pstats
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -61,6 +68,7 @@ def measure(
         trainer.config.total_steps = 1 << 62
     else:
         trainer = PPOTrainer(preset(env, num_envs=num_envs, ppo_epochs=epochs, threads=1))
+    torch.set_flush_denormal(trainer.config.flush_denormal)  # as `fdo train` runs it
     updates = trainer.stats.updates
     while trainer.stats.updates == updates:  # one rollout and its update: warm caches
         trainer.step()
@@ -98,6 +106,36 @@ def measure(
     return out
 
 
+def side_by_side(rev: str) -> None:
+    """This benchmark with the same arguments, alternately at ``rev`` and in this tree."""
+    here = Path(__file__).resolve().parents[1]
+    sha = subprocess.run(
+        ["git", "-C", str(here), "rev-parse", "--short", rev], check=True, capture_output=True,
+        text=True,
+    ).stdout.strip()  # fmt: skip
+    other = Path(tempfile.mkdtemp(prefix=f"fdo-{sha}-"))
+    subprocess.run(["git", "-C", str(here), "worktree", "add", "--detach", str(other), sha],
+                   check=True, capture_output=True)  # fmt: skip
+    argv, i = [], 1
+    while i < len(sys.argv):  # the arguments less --against REV, paths made absolute
+        a = sys.argv[i]
+        if a == "--against":
+            i += 2
+            continue
+        argv.append(str(Path(a).resolve()) if Path(a).exists() else a)
+        i += 1
+    try:
+        for _ in range(2):
+            for name, tree in ((sha, other), ("this tree", here)):
+                print(f"## {name}", flush=True)
+                env = {**os.environ, "PYTHONPATH": str(tree), "OMP_NUM_THREADS": "1"}
+                script = tree / "benchmarks" / "bench_ppo.py"
+                subprocess.run([sys.executable, str(script), *argv], cwd=tree, env=env, check=True)
+    finally:
+        subprocess.run(["git", "-C", str(here), "worktree", "remove", "--force", str(other)],
+                       check=False)  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--env", default="nav1-point")
@@ -107,7 +145,10 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--profile", action="store_true")
     ap.add_argument("--from", dest="start", default=None, help="a run's checkpoint.pt")
+    ap.add_argument("--against", default=None, help="a git revision to run side by side")
     args = ap.parse_args()
+    if args.against:
+        return side_by_side(args.against)
     torch.set_num_threads(args.threads)
     epochs = args.epochs or preset(args.env).ppo_epochs
     if args.start:

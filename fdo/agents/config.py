@@ -152,6 +152,12 @@ class TrainConfig:
     """MLP hidden units (A.9: [64, 64, |A|])."""
     threads: int = 0
     """torch threads; 0 = one per core of this machine."""
+    flush_denormal: bool = True
+    """Train with subnormal floats (below 1.2e-38) read and written as zero (the CPU's FTZ/DAZ
+    modes, `torch.set_flush_denormal`). Adam's moments of weights that get no gradient decay
+    into subnormals, whose arithmetic is several times slower on x86: on a late Navigation
+    checkpoint 14% of Adam's state was subnormal and its step 5x slower. A numerical setting,
+    not a change of method: an update's weights agree to float tolerance (tested)."""
 
     # --- PPO: the learner of continuous worlds (Navigation; Table 1) -------------------------
     ppo_steps: int = 2048

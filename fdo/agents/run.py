@@ -170,6 +170,7 @@ def _open_run(config: TrainConfig, out_dir: Path, resume: bool) -> BaseTrainer:
 def _run(trainer, out_dir: Path, progress: bool, log_every, evaluator) -> None:
     c, st = trainer.config, trainer.stats
     torch.set_num_threads(c.threads or torch.get_num_threads())
+    torch.set_flush_denormal(c.flush_denormal)  # FTZ/DAZ of this thread (and those it starts)
     writer = _tensorboard(out_dir)
     log_every = log_every or max(c.num_envs, min(10_000, c.total_steps // 50))
     t0, s0 = time.time(), st.env_steps

@@ -487,3 +487,31 @@ def test_the_option_critics_returns_are_clipped_to_what_an_option_can_get():
     np.testing.assert_allclose(clipped, [9.99, 5.0, -1.0], rtol=1e-6)  # R_F - c; -c / (1 - g)
     unclipped = PPOTrainer(tiny(clip_targets=False))._clip_returns(ret)
     np.testing.assert_array_equal(unclipped, ret)
+
+
+# ---------------------------------------------------------------------- exact speed levers
+def test_an_update_with_subnormals_flushed_learns_the_same_weights():
+    """``flush_denormal``: Adam's second moments that decay into subnormals (slow arithmetic on
+    x86) count as zero; the weights of an update agree with IEEE arithmetic to float
+    tolerance, and the flush is in effect (a subnormal product reads as zero)."""
+    trainers = [PPOTrainer(tiny(seed=2)) for _ in range(2)]
+    for t in trainers:
+        run(t, 256 - 16)  # one step short of the first update
+        for state in t.optimizer.state.values():  # make most of Adam's state subnormal
+            state["exp_avg_sq"].fill_(1e-40)
+            state["exp_avg"].fill_(1e-41)
+            state["step"].fill_(1000)
+    tiny_float = torch.finfo(torch.float32).tiny
+    try:
+        for flush, t in zip((False, True), trainers):
+            torch.set_flush_denormal(flush)
+            assert bool(torch.tensor(tiny_float) * torch.tensor(0.5) == 0) == flush
+            updates = t.stats.updates
+            run(t, 256)
+            assert t.stats.updates > updates
+    finally:
+        torch.set_flush_denormal(False)
+    for (name, a), b in zip(
+        trainers[0].agent.state_dict().items(), trainers[1].agent.state_dict().values()
+    ):
+        torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-6, msg=name)
