@@ -1,22 +1,23 @@
-"""The machinery every learner shares: batched stepping, episode bookkeeping, the update
-schedule, the optimiser step, health checks and the state a resumable checkpoint holds.
+"""The machinery every learner shares: batched stepping, episode bookkeeping, the optimiser
+step, health checks and the state a resumable checkpoint holds.
 
 A learner is a subclass that says what differs (after Stable-Baselines3's ``BaseAlgorithm``:
-one loop, one ``update`` per algorithm):
+one loop, the learning per algorithm):
 
+  action_size / parameters   the agent's action output, what the optimiser steps
   make_agent / make_buffer   its nets and its memory (a replay ring, or a rollout)
   make_episode_arrays        its own per-env episode arrays
   start_episodes             what an episode is conditioned on (a subgoal sequence, a task)
-  conditions                 what the policy sees besides the observation, for every env
+  conditions / act           what the policy sees besides the observation; the actions
   record_step                what a step stores, and which episodes it ended
   store_episode              what a finished episode leaves behind (replay rows, HER)
-  run_updates / update       when to learn and one gradient step's loss
+  ready / run_updates        when learning starts, and the learning due after a step
 
+Two layers fill in the learning: ``fdo.agents.off_policy`` (a replay, epsilon-greedy Q,
+lagged copies: the DQN learners) and ``fdo.agents.on_policy`` (a rollout, a Gaussian, PPO).
 The world is any batch with the world protocol of ``fdo.envs`` (``reset(seed)``,
 ``reset_where(mask)``, ``step(actions) -> (obs, labels)``, ``state_dict``); nothing here
-knows grids. ``fdo.agents.train.Trainer`` (Algorithm 1) and ``fdo.agents.ltl_dqn.FormulaTrainer``
-(the A.4 baselines) are the two learners; an on-policy learner fills a rollout in
-``store_episode`` / ``record_step`` and overrides ``ready`` and ``run_updates``.
+knows grids or robots.
 """
 
 from __future__ import annotations
@@ -25,7 +26,6 @@ import abc
 import time
 from dataclasses import asdict, dataclass, field
 
-import gymnasium as gym
 import numpy as np
 import torch
 
@@ -60,17 +60,6 @@ def crossed(before: int, after: int, every: int) -> int:
 
 def make_world(config: TrainConfig, num_envs: int) -> BatchedWorld:
     return make_batch(resolve_env_id(config.env), num_envs)
-
-
-def discrete_actions(world: BatchedWorld) -> int:
-    """The number of actions of a world a Q-learner can act in (``Discrete`` actions only)."""
-    space = world.action_space
-    if not isinstance(space, gym.spaces.Discrete):
-        raise ValueError(
-            f"a Q-learning agent needs discrete actions; this world's are {space} "
-            "(a continuous world needs an actor-critic learner)"
-        )
-    return int(space.n)
 
 
 def to_tensor(x: np.ndarray) -> torch.Tensor:
@@ -114,9 +103,9 @@ class BaseTrainer(abc.ABC):
     """Whether the zero-shot evaluator (the planner) can run this learner's agent."""
 
     # ------------------------------------------------------------------ what a learner says
+    @abc.abstractmethod
     def action_size(self) -> int:
-        """The size of the agent's action output: the number of actions of a Q-learner."""
-        return discrete_actions(self.world)
+        """The size of the agent's action output (and ``action_shape``, if not ())."""
 
     @abc.abstractmethod
     def make_agent(self): ...
@@ -131,12 +120,9 @@ class BaseTrainer(abc.ABC):
         c = self.config
         return Curriculum(c.max_level, c.level_threshold, c.level_window)
 
+    @abc.abstractmethod
     def parameters(self) -> list[torch.nn.Parameter]:
-        """What the optimiser steps: every online net of the agent."""
-        params = list(self.agent.q.parameters())
-        if getattr(self.agent, "v", None) is not None:
-            params += list(self.agent.v.parameters())
-        return params
+        """What the optimiser steps."""
 
     @abc.abstractmethod
     def start_episodes(self, mask: np.ndarray) -> None:
@@ -147,6 +133,10 @@ class BaseTrainer(abc.ABC):
         """What the policy is conditioned on in every env (sequences, formulas)."""
 
     @abc.abstractmethod
+    def act(self, obs: np.ndarray, conditions) -> np.ndarray:
+        """The action of every env (what the episode arrays store)."""
+
+    @abc.abstractmethod
     def record_step(self, labels: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Store what step ``t`` (per env) brought; returns (success, terminal) per env."""
 
@@ -155,33 +145,15 @@ class BaseTrainer(abc.ABC):
         """Env ``b``'s episode of ``n`` steps is over: keep what learning needs of it."""
 
     @abc.abstractmethod
-    def update(self) -> None:
-        """One gradient step (its loss through `optimizer_step`)."""
-
     def ready(self) -> bool:
-        """Whether updates may start (a warm replay; a full rollout for on-policy learners)."""
-        c = self.config
-        return self.stats.env_steps >= c.learning_starts and len(self.buffer) >= c.batch_size
+        """Whether updates may start (a warm replay, a full rollout)."""
 
+    @abc.abstractmethod
     def run_updates(self, before: int) -> None:
-        """The updates due for the env steps (before, now]: one per ``q_update_every``."""
-        for _ in range(crossed(before, self.stats.env_steps, self.config.q_update_every)):
-            self.update()
+        """The learning due for the env steps (before, now] (each gradient step's loss through
+        `optimizer_step`)."""
 
     # ------------------------------------------------------------------ the loop
-    def epsilon(self) -> float:
-        """Linear decay from eps_init to eps_final over eps_fraction of the budget (Table 2)."""
-        c = self.config
-        frac = min(1.0, self.stats.env_steps / (c.eps_fraction * c.total_steps))
-        return c.eps_init + frac * (c.eps_final - c.eps_init)
-
-    @torch.no_grad()
-    def act(self, obs: np.ndarray, conditions, eps: float) -> np.ndarray:
-        greedy = self.agent.q_values(obs, conditions).argmax(1).numpy()
-        explore = self.rng.random(len(obs)) < eps
-        random = self.rng.integers(0, self.n_actions, size=len(obs))
-        return np.where(explore, random, greedy)
-
     def world_action(self, actions: np.ndarray) -> np.ndarray:
         """What the world receives for the actions ``act`` chose (and the episode stores)."""
         return actions
@@ -189,7 +161,7 @@ class BaseTrainer(abc.ABC):
     def step(self) -> None:
         """One step of every env of the batch, the episodes it ended, and the updates due."""
         B = self.config.num_envs
-        actions = self.act(self.obs, self.conditions(), self.epsilon())
+        actions = self.act(self.obs, self.conditions())
         obs, labels = self.world.step(self.world_action(actions))
         rows, t = np.arange(B), self.ep_len.copy()
         self.ep_actions[rows, t] = actions
@@ -207,8 +179,6 @@ class BaseTrainer(abc.ABC):
         self.stats.env_steps += B
         if self.ready():
             self.run_updates(before)
-            if crossed(before, self.stats.env_steps, self.config.target_update_every):
-                self.agent.sync_targets()
 
     def _finish_episode(self, b: int, success: bool, terminal: bool) -> None:
         n = int(self.ep_len[b])

@@ -1,11 +1,11 @@
 """Training of the GCN-LTL and GRU-LTL baselines (A.4) in continuous worlds (Navigation), with
 PPO, as the paper trains them in this domain (A.10: "in the navigation domain, we use PPO").
 
-The task MDP is the grid baselines' (``fdo.agents.ltl_dqn.FormulaTrainer``, unchanged); only
-the learner differs. Each env of the batch:
+The task MDP is the grid baselines' (``fdo.agents.formula_tasks``); only the learner
+differs. Each env of the batch:
 
   reset        a fresh layout and a task drawn from the evaluation samplers (``eval_tasks``,
-               uniformly), from the training-task stream of ``FormulaTrainer``
+               uniformly), from the training-task stream of ``FormulaTasks``
   act          a ~ pi(. | s; phi), phi = the progressed task (GCN-LTL) or the task as given
                (GRU-LTL); see ``FormulaAgent.condition``
   step         progress the task on the step's label; reward -c, plus R_F when it becomes true
@@ -32,7 +32,7 @@ import torch
 
 from fdo.agents.buffer import decode_formulas, encode_formulas
 from fdo.agents.formula_ppo_agent import FormulaPPOAgent
-from fdo.agents.ltl_dqn import FormulaTrainer
+from fdo.agents.formula_tasks import FormulaTasks
 from fdo.agents.on_policy import OnPolicyTrainer
 from fdo.agents.ppo_rollout import Rollout, as_tensor
 from fdo.agents.ppo_targets import (
@@ -71,10 +71,10 @@ class FormulaRollout(Rollout):
                 getattr(self, name)[t] = flat[t * B : (t + 1) * B]
 
 
-class FormulaPPOTrainer(OnPolicyTrainer, FormulaTrainer):
+class FormulaPPOTrainer(FormulaTasks, OnPolicyTrainer):
     """PPO on the task MDP of the formula baselines: pi(a | s; phi) and V(s; phi). The task
-    MDP (progression, rewards, formula rows) is the DQN baseline's `FormulaTrainer`; the
-    learner is the on-policy layer's."""
+    MDP (progression, rewards) is `FormulaTasks`, as for the DQN baseline; the learner is the
+    on-policy layer's."""
 
     def make_agent(self) -> FormulaPPOAgent:
         w = self.world
@@ -90,7 +90,7 @@ class FormulaPPOTrainer(OnPolicyTrainer, FormulaTrainer):
         self.last_update: dict = {"hindsight_rows": 0}  # no HER (A.4)
 
     # ------------------------------------------------------------------ acting
-    def act(self, obs: np.ndarray, conditions, eps: float) -> np.ndarray:
+    def act(self, obs: np.ndarray, conditions) -> np.ndarray:
         noise = self.rng.standard_normal((len(obs), self.n_actions))
         actions, logp, value = self.agent.act(obs, conditions, noise)  # a ~ pi(. | s; phi)
         r, t = self.buffer, self.buffer.t

@@ -1,25 +1,13 @@
-"""Training of the formula-conditioned baselines GCN-LTL and GRU-LTL (paper A.4, A.12).
+"""Training of the formula-conditioned baselines GCN-LTL and GRU-LTL in the grid worlds (paper
+A.4, A.12): a DQN ``Q(s, a; phi)`` on the task MDP of ``fdo.agents.formula_tasks``, trained with
+the option agent's perception, MLP, DQN hyperparameters, epsilon schedule and update intervals
+(A.12: "the same RL algorithms ... and hyperparameters"; the off-policy layer,
+``fdo.agents.off_policy``):
 
-A DQN ``Q(s, a; phi)`` on the task MDP of semantics.md, trained with the option agent's
-perception, MLP, DQN hyperparameters, epsilon schedule and update intervals (A.12: "the same RL
-algorithms ... and hyperparameters"), but without options, HER, V or a curriculum (A.4: they
-take the task formula itself as input, so none of these applies). Each env of the batch:
-
-  reset        a fresh layout and a task drawn from the evaluation samplers: one of
-               ``eval_tasks`` chosen uniformly (DNF or Recursive with probability 1/2 each, A.3;
-               fig9's long:4/6/8, A.6), from a seed stream of its own (below)
-  act          epsilon-greedy on Q(s, .; phi), phi = the progressed task (GCN-LTL) or the task as
-               given (GRU-LTL); see ``FormulaAgent.condition``
-  step         progress the task on the step's label; reward -c, plus R_F when it becomes true
-  episode end  true, false, or the world's step limit (a time-out bootstraps; true/false do not)
+  act          epsilon-greedy on Q(s, .; phi)
   update       every ``q_update_every`` env steps, one minibatch through the DQN target
                r + gamma * (1 - terminal) * max_a' Q^-(s', a'; phi'); lagged copy synced every
                ``target_update_every`` env steps
-
-Training tasks come from ``SeedSequence(seed, spawn_key=(TASK_STREAM,))``; evaluation tasks from
-``SeedSequence([eval_seed, episode])`` (``fdo.evaluate.zero_shot``). Spawned and root seed
-sequences are independent streams, so the baselines never train on the evaluation draws by
-construction (a short task may still recur by chance: the samplers' space is finite).
 """
 
 from __future__ import annotations
@@ -28,31 +16,14 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from fdo.agents.base import BaseTrainer, to_tensor
-from fdo.agents.buffer import FormulaReplay, decode_formulas, encode_formulas
-from fdo.agents.curriculum import Curriculum
+from fdo.agents.buffer import FormulaReplay
 from fdo.agents.formula_agent import FormulaAgent
-from fdo.logic import FALSE, TRUE, Formula, progress
-from fdo.logic.sampling import family_sampler
-
-TASK_STREAM = 1
-"""Spawn key of the training-task stream (disjoint from the evaluation seeds)."""
+from fdo.agents.formula_tasks import TASK_STREAM, FormulaTasks
+from fdo.agents.off_policy import OffPolicyTrainer
 
 
-class FormulaTrainer(BaseTrainer):
+class FormulaTrainer(FormulaTasks, OffPolicyTrainer):
     """A DQN on the task MDP, conditioned on the task formula (GCN-LTL, GRU-LTL)."""
-
-    def __init__(self, config):
-        if not config.is_formula:
-            raise ValueError(f"FormulaTrainer trains gcn-ltl / gru-ltl, not {config.method!r}")
-        self.task_rng = np.random.default_rng(
-            np.random.SeedSequence(config.seed, spawn_key=(TASK_STREAM,))
-        )
-        B = config.num_envs
-        self.tasks: list[Formula] = [TRUE] * B  # the task as drawn
-        self.live: list[Formula] = [TRUE] * B  # the task progressed so far
-        self.ep_phi: list[list[Formula]] = [[] for _ in range(B)]  # what Q saw at each frame
-        super().__init__(config)
 
     def make_agent(self) -> FormulaAgent:
         w = self.world
@@ -63,47 +34,6 @@ class FormulaTrainer(BaseTrainer):
         return FormulaReplay(
             self.config.buffer_size, w.observation_shape, packed=w.binary_observations
         )
-
-    def make_episode_arrays(self) -> None:
-        self.ep_rewards = np.zeros((self.config.num_envs, self.limit), dtype=np.float32)
-
-    def make_curriculum(self) -> Curriculum:
-        # One level that never advances: no curriculum (A.4); it keeps the success-rate log.
-        c = self.config
-        return Curriculum(1, c.level_threshold, c.level_window)
-
-    # ------------------------------------------------------------------ episodes
-    def draw_task(self) -> Formula:
-        # A family of eval_tasks, uniformly: floor(u * n) with one uniform u in [0, 1), so that
-        # ("dnf", "recursive") draws DNF when u < 0.5.
-        tasks = self.config.eval_tasks
-        spec = tasks[int(self.task_rng.random() * len(tasks))]
-        return family_sampler(spec)(self.task_rng, self.world.propositions)
-
-    def start_episodes(self, mask: np.ndarray) -> None:
-        for b in np.flatnonzero(mask):
-            task = self.draw_task()
-            self.tasks[b] = self.live[b] = task
-            self.ep_phi[b] = [self.agent.condition(task, task)]
-            self.ep_len[b] = 0
-            self.ep_obs[b, 0] = self.obs[b]
-
-    def conditions(self) -> list[Formula]:
-        return [phi[-1] for phi in self.ep_phi]
-
-    def record_step(self, labels: np.ndarray, t: np.ndarray):
-        """Progress every task on the step's label; reward -c, plus R_F when it becomes true."""
-        c, names = self.config, self.world.propositions
-        self.live = [
-            progress(f, frozenset() if label < 0 else frozenset((names[label],)))
-            for f, label in zip(self.live, labels)
-        ]
-        success = np.array([f == TRUE for f in self.live])
-        terminal = success | np.array([f == FALSE for f in self.live])
-        self.ep_rewards[np.arange(len(t)), t] = -c.step_cost + c.reward_final * success
-        for b, phi in enumerate(self.ep_phi):
-            phi.append(self.agent.condition(self.tasks[b], self.live[b]))
-        return success, terminal
 
     def store_episode(self, b: int, n: int, success: bool, terminal: bool) -> None:
         ends = np.zeros(n, dtype=bool)
@@ -138,25 +68,5 @@ class FormulaTrainer(BaseTrainer):
         self.stats.q_loss = float(loss.detach())
         self.optimizer_step(loss)
 
-    # ------------------------------------------------------------------ checkpoint state
-    def episode_state(self) -> dict:
-        phis = [f for phi in self.ep_phi for f in phi]
-        return {
-            "rewards": to_tensor(self.ep_rewards),
-            "task_rng": self.task_rng.bit_generator.state,
-            "tasks": encode_formulas(self.tasks),
-            "live": encode_formulas(self.live),
-            "conditions": encode_formulas(phis),
-            "condition_counts": [len(phi) for phi in self.ep_phi],
-        }
 
-    def load_episode_state(self, state: dict) -> None:
-        self.ep_rewards[:] = state["rewards"].numpy()
-        self.task_rng.bit_generator.state = state["task_rng"]
-        self.tasks = decode_formulas(state["tasks"])
-        self.live = decode_formulas(state["live"])
-        phis = decode_formulas(state["conditions"])
-        self.ep_phi, at = [], 0
-        for n in state["condition_counts"]:
-            self.ep_phi.append(phis[at : at + n])
-            at += n
+__all__ = ["TASK_STREAM", "FormulaTrainer"]

@@ -33,9 +33,6 @@ class OnPolicyTrainer(BaseTrainer):
     def parameters(self) -> list[torch.nn.Parameter]:
         return list(self.agent.parameters())  # every net of the agent, one optimiser
 
-    def epsilon(self) -> float:
-        return 0.0  # no epsilon-greedy: the Gaussian explores
-
     def ready(self) -> bool:
         return self.buffer.full  # a whole rollout
 

@@ -88,7 +88,7 @@ class PPOTrainer(OnPolicyTrainer):
     def conditions(self) -> np.ndarray:
         return self.seq  # the option of xi[0], conditioned on xi[1:]
 
-    def act(self, obs: np.ndarray, conditions, eps: float) -> np.ndarray:
+    def act(self, obs: np.ndarray, conditions) -> np.ndarray:
         noise = self.rng.standard_normal((len(obs), self.n_actions))
         actions, logp, value = self.agent.act(obs, conditions, noise)  # a ~ pi_g(. | s; xi)
         r, t = self.buffer, self.buffer.t

@@ -31,6 +31,7 @@ import torch
 from fdo.agents.base import BaseTrainer, TrainingError
 from fdo.agents.checkpoint import load_trainer, save_atomic, save_trainer
 from fdo.agents.config import TrainConfig
+from fdo.agents.off_policy import OffPolicyTrainer
 from fdo.logic.sampling import family_sampler
 
 Evaluator = Callable[[BaseTrainer, int], dict]
@@ -294,7 +295,7 @@ def _progress_row(trainer: BaseTrainer, t0: float, s0: int) -> dict:
         steps_per_s=round((st.env_steps - s0) / dt),
         updates=st.updates,
         level=trainer.curriculum.level,
-        epsilon=round(trainer.epsilon(), 4),
+        epsilon=round(trainer.epsilon(), 4) if isinstance(trainer, OffPolicyTrainer) else 0.0,
         train_success=round(sum(s for s, _ in recent) / max(1, len(recent)), 4),
         level_success=round(trainer.curriculum.success_rate, 4),
         q_loss=round(st.q_loss, 6),

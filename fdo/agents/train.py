@@ -19,10 +19,11 @@ import torch
 import torch.nn.functional as F
 
 from fdo.agents.agent import Agent
-from fdo.agents.base import BaseTrainer, crossed, to_tensor
+from fdo.agents.base import crossed, to_tensor
 from fdo.agents.buffer import EpisodeReplay
 from fdo.agents.curriculum import choose_sequences
 from fdo.agents.episode import episode_rows, hindsight_sequence
+from fdo.agents.off_policy import OffPolicyTrainer
 from fdo.agents.targets import (
     clip_target,
     myopic_reward,
@@ -34,7 +35,7 @@ from fdo.agents.targets import (
 )
 
 
-class Trainer(BaseTrainer):
+class Trainer(OffPolicyTrainer):
     """Algorithm 1: future-dependent options, their multi-step value, curriculum and HER."""
 
     def make_agent(self) -> Agent:
@@ -111,7 +112,7 @@ class Trainer(BaseTrainer):
         self.buffer.add(self.ep_obs[b, : len(rows.actions) + 1], rows)
 
     # ------------------------------------------------------------------ lines 21-22
-    def run_updates(self, before: int) -> None:
+    def gradient_steps(self, before: int) -> None:
         c, now = self.config, self.stats.env_steps
         n_q = crossed(before, now, c.q_update_every)
         n_v = crossed(before, now, c.v_update_every)
