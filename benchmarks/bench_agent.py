@@ -20,7 +20,7 @@ import torch
 
 from fdo.agents import preset
 from fdo.agents.buffer import EpisodeReplay
-from fdo.agents.train import Trainer
+from fdo.agents.dqn.trainer import Trainer
 
 
 def timed(obj, name, bucket):

@@ -35,7 +35,7 @@ from pathlib import Path
 import torch
 
 from fdo.agents.checkpoint import load_trainer
-from fdo.agents.ppo import PPOTrainer
+from fdo.agents.ppo.trainer import PPOTrainer
 from fdo.agents.presets import preset
 
 

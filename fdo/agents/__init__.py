@@ -1,22 +1,24 @@
-"""Option training (paper Algorithm 1): config, agent, replay, HER, curriculum, trainer; and the
-formula-conditioned baselines of A.4 (``formula_agent``, ``ltl_dqn``; in the continuous worlds
-``formula_ppo_agent``, ``formula_ppo``); PPO options for the continuous worlds (``ppo_agent``,
-``ppo``).
+"""Training, by learner.
 
-``base`` is the loop every learner shares, ``train`` Algorithm 1, ``targets`` the paper's
-equations, ``checkpoint`` the files a run reads and writes, ``run`` the run driver.
+Shared at the top: ``base`` (the loop every learner runs), ``off_policy`` (replay, epsilon,
+lagged copies) and ``on_policy`` (rollout, GAE, the PPO loss) layers, ``config`` and ``presets``,
+``curriculum``, ``episode`` (eq. 2's rows, HER), ``targets`` (the paper's equations),
+``buffer`` (replays), ``rollout``, ``checkpoint`` (the files a run reads and writes), ``export``
+(the agent base and agent.pt), ``run`` (the run driver). One subpackage per learner:
+``dqn`` (the grid options, Algorithm 1 with DQN), ``ppo`` (the Navigation options, Algorithm 1
+with PPO) and ``formula`` (the A.4 baselines, DQN on grids and PPO on Navigation).
 """
 
-from fdo.agents.agent import Agent
 from fdo.agents.base import TrainingError
 from fdo.agents.checkpoint import CHECKPOINT_FORMAT, CheckpointError, read_safely
 from fdo.agents.config import FORMULA_METHODS, TrainConfig
-from fdo.agents.formula_agent import FORMAT as FORMULA_AGENT_FORMAT
-from fdo.agents.formula_agent import FormulaAgent
-from fdo.agents.formula_ppo_agent import FORMAT as FORMULA_PPO_AGENT_FORMAT
-from fdo.agents.formula_ppo_agent import FormulaPPOAgent
-from fdo.agents.ppo_agent import FORMAT as PPO_AGENT_FORMAT
-from fdo.agents.ppo_agent import PPOAgent
+from fdo.agents.dqn.agent import Agent
+from fdo.agents.formula.agent import FORMAT as FORMULA_AGENT_FORMAT
+from fdo.agents.formula.agent import FormulaAgent
+from fdo.agents.formula.ppo_agent import FORMAT as FORMULA_PPO_AGENT_FORMAT
+from fdo.agents.formula.ppo_agent import FormulaPPOAgent
+from fdo.agents.ppo.agent import FORMAT as PPO_AGENT_FORMAT
+from fdo.agents.ppo.agent import PPOAgent
 from fdo.agents.presets import TRAIN_PRESETS, preset
 
 AnyAgent = Agent | FormulaAgent | PPOAgent | FormulaPPOAgent

@@ -7,7 +7,7 @@ So ``s_{t+1}`` is row ``i + 1`` and the state that reaches the current subgoal i
 Rows of an episode are overwritten oldest first, so a live row only points at live rows.
 
 `EpisodeReplay` holds the option agents' rows; `FormulaReplay` the formula-conditioned
-baselines' (``fdo.agents.ltl_dqn``). Both share the ring (`FrameRing`).
+baselines' (``fdo.agents.formula.dqn``). Both share the ring (`FrameRing`).
 """
 
 from __future__ import annotations

@@ -206,11 +206,11 @@ def load_trainer(path, config: TrainConfig | None = None):
 # the weights-only unpickler widened by exactly these, so converting one never runs other code.
 # (name in the file, where it lives today); read by `convert_legacy_checkpoint`.
 _LEGACY_CLASSES = (
-    ("fdo.agents.train.Trainer", "fdo.agents.train.Trainer"),
+    ("fdo.agents.train.Trainer", "fdo.agents.dqn.trainer.Trainer"),
     ("fdo.agents.train.Stats", "fdo.agents.base.Stats"),
-    ("fdo.agents.ltl_dqn.FormulaTrainer", "fdo.agents.ltl_dqn.FormulaTrainer"),
-    ("fdo.agents.agent.Agent", "fdo.agents.agent.Agent"),
-    ("fdo.agents.formula_agent.FormulaAgent", "fdo.agents.formula_agent.FormulaAgent"),
+    ("fdo.agents.ltl_dqn.FormulaTrainer", "fdo.agents.formula.dqn.FormulaTrainer"),
+    ("fdo.agents.agent.Agent", "fdo.agents.dqn.agent.Agent"),
+    ("fdo.agents.formula_agent.FormulaAgent", "fdo.agents.formula.agent.FormulaAgent"),
     ("fdo.agents.buffer.EpisodeReplay", "fdo.agents.buffer.EpisodeReplay"),
     ("fdo.agents.buffer.FormulaReplay", "fdo.agents.buffer.FormulaReplay"),
     ("fdo.agents.config.TrainConfig", "fdo.agents.config.TrainConfig"),

@@ -35,7 +35,7 @@ EVAL_FIELDS = ("eval_every", "eval_episodes", "eval_tasks", "eval_seed", "checkp
                "snapshot_every")  # fmt: skip
 """Evaluation during training and the files a run keeps."""
 """The formula-conditioned baselines of A.4, which have no options: a DQN on the grids
-(``fdo.agents.ltl_dqn``), PPO in the continuous worlds (``fdo.agents.formula_ppo``)."""
+(``fdo.agents.formula.dqn``), PPO in the continuous worlds (``fdo.agents.formula.ppo``)."""
 Encoder = Literal["gcn", "gru"]
 
 
@@ -299,7 +299,7 @@ class TrainConfig:
 
     def _check_on_policy(self) -> None:
         """A continuous world trains with PPO (options: ``fdo.agents.ppo``; GCN-LTL / GRU-LTL:
-        ``fdo.agents.formula_ppo``): its rollout must split evenly over the worlds, and the
+        ``fdo.agents.formula.ppo``): its rollout must split evenly over the worlds, and the
         DQN's own switches mean nothing there."""
         if self.ppo_steps % self.num_envs:
             raise ValueError(
@@ -378,7 +378,7 @@ class TrainConfig:
     @property
     def on_policy(self) -> bool:
         """The world has continuous (Box) actions (a ``ROBOT_SPECS`` id of ``fdo.envs``), so a
-        PPO learner trains it (``fdo.agents.ppo``, ``fdo.agents.formula_ppo``), not the DQN."""
+        PPO learner trains it (``fdo.agents.ppo``, ``fdo.agents.formula.ppo``), not the DQN."""
         from fdo.envs.registry import ROBOT_SPECS, resolve_env_id
 
         try:

@@ -1,5 +1,5 @@
 """The off-policy layer: what every Q-learner of fdo shares (the DQN options of
-``fdo.agents.train`` and the formula baselines of ``fdo.agents.ltl_dqn``).
+``fdo.agents.dqn.trainer`` and the formula baselines of ``fdo.agents.formula.dqn``).
 
 `OffPolicyTrainer` sits between the loop of `fdo.agents.base` and those learners: discrete
 actions chosen epsilon-greedily on the online Q (Table 2's linear schedule), learning once the

@@ -1,11 +1,12 @@
 """The on-policy layer: what every PPO learner of fdo shares (continuous worlds).
 
 `OnPolicyTrainer` sits between the loop of `fdo.agents.base` and the two PPO learners, the
-options' (`fdo.agents.ppo.PPOTrainer`) and the formula baselines' (`fdo.agents.formula_ppo`):
-Box actions, a Gaussian that explores (no epsilon), an update once a rollout is full, and PPO's
-loss on one minibatch, written once (`ppo_step`). What differs between the learners (which
-rows a rollout gives, how GAE is bootstrapped, the multi-step V's extra regression) stays in
-their own files.
+options' (`fdo.agents.ppo.trainer.PPOTrainer`) and the formula baselines'
+(`fdo.agents.formula.ppo`): Box actions, a Gaussian that explores (no epsilon), an update once
+a rollout is full (`fdo.agents.rollout`), and PPO's loss on one minibatch, written once
+(`ppo_step`; GAE and the surrogate in `fdo.agents.ppo_targets`). What differs between the
+learners (which rows a rollout gives, how GAE is bootstrapped, the multi-step V's extra
+regression) stays in their own files.
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""The arithmetic of the PPO learner of options, each piece one function (``fdo.agents.ppo``).
+"""The arithmetic of the on-policy layer, each piece one function: GAE cut at option (or episode)
+boundaries, its bootstrap, the clipped surrogate (``fdo.agents.ppo``, ``fdo.agents.formula.ppo``).
 
 Arrays are time-major, ``(T, N)``: row t of column n is step t of one env (a rollout) or of
 one relabelled episode. The on-policy form of eq. 4: an option's return runs until its subgoal

@@ -1,4 +1,4 @@
-"""A training run: a learner (Algorithm 1, ``fdo.agents.train``, or a baseline) with what a
+"""A training run: a learner (Algorithm 1, ``fdo.agents.dqn.trainer``, or a baseline) with what a
 user wants around it.
 
 The run directory holds ``config.json`` (the full config), ``progress.csv`` and TensorBoard
@@ -85,17 +85,17 @@ def _truncate(path: Path, env_steps: int) -> None:
 
 def make_trainer(config: TrainConfig) -> BaseTrainer:
     """Algorithm 1 for the option methods; the formula-conditioned DQN for GCN-LTL / GRU-LTL;
-    in a world with continuous actions, PPO options (`fdo.agents.ppo.PPOTrainer`) or the
-    formula-conditioned PPO (`fdo.agents.formula_ppo.FormulaPPOTrainer`)."""
-    from fdo.agents.ltl_dqn import FormulaTrainer
-    from fdo.agents.train import Trainer
+    in a world with continuous actions, PPO options (`fdo.agents.ppo.trainer.PPOTrainer`) or the
+    formula-conditioned PPO (`fdo.agents.formula.ppo.FormulaPPOTrainer`)."""
+    from fdo.agents.dqn.trainer import Trainer
+    from fdo.agents.formula.dqn import FormulaTrainer
 
     if config.on_policy and config.is_formula:  # Box actions, GCN-LTL / GRU-LTL: PPO on phi
-        from fdo.agents.formula_ppo import FormulaPPOTrainer
+        from fdo.agents.formula.ppo import FormulaPPOTrainer
 
         return FormulaPPOTrainer(config)
     if config.on_policy:  # Box actions (the Navigation worlds): options trained with PPO
-        from fdo.agents.ppo import PPOTrainer
+        from fdo.agents.ppo.trainer import PPOTrainer
 
         return PPOTrainer(config)
     return FormulaTrainer(config) if config.is_formula else Trainer(config)

@@ -2,7 +2,7 @@
 
 Eq. 2 (`v_target`) and eq. 4 (`q_target`) as written in Appendix A.2; what each method pays at a
 reached subgoal; and the safeguards that are not in the paper (target clipping, the V floor,
-the return bound), each named by its `TrainConfig` switch. `fdo.agents.train` calls them.
+the return bound), each named by its `TrainConfig` switch. `fdo.agents.dqn.trainer` calls them.
 """
 
 from __future__ import annotations

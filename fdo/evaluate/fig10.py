@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from fdo.agents.agent import Agent
+from fdo.agents.dqn.agent import Agent
 from fdo.envs.core import BatchedGridWorld, Layout, TabularModel, reachable
 from fdo.envs.oracle import entry_steps, sequence_return, sequence_steps, sequence_through
 from fdo.envs.registry import make_batch

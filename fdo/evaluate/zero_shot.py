@@ -22,10 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from fdo.agents.agent import Agent
-from fdo.agents.formula_agent import FormulaAgent, FormulaPolicy
-from fdo.agents.formula_ppo_agent import FormulaGaussianPolicy, FormulaPPOAgent
-from fdo.agents.ppo_agent import PPOAgent
+from fdo.agents.dqn.agent import Agent
+from fdo.agents.formula.agent import FormulaAgent, FormulaPolicy
+from fdo.agents.formula.ppo_agent import FormulaGaussianPolicy, FormulaPPOAgent
+from fdo.agents.ppo.agent import PPOAgent
 from fdo.envs import ExactWorld, make_batch, resolve_env_id
 from fdo.envs.oracle import optimal_steps
 from fdo.logic import (

@@ -21,9 +21,9 @@ from fdo.agents.checkpoint import (
     load_trainer,
     save_trainer,
 )
-from fdo.agents.ltl_dqn import FormulaTrainer
+from fdo.agents.dqn.trainer import Trainer
+from fdo.agents.formula.dqn import FormulaTrainer
 from fdo.agents.run import run_lock, train
-from fdo.agents.train import Trainer
 from tests.agents.test_training import run, tiny
 
 

@@ -9,8 +9,8 @@ import torch
 
 from fdo.agents import FormulaPPOAgent, load_agent, preset
 from fdo.agents.checkpoint import load_trainer, read_safely, save_trainer
-from fdo.agents.formula_ppo import FormulaPPOTrainer
-from fdo.agents.formula_ppo_agent import FormulaGaussianPolicy
+from fdo.agents.formula.ppo import FormulaPPOTrainer
+from fdo.agents.formula.ppo_agent import FormulaGaussianPolicy
 from fdo.agents.run import make_trainer, train
 from fdo.envs import make_batch
 from fdo.evaluate import evaluate

@@ -17,7 +17,7 @@ import torch
 from fdo.agents import PPOAgent, TrainConfig, load_agent, preset
 from fdo.agents import base as base_module
 from fdo.agents.checkpoint import load_trainer, read_safely, save_trainer
-from fdo.agents.ppo import PPOTrainer
+from fdo.agents.ppo.trainer import PPOTrainer
 from fdo.agents.ppo_targets import (
     bootstrap_values,
     clipped_surrogate,

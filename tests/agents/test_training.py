@@ -6,8 +6,8 @@ import torch
 
 from fdo.agents import Agent, TrainConfig, load_agent, preset
 from fdo.agents.checkpoint import load_trainer, save_trainer
+from fdo.agents.dqn.trainer import Trainer
 from fdo.agents.targets import return_bound
-from fdo.agents.train import Trainer
 
 
 def tiny(**kw) -> TrainConfig:

@@ -7,7 +7,7 @@ from typer.testing import CliRunner
 
 from fdo.agents import FormulaAgent, TrainConfig, load_agent, preset
 from fdo.agents.checkpoint import load_trainer, save_trainer
-from fdo.agents.ltl_dqn import FormulaTrainer
+from fdo.agents.formula.dqn import FormulaTrainer
 from fdo.cli.main import app
 from fdo.evaluate import evaluate, summarize
 from fdo.evaluate.zero_shot import draw_episode, episode_seed, run_episodes, task_sampler

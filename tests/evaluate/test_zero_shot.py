@@ -10,8 +10,8 @@ from typer.testing import CliRunner
 
 import fdo
 from fdo.agents import TrainConfig, preset
+from fdo.agents.dqn.trainer import Trainer
 from fdo.agents.run import train as run_training
-from fdo.agents.train import Trainer
 from fdo.cli.config_options import overrides
 from fdo.cli.main import app
 from fdo.evaluate import evaluate, evaluate_trainer, summarize, task_sampler

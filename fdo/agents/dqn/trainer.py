@@ -18,10 +18,10 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from fdo.agents.agent import Agent
 from fdo.agents.base import crossed, to_tensor
 from fdo.agents.buffer import EpisodeReplay
 from fdo.agents.curriculum import choose_sequences
+from fdo.agents.dqn.agent import Agent
 from fdo.agents.episode import episode_rows, hindsight_sequence
 from fdo.agents.off_policy import OffPolicyTrainer
 from fdo.agents.targets import (

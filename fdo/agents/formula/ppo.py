@@ -1,7 +1,7 @@
 """Training of the GCN-LTL and GRU-LTL baselines (A.4) in continuous worlds (Navigation), with
 PPO, as the paper trains them in this domain (A.10: "in the navigation domain, we use PPO").
 
-The task MDP is the grid baselines' (``fdo.agents.formula_tasks``); only the learner
+The task MDP is the grid baselines' (``fdo.agents.formula.tasks``); only the learner
 differs. Each env of the batch:
 
   reset        a fresh layout and a task drawn from the evaluation samplers (``eval_tasks``,
@@ -31,15 +31,15 @@ import numpy as np
 import torch
 
 from fdo.agents.buffer import decode_formulas, encode_formulas
-from fdo.agents.formula_ppo_agent import FormulaPPOAgent
-from fdo.agents.formula_tasks import FormulaTasks
+from fdo.agents.formula.ppo_agent import FormulaPPOAgent
+from fdo.agents.formula.tasks import FormulaTasks
 from fdo.agents.on_policy import OnPolicyTrainer
-from fdo.agents.ppo_rollout import Rollout, as_tensor
 from fdo.agents.ppo_targets import (
     bootstrap_values,
     entropy_noise,
     option_gae,
 )
+from fdo.agents.rollout import Rollout, as_tensor
 
 
 class FormulaRollout(Rollout):

@@ -1,5 +1,5 @@
 """Training of the formula-conditioned baselines GCN-LTL and GRU-LTL in the grid worlds (paper
-A.4, A.12): a DQN ``Q(s, a; phi)`` on the task MDP of ``fdo.agents.formula_tasks``, trained with
+A.4, A.12): a DQN ``Q(s, a; phi)`` on the task MDP of ``fdo.agents.formula.tasks``, trained with
 the option agent's perception, MLP, DQN hyperparameters, epsilon schedule and update intervals
 (A.12: "the same RL algorithms ... and hyperparameters"; the off-policy layer,
 ``fdo.agents.off_policy``):
@@ -17,8 +17,8 @@ import torch
 import torch.nn.functional as F
 
 from fdo.agents.buffer import FormulaReplay
-from fdo.agents.formula_agent import FormulaAgent
-from fdo.agents.formula_tasks import TASK_STREAM, FormulaTasks
+from fdo.agents.formula.agent import FormulaAgent
+from fdo.agents.formula.tasks import TASK_STREAM, FormulaTasks
 from fdo.agents.off_policy import OffPolicyTrainer
 
 

@@ -1,6 +1,6 @@
 """The task MDP of the formula-conditioned baselines GCN-LTL and GRU-LTL (paper A.4): what
-their two learners share, the DQN of ``fdo.agents.ltl_dqn`` (grids) and the PPO of
-``fdo.agents.formula_ppo`` (continuous worlds).
+their two learners share, the DQN of ``fdo.agents.formula.dqn`` (grids) and the PPO of
+``fdo.agents.formula.ppo`` (continuous worlds).
 
   reset        a fresh layout and a task drawn from the evaluation samplers: one of
                ``eval_tasks`` chosen uniformly (DNF or Recursive with probability 1/2 each, A.3;

@@ -4,7 +4,7 @@ and its lagged copy, and the greedy policy that executes a task with it.
 GCN-LTL (after LTL2Action) conditions on the task *progressed* through everything seen so far;
 GRU-LTL (after Kuo et al. 2020) on the task *as given*, which never changes during an episode,
 so it can only tell how far it got from the observation. `FormulaAgent.condition` is that one
-difference; training (``fdo.agents.ltl_dqn``) and execution (`FormulaPolicy`) both use it.
+difference; training (``fdo.agents.formula.dqn``) and execution (`FormulaPolicy`) both use it.
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ normalised observation, ++ the task's embedding, -> head MLP (Tanh and a Gaussia
 ReLU and one value for the critic). The task's embedding is the formula encoder of the grid
 baselines (``fdo.nets.formula``: the R-GCN for GCN-LTL, the GRU for GRU-LTL), one per net, and
 what it reads is `FormulaAgent.condition`'s: the progressed task (GCN-LTL) or the task as given
-(GRU-LTL). ``fdo.agents.formula_ppo`` trains it with PPO; ``agent.pt`` holds it weights-only
+(GRU-LTL). ``fdo.agents.formula.ppo`` trains it with PPO; ``agent.pt`` holds it weights-only
 (tag ``fdo-formula-ppo-agent-v1``).
 """
 
@@ -20,8 +20,8 @@ import torch
 
 from fdo.agents.config import FORMULA_METHODS, TrainConfig
 from fdo.agents.export import AgentBase
-from fdo.agents.formula_agent import FormulaAgent, FormulaPolicy
-from fdo.agents.ppo_agent import PPOAgent
+from fdo.agents.formula.agent import FormulaAgent, FormulaPolicy
+from fdo.agents.ppo.agent import PPOAgent
 from fdo.logic import FALSE, Formula
 from fdo.nets.continuous import (
     GaussianActor,

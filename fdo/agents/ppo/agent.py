@@ -1,7 +1,7 @@
 """The agent of a continuous world (Navigation): Gaussian option actors pi_g(a | s; xi), option
 critics V_g(s; xi) and the multi-step value V(s; xi), over one observation normaliser.
 
-``fdo.agents.ppo`` trains it with PPO; ``agent.pt`` holds it in the weights-only format of
+``fdo.agents.ppo.trainer`` trains it with PPO; ``agent.pt`` holds it in the weights-only format of
 ``fdo.agents.export`` (tag ``fdo-ppo-agent-v1``).
 """
 

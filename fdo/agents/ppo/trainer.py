@@ -25,8 +25,7 @@ from fdo.agents.base import to_tensor
 from fdo.agents.curriculum import choose_sequences
 from fdo.agents.episode import episode_rows, hindsight_sequence
 from fdo.agents.on_policy import OnPolicyTrainer
-from fdo.agents.ppo_agent import PPOAgent
-from fdo.agents.ppo_rollout import EPISODE_FIELDS, Rollout, as_tensor, stack_episodes
+from fdo.agents.ppo.agent import PPOAgent
 from fdo.agents.ppo_targets import (
     bootstrap_values,
     columns,
@@ -35,6 +34,7 @@ from fdo.agents.ppo_targets import (
     option_gae,
     remaining,
 )
+from fdo.agents.rollout import EPISODE_FIELDS, Rollout, as_tensor, stack_episodes
 from fdo.agents.targets import clip_target, myopic_reward, v_target
 
 
