@@ -108,15 +108,27 @@ def _check_extra(name: str, value):
 
 
 class AgentBase(Exportable, torch.nn.Module):
-    """What every agent is built from: ``cls(config, obs_shape, n_actions, propositions)``.
-    Option agents (``OPTIONS = True``) also get the subgoal set G of the propositions
-    (``space``, `fdo.agents.subgoals.SubgoalSpace`); the formula baselines read formulas."""
+    """What every agent is built from: ``cls(config, obs_shape, n_actions, propositions,
+    **extras)``; a kind of agent says what it is for (``OPTIONS``, ``VECTOR_OBS``) and builds
+    its nets in `build` (``extras``: what its ``build_kwargs`` reads from a file). Option
+    agents also get the subgoal set G of the propositions (``space``,
+    `fdo.agents.subgoals.SubgoalSpace`); the formula baselines read formulas."""
 
     OPTIONS = True
+    """An agent of options (methods fdo / option); False: a formula baseline (gcn-ltl, gru-ltl)."""
+    VECTOR_OBS = False
+    """Its nets read vector observations (the continuous worlds)."""
 
-    def __init__(self, config: TrainConfig, obs_shape, n_actions: int, propositions):
+    def __init__(self, config: TrainConfig, obs_shape, n_actions: int, propositions, **extras):
+        from fdo.agents.config import FORMULA_METHODS
         from fdo.agents.subgoals import SubgoalSpace
 
+        name = type(self).__name__
+        if config.is_formula == self.OPTIONS:
+            methods = ("fdo", "option") if self.OPTIONS else FORMULA_METHODS
+            raise ValueError(f"{name} is for {methods}, not {config.method!r}")
+        if self.VECTOR_OBS and len(obs_shape) != 1:
+            raise ValueError(f"{name} reads vector observations, not shape {tuple(obs_shape)}")
         super().__init__()
         self.config = config
         self.obs_shape = tuple(obs_shape)
@@ -124,6 +136,11 @@ class AgentBase(Exportable, torch.nn.Module):
         self._propositions = tuple(propositions)
         if self.OPTIONS:
             self.space = SubgoalSpace(self._propositions)
+        self.build(**extras)
+
+    def build(self, **extras) -> None:
+        """The agent's nets, from ``self.config`` and the shapes."""
+        raise NotImplementedError
 
     @property
     def propositions(self) -> tuple[str, ...]:

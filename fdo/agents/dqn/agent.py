@@ -8,7 +8,6 @@ import copy
 import numpy as np
 import torch
 
-from fdo.agents.config import TrainConfig
 from fdo.agents.export import AgentBase
 from fdo.envs import make_batch, resolve_env_id
 from fdo.nets import OptionCritic, SequenceValue
@@ -29,14 +28,8 @@ class Agent(AgentBase):
     def formats(cls) -> tuple[str, ...]:
         return (cls.FORMAT, "fdo-agent-v1")  # v1: the same without planner settings
 
-    def __init__(
-        self,
-        config: TrainConfig,
-        obs_shape: tuple[int, ...],
-        n_actions: int,
-        propositions: tuple[str, ...],
-    ):
-        super().__init__(config, obs_shape, n_actions, propositions)
+    def build(self) -> None:
+        config, obs_shape, n_actions = self.config, self.obs_shape, self.n_actions
         future = config.has_future
         planes = dict(goal_planes=config.goal_planes, letter_channels=())
         if config.goal_planes:  # which observation channels mark the letters

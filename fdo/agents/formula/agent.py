@@ -15,7 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 
-from fdo.agents.config import FORMULA_METHODS, TrainConfig
+from fdo.agents.config import TrainConfig
 from fdo.agents.export import AgentBase
 from fdo.logic import FALSE, TRUE, Formula, progress
 from fdo.nets import FormulaCritic
@@ -23,26 +23,27 @@ from fdo.nets import FormulaCritic
 FORMAT = "fdo-formula-agent-v1"
 
 
-class FormulaAgent(AgentBase):
+class TaskConditioned:
+    """What a formula baseline's nets are conditioned on (both agents, both learners)."""
+
+    config: TrainConfig
+
+    def condition(self, task: Formula, progressed: Formula) -> Formula:
+        """The progressed task (GCN-LTL) or the task as given (GRU-LTL)."""
+        return progressed if self.config.progresses_task else task
+
+
+class FormulaAgent(TaskConditioned, AgentBase):
     OPTIONS = False  # it reads formulas, not subgoals
     FORMAT = FORMAT
     EXECUTOR = "formula-q"
     """Tasks are executed greedily by Q(s, a; task) (`fdo.evaluate.zero_shot.make_policy`)."""
 
-    def __init__(
-        self,
-        config: TrainConfig,
-        obs_shape: tuple[int, ...],
-        n_actions: int,
-        propositions: tuple[str, ...],
-    ):
-        if not config.is_formula:
-            raise ValueError(f"FormulaAgent is for {FORMULA_METHODS}, not {config.method!r}")
-        super().__init__(config, obs_shape, n_actions, propositions)
-        self.progresses = config.progresses_task
+    def build(self) -> None:
+        config = self.config
         self.q = FormulaCritic(
-            obs_shape,
-            n_actions,
+            self.obs_shape,
+            self.n_actions,
             self.propositions,
             config.encoder,
             hidden=config.hidden,
@@ -52,10 +53,6 @@ class FormulaAgent(AgentBase):
         self.q_target = copy.deepcopy(self.q).requires_grad_(False)
         self.v = None  # no multi-step value (A.4)
 
-    def condition(self, task: Formula, progressed: Formula) -> Formula:
-        """What Q is conditioned on: the progressed task (GCN-LTL) or the original (GRU-LTL)."""
-        return progressed if self.progresses else task
-
     def sync_targets(self) -> None:
         self.q_target.load_state_dict(self.q.state_dict())
 
@@ -64,19 +61,16 @@ class FormulaAgent(AgentBase):
         return net(torch.as_tensor(np.asarray(obs)), list(formulas))
 
 
-class FormulaPolicy:
-    """Greedy task execution, argmax_a Q(s, a; phi), for a batch of episodes.
+class TaskExecution:
+    """A formula baseline's execution of a batch of tasks: the interface of the option
+    planners (``reset``, ``act``, ``observe``, ``done``, ``formulas``, ``history``), so
+    ``fdo.evaluate`` runs either. ``formulas`` holds each task progressed on every step's
+    label, which decides success; ``act`` is the subclass's."""
 
-    The same interface as the option planner (``reset``, ``act``, ``observe``, ``done``,
-    ``formulas``, ``history``), so ``fdo.evaluate`` runs either. ``formulas`` holds each task
-    progressed on every step's label, which decides success for both baselines.
-    """
-
-    def __init__(self, agent: FormulaAgent):
-        self.agent = agent
+    agent: TaskConditioned
 
     def reset(self, formulas: list[Formula], seeds: list[int] | None = None) -> None:
-        self.tasks = list(formulas)  # a greedy policy draws nothing: seeds are not needed
+        self.tasks = list(formulas)
         self.formulas = list(formulas)
         self.history: list[list] = [[] for _ in formulas]  # no plans to show
 
@@ -84,18 +78,31 @@ class FormulaPolicy:
     def done(self) -> np.ndarray:
         return np.array([f in (TRUE, FALSE) for f in self.formulas])
 
-    @torch.no_grad()
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        actions = np.zeros(len(obs), dtype=np.int64)
+    def live_conditions(self) -> tuple[np.ndarray, list[Formula]]:
+        """The episodes not yet over, and what the nets are conditioned on in each."""
         live = np.flatnonzero(~self.done)
-        if len(live):
-            phi = [self.agent.condition(self.tasks[b], self.formulas[b]) for b in live]
-            actions[live] = self.agent.q_values(obs[live], phi).argmax(1).numpy()
-        return actions
+        return live, [self.agent.condition(self.tasks[b], self.formulas[b]) for b in live]
 
     def observe(self, labels: np.ndarray) -> None:
+        """Progress every live task on the step's label."""
         names = self.agent.propositions
         for b, label in enumerate(labels):
             if self.formulas[b] not in (TRUE, FALSE):
                 symbols = frozenset() if label < 0 else frozenset((names[label],))
                 self.formulas[b] = progress(self.formulas[b], symbols)
+
+
+class FormulaPolicy(TaskExecution):
+    """Greedy task execution, argmax_a Q(s, a; phi) (a greedy policy draws nothing: the
+    episodes' seeds are not needed)."""
+
+    def __init__(self, agent: FormulaAgent):
+        self.agent = agent
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        actions = np.zeros(len(obs), dtype=np.int64)
+        live, phi = self.live_conditions()
+        if len(live):
+            actions[live] = self.agent.q_values(obs[live], phi).argmax(1).numpy()
+        return actions

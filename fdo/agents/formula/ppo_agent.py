@@ -18,10 +18,8 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 
-from fdo.agents.config import FORMULA_METHODS, TrainConfig
-from fdo.agents.export import AgentBase
-from fdo.agents.formula.agent import FormulaAgent, FormulaPolicy
-from fdo.agents.ppo.agent import PPOAgent
+from fdo.agents.formula.agent import TaskConditioned, TaskExecution
+from fdo.agents.gaussian import GaussianAgent
 from fdo.logic import FALSE, Formula
 from fdo.nets.continuous import (
     GaussianActor,
@@ -29,7 +27,6 @@ from fdo.nets.continuous import (
     RunningNorm,
     action_entropy,
     gaussian_log_prob,
-    to_world,
 )
 from fdo.nets.formula import make_formula_encoder
 
@@ -87,31 +84,17 @@ class FormulaValue(_OnTask, OptionValue):
         self.formula_encoder = make_formula_encoder(encoder, propositions, TASK_DIM, gcn_steps)
 
 
-class FormulaPPOAgent(AgentBase):
+class FormulaPPOAgent(TaskConditioned, GaussianAgent):
     OPTIONS = False  # it reads formulas, not subgoals
     """pi(a | s; phi) and V(s; phi) over one observation normaliser (GCN-LTL, GRU-LTL)."""
 
     FORMAT = FORMAT
     EXECUTOR = "formula-gaussian"
     """Tasks are executed by pi(a | s; task) (`fdo.evaluate.zero_shot.make_policy`)."""
-    condition = FormulaAgent.condition  # the progressed task (GCN-LTL) or the given (GRU-LTL)
-    features = PPOAgent.features  # the observations normalised as the option learner's
 
-    def __init__(
-        self,
-        config: TrainConfig,
-        obs_shape: tuple[int, ...],
-        n_actions: int,
-        propositions: tuple[str, ...],
-    ):
-        if not config.is_formula:
-            raise ValueError(f"FormulaPPOAgent is for {FORMULA_METHODS}, not {config.method!r}")
-        if len(obs_shape) != 1:
-            raise ValueError(f"the PPO agent reads vector observations, not shape {obs_shape}")
-        super().__init__(config, obs_shape, n_actions, propositions)
-        c = config
-        self.progresses = c.progresses_task
-        dim = obs_shape[0]
+    def build(self) -> None:
+        c, n_actions = self.config, self.n_actions
+        dim = self.obs_shape[0]
         nets = dict(
             propositions=self.propositions,
             encoder=c.encoder,
@@ -140,10 +123,6 @@ class FormulaPPOAgent(AgentBase):
             self.critic(x, formulas),
         )
 
-    def to_world(self, u):
-        """The world's actions of Gaussian samples ``u`` (``action_squash``: clip or tanh)."""
-        return to_world(u, self.config.action_squash)
-
     @torch.no_grad()
     def act(self, obs, formulas, noise: np.ndarray | None = None):
         """Actions, their log-probabilities and V(s; phi) for every row. ``noise`` (standard
@@ -159,30 +138,18 @@ class FormulaPPOAgent(AgentBase):
         """V(s; phi)."""
         return self.critic(self.features(obs), formulas)
 
-    def sync_targets(self) -> None:
-        """No lagged copies: an on-policy update reads the nets as they were at collection."""
 
-
-class FormulaGaussianPolicy:
-    """Task execution with pi(a | s; phi) for a batch of episodes of a continuous world.
-
-    The interface of the option planners (``reset``, ``act``, ``observe``, ``fail``, ``done``,
-    ``formulas``, ``history``), so ``fdo.evaluate`` runs either. ``formulas`` holds each task
-    progressed on every step's label, which decides success. Actions are samples of the
-    Gaussian from a generator of each episode's own seed (``stochastic``, as in training) or its
-    mean, clipped to the action box.
-    """
-
-    done = FormulaPolicy.done
-    observe = FormulaPolicy.observe  # progress every live task on the step's label
+class FormulaGaussianPolicy(TaskExecution):
+    """Task execution with pi(a | s; phi) for a batch of episodes of a continuous world (and
+    ``fail``, for a robot that leaves a bounded world). Actions are samples of the Gaussian
+    from a generator of each episode's own seed (``stochastic``, as in training) or its mean,
+    clipped to the action box."""
 
     def __init__(self, agent: FormulaPPOAgent, stochastic: bool = True, seed: int = 0):
         self.agent, self.stochastic, self.seed = agent, stochastic, seed
 
     def reset(self, formulas: list[Formula], seeds: list[int] | None = None) -> None:
-        self.tasks = list(formulas)
-        self.formulas = list(formulas)
-        self.history: list[list] = [[] for _ in formulas]  # no plans to show
+        super().reset(formulas, seeds)
         seeds = range(len(formulas)) if seeds is None else seeds
         self.rngs = [np.random.default_rng([self.seed, int(s)]) for s in seeds]
 
@@ -194,10 +161,9 @@ class FormulaGaussianPolicy:
     @torch.no_grad()
     def act(self, obs: np.ndarray) -> np.ndarray:
         actions = np.zeros((len(obs), self.agent.n_actions), dtype=np.float64)
-        live = np.flatnonzero(~self.done)
+        live, phi = self.live_conditions()
         if len(live) == 0:
             return actions
-        phi = [self.agent.condition(self.tasks[b], self.formulas[b]) for b in live]
         mean, std = self.agent.distribution(self.agent.features(obs[live]), phi)
         mean, std = mean.numpy().astype(np.float64), std.numpy().astype(np.float64)
         if self.stochastic:  # a ~ pi(. | s; phi), as in training

@@ -10,8 +10,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from fdo.agents.config import TrainConfig
-from fdo.agents.export import AgentBase
+from fdo.agents.gaussian import GaussianAgent, as_tensor
 from fdo.envs import make_batch, resolve_env_id
 from fdo.nets.continuous import (
     GaussianActor,
@@ -20,13 +19,12 @@ from fdo.nets.continuous import (
     VectorSequenceValue,
     action_entropy,
     gaussian_log_prob,
-    to_world,
 )
 
 FORMAT = "fdo-ppo-agent-v1"
 
 
-class PPOAgent(AgentBase):
+class PPOAgent(GaussianAgent):
     FORMAT = FORMAT
     EXECUTOR = "continuous-options"
     """Algorithm 2 with the shield (`fdo.planner.continuous`; `make_policy` picks it)."""
@@ -34,22 +32,12 @@ class PPOAgent(AgentBase):
     planner: dict | None = None
     """The planner settings the agent ships with (as `fdo.agents.Agent.planner`)."""
 
-    def __init__(
-        self,
-        config: TrainConfig,
-        obs_shape: tuple[int, ...],
-        n_actions: int,
-        propositions: tuple[str, ...],
-        rings: tuple[int, int, int] | None = None,
-    ):
+    def build(self, rings: tuple[int, int, int] | None = None) -> None:
         """``rings`` (with ``goal_planes``): where the observation keeps one block per
         proposition, ``(start, k, width)``, as the world's ``subgoal_channels()`` says; None
         asks the world of ``config.env``."""
-        if len(obs_shape) != 1:
-            raise ValueError(f"the PPO agent reads vector observations, not shape {obs_shape}")
-        super().__init__(config, obs_shape, n_actions, propositions)
-        c = config
-        dim, n = obs_shape[0], self.space.n
+        c, n_actions = self.config, self.n_actions
+        dim, n = self.obs_shape[0], self.space.n
         nets = dict(perception=c.perception_hidden, hidden=c.hidden, gcn_steps=c.gcn_steps)
         self.rings = None
         if c.goal_planes:  # the subgoals' lidar rings as inputs (not in the paper)
@@ -79,15 +67,10 @@ class PPOAgent(AgentBase):
         return {"rings": tuple(int(v) for v in rings)}
 
     # ------------------------------------------------------------------ the nets' inputs
-    def features(self, obs) -> torch.Tensor:
-        """The observations as the nets read them (normalised if ``obs_norm``)."""
-        obs = _tensor(obs, torch.float32)
-        return self.norm(obs) if self.config.obs_norm else obs
-
     @staticmethod
     def split(sequences) -> tuple[torch.Tensor, torch.Tensor]:
         """(goal xi[0], future xi[1:]) of remaining sequences (padded; xi[0] must exist)."""
-        seq = _tensor(sequences, torch.long)
+        seq = as_tensor(sequences, torch.long)
         return seq[:, 0], seq[:, 1:]
 
     # ------------------------------------------------------------------ the option's policy
@@ -125,10 +108,6 @@ class PPOAgent(AgentBase):
             self.critic(x, goal, future),
         )
 
-    def to_world(self, u):
-        """The world's actions of Gaussian samples ``u`` (``action_squash``: clip or tanh)."""
-        return to_world(u, self.config.action_squash)
-
     @torch.no_grad()
     def act(self, obs, sequences, noise: np.ndarray | None = None):
         """Gaussian samples u, their log-probabilities and V_g(s; xi) for every row (the world
@@ -155,7 +134,7 @@ class PPOAgent(AgentBase):
         for the myopic Option baseline V_{xi[0]}(s) discounted a step per further subgoal, as
         `fdo.agents.Agent.sequence_value`. Empty sequences are worth 0. (``target`` is accepted
         for the planner's signature; an on-policy learner has no lagged nets.)"""
-        seq = _tensor(sequences, torch.long)
+        seq = as_tensor(sequences, torch.long)
         x = self.features(obs)
         if self.v is not None:
             return self.v(x, seq)
@@ -166,9 +145,6 @@ class PPOAgent(AgentBase):
             rest = (seq[:, 1:] != self.space.pad).sum(1)
             value = value * self.config.gamma ** rest.float()
         return torch.where(empty, torch.zeros_like(value), value)
-
-    def sync_targets(self) -> None:
-        """No lagged copies: an on-policy update reads the nets as they were at collection."""
 
 
 def ring_layout(env: str) -> tuple[int, int, int]:
@@ -188,9 +164,3 @@ def check_rings(rings, dim: int, k: int, env: str) -> tuple[int, int, int]:
             f"{dim} values and {k} propositions"
         )
     return start, n, width
-
-
-def _tensor(x, dtype: torch.dtype) -> torch.Tensor:
-    if isinstance(x, torch.Tensor):
-        return x.to(dtype)
-    return torch.as_tensor(np.asarray(x), dtype=dtype)

@@ -45,7 +45,9 @@ class PPOTrainer(OnPolicyTrainer):
     def make_agent(self) -> PPOAgent:
         w = self.world
         rings = w.subgoal_channels() if self.config.goal_planes else None
-        agent = PPOAgent(self.config, w.observation_shape, self.n_actions, w.propositions, rings)
+        agent = PPOAgent(
+            self.config, w.observation_shape, self.n_actions, w.propositions, rings=rings
+        )
         self.space = agent.space
         return agent
 
