@@ -45,7 +45,7 @@ def speed(env: str, steps: int, overrides: dict) -> None:
         **overrides,
     )
     trainer = Trainer(cfg)
-    while trainer.stats.env_steps < cfg.learning_starts:
+    while trainer.stats.env_steps < cfg.dqn.learning_starts:
         trainer.step()
     bucket: dict[str, float] = {}
     for name in ("act", "update", "store_episode", "start_episodes"):
@@ -58,8 +58,8 @@ def speed(env: str, steps: int, overrides: dict) -> None:
     n, u = trainer.stats.env_steps - s0, trainer.stats.updates - u0
     print(
         f"{env}: {n / dt:,.0f} env-steps/s, {u / dt:.1f} updates/s "
-        f"({cfg.num_envs} envs, update every {cfg.q_update_every} env steps, "
-        f"batch {cfg.batch_size})"
+        f"({cfg.num_envs} envs, update every {cfg.dqn.q_update_every} env steps, "
+        f"batch {cfg.dqn.batch_size})"
     )
     other = dt - sum(bucket.values())
     for name, t in sorted(bucket.items(), key=lambda kv: -kv[1]) + [("other", other)]:

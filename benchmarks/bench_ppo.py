@@ -153,7 +153,7 @@ def main() -> None:
     epochs = args.epochs or preset(args.env).ppo_epochs
     if args.start:
         c = load_trainer(args.start).config
-        args.env, args.envs, epochs = c.env, str(c.num_envs), c.ppo_epochs
+        args.env, args.envs, epochs = c.env, str(c.num_envs), c.ppo.ppo_epochs
         print(f"from {args.start}")
     print(
         f"{args.env}, {epochs} PPO epochs, {args.steps_per_env} steps per world, "

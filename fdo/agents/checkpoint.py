@@ -34,7 +34,7 @@ class CheckpointError(ValueError):
 
 
 def config_diff(a: TrainConfig, b: TrainConfig, ignore=frozenset()) -> list[str]:
-    da, db = a.to_dict(), b.to_dict()
+    da, db = a.flat(), b.flat()
     skip = RUNTIME_FIELDS | set(ignore)
     return [f"{k}: {da[k]!r} != {db[k]!r}" for k in da if da[k] != db[k] and k not in skip]
 
@@ -318,8 +318,11 @@ def convert_legacy_checkpoint(src, dst) -> str:
                 f"{src}: corrupt older fdo checkpoint (its trainer is {what}, not an fdo trainer)"
             )
         try:
+            # an older config is one flat object (unpickled past its constructor): rebuilt
+            # with today's sections, for the trainer and the agent alike
+            trainer.config = trainer.agent.config = TrainConfig.from_dict(vars(trainer.config))
             save_trainer(trainer, dst)
-        except (AttributeError, KeyError, TypeError) as err:
+        except (AttributeError, KeyError, TypeError, ValueError) as err:
             raise CheckpointError(
                 f"{src}: corrupt older fdo checkpoint ({type(err).__name__}: {err})"
             ) from None

@@ -19,18 +19,6 @@ from fdo.logic.sampling import family_sampler
 Method = Literal["fdo", "option", "gcn-ltl", "gru-ltl"]
 FORMULA_METHODS = ("gcn-ltl", "gru-ltl")
 
-DQN_FIELDS = (
-    "learning_starts", "batch_size", "eps_init", "eps_final", "eps_fraction", "q_update_every",
-    "v_update_every", "target_update_every", "buffer_size", "double_q", "q_return_bound",
-    "v_q_floor", "cnn_bf16",
-)  # fmt: skip
-"""Fields only the grid worlds' DQN learners read (a PPO run ignores them)."""
-PPO_FIELDS = (
-    "ppo_steps", "ppo_minibatch", "ppo_epochs", "gae_lambda", "ent_coef", "vf_coef", "clip_eps",
-    "her_is_clip", "max_std", "action_squash", "entropy_std_cap", "actor_mean", "obs_norm",
-    "perception_hidden", "rings_raw",
-)  # fmt: skip
-"""Fields only the PPO learners of the continuous worlds read."""
 EVAL_FIELDS = ("eval_every", "eval_episodes", "eval_tasks", "eval_seed", "checkpoint_every",
                "snapshot_every")  # fmt: skip
 """Evaluation during training and the files a run keeps."""
@@ -40,89 +28,31 @@ Encoder = Literal["gcn", "gru"]
 
 
 @dataclass
-class TrainConfig:
-    # --- what to train -------------------------------------------------------------------
-    env: str = "letter"
-    """World preset (letter, letterworld, room, letter10, ...) or a registered id."""
-    method: Method = "fdo"
-    """'fdo': future-dependent options with V (the paper's method). 'option': the myopic Option
-    baseline of A.4 (options ignore the future, no multi-step value function). 'gcn-ltl' /
-    'gru-ltl': the A.4 baselines, a DQN Q(s, a; task) on the progressed task through an R-GCN /
-    on the unprogressed task through a GRU (no options, HER, V or curriculum); in a continuous
-    world a PPO actor-critic pi(a | s; task), V(s; task) on the same inputs."""
-    encoder: Encoder | None = None
-    """Sequence encoder for xi: the chain GCN (paper) or a bidirectional GRU (A.5 ablation).
-    None: the method's own (GRU for gru-ltl, GCN otherwise); the formula baselines fix it."""
-    use_her: bool | None = None
-    """Hindsight relabelling of failed episodes (A.10). False is the No-HER ablation. None: on
-    for the option methods; the formula baselines have none (A.4)."""
-    use_value: bool | None = None
-    """Multi-step value V (A.2). False is the No-value ablation: Q targets at a reached subgoal
-    bootstrap from the next option's own critic, and the planner ranks sequences by max_a Q.
-    None: on for fdo; the Option and formula baselines have none (A.4)."""
-    seed: int = 0
+class DQNConfig:
+    """The settings of the grid worlds' DQN learners (the off-policy layer; Table 2): the
+    ``dqn`` section of a `TrainConfig` whose world has discrete actions."""
 
-    # --- budget and parallelism ----------------------------------------------------------
-    total_steps: int = 10_000_000
-    """Environment steps of training (Table 2: 10e6)."""
-    num_envs: int = 16
-    """Worlds stepped together (batched along axis 0). The paper does not say; this only changes
-    throughput, since all hyperparameters below are counted in environment steps."""
     learning_starts: int = 10_000
     """Env steps collected before the first update (not in the paper; standard DQN warm-up)."""
-
-    # --- Table 2 -------------------------------------------------------------------------
     batch_size: int = 256
     """Batch size for training options (Q)."""
-    v_batch_size: int = 64
-    """Batch size for training the planner's value V (Table 2: 'training planner')."""
-    gamma: float = 0.99
     eps_init: float = 0.75
     eps_final: float = 0.05
     eps_fraction: float = 0.5
     """Table 2's 'exploration epsilon factor 0.5', read as the fraction of total_steps over which
     epsilon decays linearly from eps_init to eps_final (the paper does not define it)."""
-    max_level: int = 5
-    """Curriculum levels K: level k trains subgoal sequences of length k."""
-    level_threshold: float = 0.8
-    """zeta: advance a level when the recent success rate reaches it (A.10: 80%)."""
-    level_window: int = 200
-    """Episodes of the current level that make up 'recent' (not in the paper)."""
-    reward_final: float = 1.0
-    """R_F, paid when the last subgoal is reached."""
-    step_cost: float = 0.01
-    """c: every step pays -c (semantics.md)."""
     q_update_every: int = 10
     """Env steps between updates of Q (Table 2: 10 Letter, 5 Room)."""
     v_update_every: int = 10
     """Env steps between updates of V (Table 2: 10 Letter, 5 Room)."""
     target_update_every: int = 2000
     """Env steps between copies of the online nets into the lagged ones (Table 2: 2000 / 1500)."""
-    her_ratio: float = 0.5
-    """Fraction of failed episodes relabelled by HER (Table 2: 0.5 Letter, 1.0 Room)."""
-    lr: float = 3e-4
-    """Adam learning rate (Table 2: 3e-4 Letter, 2e-4 Room)."""
-    adam_eps: float = 2e-5
-    adam_betas: tuple[float, float] = (0.9, 0.999)
     buffer_size: int = 1_000_000
     """Replay capacity in transitions (Table 2: 1e6)."""
-
-    # --- choices the paper leaves open -----------------------------------------------------
-    n_candidates: int = 8
-    """N_S: candidate sequences drawn at each episode start; the one with the lowest V(s_0; xi)
-    is trained (A.10 adversarial scheme). The paper does not give N_S."""
-    p_negated: float = 0.2
-    """Probability that a training subgoal is a negated letter (!a); G holds both kinds (A.9)."""
     double_q: bool = False
     """Double-DQN targets. The paper cites Van Hasselt et al. 2016 only for its lagged networks;
     off: the worlds are deterministic with four actions (little over-estimation to correct), and
     the extra forward pass costs time (docs/benchmarks.md)."""
-    grad_clip: float = 10.0
-    """Gradient-norm clip for both critics (DQN practice; not in the paper)."""
-    clip_targets: bool = True
-    """Clip the Q and V targets to the returns an option can have, [-c / (1 - gamma), R_F - c],
-    as HER does. Not in the paper: without it eq. 2's max ratchets V above R_F and small runs
-    learn to walk past their letter (docs/agent.md, "Target clipping")."""
     q_return_bound: bool = False
     """Raise each Q target (eq. 4) to the return the stored trajectory got where that return is
     exact (a lower bound of Q in a deterministic world; He et al. 2017), so a long lucky path
@@ -131,35 +61,29 @@ class TrainConfig:
     """Raise each V target (eq. 2) to the lagged critic's greedy value max_a Q^-_{xi[0]}(s, a;
     xi[1:]). Not in the paper: eq. 2 learns V from epsilon-greedy, relabelled returns, so V lags
     the options and eq. 4 pays them that low value (docs/agent.md, "V floor")."""
-    goal_planes: int = 0
-    """Draw the first ``goal_planes`` subgoals the nets are conditioned on as extra inputs shared
-    by all subgoals, so a net sees "my goal" the same way for every letter or colour: on the
-    grids, input planes (1 on their cells) for the CNN; on Navigation, the subgoal colour's lidar
-    ring (for a negated subgoal, the max over the rings it allows) beside the head's input, in
-    the actor, the option critic and V (`fdo.nets.continuous.GoalRings`). Not in the paper (0 =
-    its A.9 architecture; docs/agent.md, "Networks" and "Goal rings"). Option: its own only."""
-    rings_raw: bool = False
-    """With ``goal_planes`` on a continuous world: the lidar rings' columns pass the observation
-    normaliser unchanged (their values lie in [0, 1]) instead of being standardised with the
-    rest. Not in the paper; off: on the fast loop the normalised rings aimed better on two seeds
-    of three (docs/benchmarks.md, "Do the Navigation options head for their subgoal?")."""
-    gcn_steps: int = 8
-    """Message-passing rounds of the chain GCN (A.9: T = 8)."""
     cnn_bf16: bool = False
     """Run the CNN's convolutions in bfloat16 (autocast; weights, GCN and MLP stay float32).
     Pays off on large views (Room's agent-centred 17x17) on CPUs with AMX / AVX512-BF16."""
-    hidden: tuple[int, ...] = (64, 64)
-    """MLP hidden units (A.9: [64, 64, |A|])."""
-    threads: int = 0
-    """torch threads; 0 = one per core of this machine."""
-    flush_denormal: bool = True
-    """Train with subnormal floats (below 1.2e-38) read and written as zero (the CPU's FTZ/DAZ
-    modes, `torch.set_flush_denormal`). Adam's moments of weights that get no gradient decay
-    into subnormals, whose arithmetic is several times slower on x86: on a late Navigation
-    checkpoint 14% of Adam's state was subnormal and its step 5x slower. A numerical setting,
-    not a change of method: an update's weights agree to float tolerance (tested)."""
 
-    # --- PPO: the learner of continuous worlds (Navigation; Table 1) -------------------------
+    def checks(self) -> dict[str, bool]:
+        c = self
+        return {
+            "learning_starts": c.learning_starts >= 0,
+            "batch_size": c.batch_size > 0,
+            "eps_init": 0.0 <= c.eps_final <= c.eps_init <= 1.0,
+            "eps_fraction": 0.0 < c.eps_fraction <= 1.0,
+            "q_update_every": c.q_update_every > 0,
+            "v_update_every": c.v_update_every > 0,
+            "target_update_every": c.target_update_every > 0,
+            "buffer_size": c.buffer_size >= c.batch_size,
+        }
+
+
+@dataclass
+class PPOConfig:
+    """The settings of the continuous worlds' PPO learners (the on-policy layer; Table 1): the
+    ``ppo`` section of a `TrainConfig` whose world has Box actions."""
+
     ppo_steps: int = 2048
     """Env steps per PPO update (Table 1: 2048), summed over the ``num_envs`` worlds: a rollout
     is ppo_steps / num_envs steps of every world (a multiple is required)."""
@@ -207,6 +131,128 @@ class TrainConfig:
     not in the paper; the statistics change only between updates)."""
     perception_hidden: tuple[int, ...] = (256, 256)
     """Perception MLP of vector observations (A.9, Navigation: [256, 256], ReLU)."""
+    rings_raw: bool = False
+    """With ``goal_planes`` on a continuous world: the lidar rings' columns pass the observation
+    normaliser unchanged (their values lie in [0, 1]) instead of being standardised with the
+    rest. Not in the paper; off: on the fast loop the normalised rings aimed better on two seeds
+    of three (docs/benchmarks.md, "Do the Navigation options head for their subgoal?")."""
+
+    def checks(self) -> dict[str, bool]:
+        c = self
+        return {
+            "ppo_steps": c.ppo_steps >= c.ppo_minibatch,
+            "ppo_minibatch": c.ppo_minibatch > 0,
+            "ppo_epochs": c.ppo_epochs >= 1,
+            "gae_lambda": 0.0 <= c.gae_lambda <= 1.0,
+            "ent_coef": c.ent_coef >= 0,
+            "vf_coef": c.vf_coef > 0,
+            "clip_eps": 0.0 < c.clip_eps < 1.0,
+            "her_is_clip": c.her_is_clip > 0,
+            "max_std": c.max_std is None or c.max_std > 0.01,
+            "action_squash": c.action_squash in ("clip", "tanh"),
+            "actor_mean": c.actor_mean in ("linear", "tanh"),
+            "entropy_std_cap": c.entropy_std_cap is None
+            or (c.entropy_std_cap > 0 and c.action_squash == "clip"),
+            "perception_hidden": len(c.perception_hidden) >= 1
+            and all(h >= 1 for h in c.perception_hidden),
+        }
+
+
+DQN_FIELDS = tuple(f.name for f in dataclasses.fields(DQNConfig))
+"""The settings of the ``dqn`` section (the grid worlds' DQN learners)."""
+PPO_FIELDS = tuple(f.name for f in dataclasses.fields(PPOConfig))
+"""The settings of the ``ppo`` section (the continuous worlds' PPO learners)."""
+SECTIONS = {"dqn": DQNConfig, "ppo": PPOConfig}
+
+
+@dataclass(init=False)
+class TrainConfig:
+    """A run's settings: the fields every learner reads, and the section of the learner its
+    world trains with (``dqn`` on the grids, ``ppo`` on the continuous worlds; the other is
+    None). ``TrainConfig(**values)`` takes the sections' settings by name too
+    (``TrainConfig(env="nav1-point", ppo_epochs=10)``); a setting of the other learner is
+    refused, naming both."""
+
+    # --- what to train -------------------------------------------------------------------
+    env: str = "letter"
+    """World preset (letter, letterworld, room, letter10, ...) or a registered id."""
+    method: Method = "fdo"
+    """'fdo': future-dependent options with V (the paper's method). 'option': the myopic Option
+    baseline of A.4 (options ignore the future, no multi-step value function). 'gcn-ltl' /
+    'gru-ltl': the A.4 baselines, a DQN Q(s, a; task) on the progressed task through an R-GCN /
+    on the unprogressed task through a GRU (no options, HER, V or curriculum); in a continuous
+    world a PPO actor-critic pi(a | s; task), V(s; task) on the same inputs."""
+    encoder: Encoder | None = None
+    """Sequence encoder for xi: the chain GCN (paper) or a bidirectional GRU (A.5 ablation).
+    None: the method's own (GRU for gru-ltl, GCN otherwise); the formula baselines fix it."""
+    use_her: bool | None = None
+    """Hindsight relabelling of failed episodes (A.10). False is the No-HER ablation. None: on
+    for the option methods; the formula baselines have none (A.4)."""
+    use_value: bool | None = None
+    """Multi-step value V (A.2). False is the No-value ablation: Q targets at a reached subgoal
+    bootstrap from the next option's own critic, and the planner ranks sequences by max_a Q.
+    None: on for fdo; the Option and formula baselines have none (A.4)."""
+    seed: int = 0
+
+    # --- budget and parallelism ----------------------------------------------------------
+    total_steps: int = 10_000_000
+    """Environment steps of training (Table 2: 10e6)."""
+    num_envs: int = 16
+    """Worlds stepped together (batched along axis 0). The paper does not say; this only changes
+    throughput, since all hyperparameters below are counted in environment steps."""
+
+    # --- Table 2 -------------------------------------------------------------------------
+    v_batch_size: int = 64
+    """Batch size for training the planner's value V (Table 2: 'training planner')."""
+    gamma: float = 0.99
+    max_level: int = 5
+    """Curriculum levels K: level k trains subgoal sequences of length k."""
+    level_threshold: float = 0.8
+    """zeta: advance a level when the recent success rate reaches it (A.10: 80%)."""
+    level_window: int = 200
+    """Episodes of the current level that make up 'recent' (not in the paper)."""
+    reward_final: float = 1.0
+    """R_F, paid when the last subgoal is reached."""
+    step_cost: float = 0.01
+    """c: every step pays -c (semantics.md)."""
+    her_ratio: float = 0.5
+    """Fraction of failed episodes relabelled by HER (Table 2: 0.5 Letter, 1.0 Room)."""
+    lr: float = 3e-4
+    """Adam learning rate (Table 2: 3e-4 Letter, 2e-4 Room)."""
+    adam_eps: float = 2e-5
+    adam_betas: tuple[float, float] = (0.9, 0.999)
+
+    # --- choices the paper leaves open -----------------------------------------------------
+    n_candidates: int = 8
+    """N_S: candidate sequences drawn at each episode start; the one with the lowest V(s_0; xi)
+    is trained (A.10 adversarial scheme). The paper does not give N_S."""
+    p_negated: float = 0.2
+    """Probability that a training subgoal is a negated letter (!a); G holds both kinds (A.9)."""
+    grad_clip: float = 10.0
+    """Gradient-norm clip for both critics (DQN practice; not in the paper)."""
+    clip_targets: bool = True
+    """Clip the Q and V targets to the returns an option can have, [-c / (1 - gamma), R_F - c],
+    as HER does. Not in the paper: without it eq. 2's max ratchets V above R_F and small runs
+    learn to walk past their letter (docs/agent.md, "Target clipping")."""
+    goal_planes: int = 0
+    """Draw the first ``goal_planes`` subgoals the nets are conditioned on as extra inputs shared
+    by all subgoals, so a net sees "my goal" the same way for every letter or colour: on the
+    grids, input planes (1 on their cells) for the CNN; on Navigation, the subgoal colour's lidar
+    ring (for a negated subgoal, the max over the rings it allows) beside the head's input, in
+    the actor, the option critic and V (`fdo.nets.continuous.GoalRings`). Not in the paper (0 =
+    its A.9 architecture; docs/agent.md, "Networks" and "Goal rings"). Option: its own only."""
+    gcn_steps: int = 8
+    """Message-passing rounds of the chain GCN (A.9: T = 8)."""
+    hidden: tuple[int, ...] = (64, 64)
+    """MLP hidden units (A.9: [64, 64, |A|])."""
+    threads: int = 0
+    """torch threads; 0 = one per core of this machine."""
+    flush_denormal: bool = True
+    """Train with subnormal floats (below 1.2e-38) read and written as zero (the CPU's FTZ/DAZ
+    modes, `torch.set_flush_denormal`). Adam's moments of weights that get no gradient decay
+    into subnormals, whose arithmetic is several times slower on x86: on a late Navigation
+    checkpoint 14% of Adam's state was subnormal and its step 5x slower. A numerical setting,
+    not a change of method: an update's weights agree to float tolerance (tested)."""
 
     # --- evaluation during training -------------------------------------------------------
     eval_every: int = 100_000
@@ -225,6 +271,39 @@ class TrainConfig:
     the first step at or past N; 0 = none), to evaluate a run at its intermediate budgets
     (Figure 9's 3M / 5M / 10M) with fdo eval."""
 
+    # --- the learner's own section ----------------------------------------------------------
+    dqn: DQNConfig | None = None
+    """The DQN's settings (grid worlds); None where the world trains with PPO."""
+    ppo: PPOConfig | None = None
+    """PPO's settings (continuous worlds); None where the world trains with the DQN."""
+
+    def __init__(self, **values) -> None:
+        values = _flatten(values)
+        for f in dataclasses.fields(self):
+            if f.name not in SECTIONS:
+                setattr(self, f.name, values.pop(f.name, f.default))
+        given = {name: {k: values.pop(k) for k in list(values) if k in cls.__dataclass_fields__}
+                 for name, cls in SECTIONS.items()}  # fmt: skip
+        if values:
+            raise TypeError(f"unknown config fields: {', '.join(sorted(values))}")
+        own = "ppo" if self.on_policy else "dqn"
+        other = "dqn" if own == "ppo" else "ppo"
+        if given[other]:
+            learner = "PPO learner" if own == "ppo" else "DQN"
+            raise ValueError(
+                f"invalid training config: {', '.join(sorted(given[other]))} "
+                f"{'belong' if len(given[other]) > 1 else 'belongs'} to the "
+                f"{other.upper()} section; the {learner} of {self.env!r} has no such setting"
+            )
+        setattr(self, own, _build_section(SECTIONS[own], given[own]))
+        setattr(self, other, None)
+        self.__post_init__()
+
+    @property
+    def section(self) -> DQNConfig | PPOConfig:
+        """The learner's own section."""
+        return self.ppo if self.ppo is not None else self.dqn
+
     def __post_init__(self) -> None:
         self._check_types()
         c = self
@@ -233,25 +312,17 @@ class TrainConfig:
             "seed": c.seed >= 0,
             "total_steps": c.total_steps > 0,
             "num_envs": c.num_envs > 0,
-            "learning_starts": c.learning_starts >= 0,
-            "batch_size": c.batch_size > 0,
-            "v_batch_size": 0 < c.v_batch_size <= c.batch_size,
+            "v_batch_size": 0 < c.v_batch_size <= (c.dqn.batch_size if c.dqn else c.v_batch_size),
             "gamma": 0.0 < c.gamma < 1.0,
-            "eps_init": 0.0 <= c.eps_final <= c.eps_init <= 1.0,
-            "eps_fraction": 0.0 < c.eps_fraction <= 1.0,
             "max_level": c.max_level >= 1,
             "level_threshold": 0.0 < c.level_threshold <= 1.0,
             "level_window": c.level_window >= 1,
             "reward_final": c.reward_final > 0,
             "step_cost": c.step_cost >= 0,
-            "q_update_every": c.q_update_every > 0,
-            "v_update_every": c.v_update_every > 0,
-            "target_update_every": c.target_update_every > 0,
             "her_ratio": 0.0 <= c.her_ratio <= 1.0,
             "lr": c.lr > 0,
             "adam_eps": c.adam_eps > 0,
             "adam_betas": len(c.adam_betas) == 2 and all(0 <= b < 1 for b in c.adam_betas),
-            "buffer_size": c.buffer_size >= c.batch_size,
             "n_candidates": c.n_candidates >= 1,
             "p_negated": 0.0 <= c.p_negated < 1.0,
             "grad_clip": c.grad_clip > 0,
@@ -264,27 +335,13 @@ class TrainConfig:
             "eval_seed": c.eval_seed >= 0,
             "checkpoint_every": c.checkpoint_every > 0,
             "snapshot_every": c.snapshot_every >= 0,
-            "ppo_steps": c.ppo_steps >= c.ppo_minibatch,
-            "ppo_minibatch": c.ppo_minibatch > 0,
-            "ppo_epochs": c.ppo_epochs >= 1,
-            "gae_lambda": 0.0 <= c.gae_lambda <= 1.0,
-            "ent_coef": c.ent_coef >= 0,
-            "vf_coef": c.vf_coef > 0,
-            "clip_eps": 0.0 < c.clip_eps < 1.0,
-            "her_is_clip": c.her_is_clip > 0,
-            "max_std": c.max_std is None or c.max_std > 0.01,
-            "action_squash": c.action_squash in ("clip", "tanh"),
-            "actor_mean": c.actor_mean in ("linear", "tanh"),
-            "entropy_std_cap": c.entropy_std_cap is None
-            or (c.entropy_std_cap > 0 and c.action_squash == "clip"),
-            "perception_hidden": len(c.perception_hidden) >= 1
-            and all(h >= 1 for h in c.perception_hidden),
+            **c.section.checks(),
         }
         bad = [name for name, ok in checks.items() if not ok]
         if bad:
             raise ValueError(
                 "invalid training config: "
-                + ", ".join(f"{name}={getattr(self, name)!r}" for name in bad)
+                + ", ".join(f"{name}={self.flat()[name]!r}" for name in bad)
             )
         if self.method not in ("fdo", "option", *FORMULA_METHODS):
             raise ValueError(
@@ -299,25 +356,17 @@ class TrainConfig:
 
     def _check_on_policy(self) -> None:
         """A continuous world trains with PPO (options: ``fdo.agents.ppo``; GCN-LTL / GRU-LTL:
-        ``fdo.agents.formula.ppo``): its rollout must split evenly over the worlds, and the
-        DQN's own switches mean nothing there."""
-        if self.ppo_steps % self.num_envs:
+        ``fdo.agents.formula.ppo``): its rollout must split evenly over the worlds."""
+        if self.ppo.ppo_steps % self.num_envs:
             raise ValueError(
-                f"invalid training config: ppo_steps={self.ppo_steps} is not a multiple of "
+                f"invalid training config: ppo_steps={self.ppo.ppo_steps} is not a multiple of "
                 f"num_envs={self.num_envs} (a rollout is ppo_steps / num_envs steps of every "
                 "world)"
             )
-        dqn_only = dict(q_return_bound=False, v_q_floor=False, double_q=False, cnn_bf16=False)
         if self.is_formula and self.goal_planes:
             raise ValueError(
                 f"invalid training config: goal_planes={self.goal_planes}: {self.method} reads "
                 "the formula, not subgoals, so there are no subgoal rings to draw"
-            )
-        bad = [k for k, v in dqn_only.items() if getattr(self, k) != v]
-        if bad:
-            raise ValueError(
-                f"invalid training config: {', '.join(bad)} belong to the grid worlds' DQN; the "
-                f"PPO learner of {self.env!r} has none"
             )
 
     def _resolve_method_flags(self) -> None:
@@ -344,15 +393,12 @@ class TrainConfig:
     def _check_types(self) -> None:
         """Every field has its declared type (a float field takes an int), and every number is
         finite: a config from JSON or --set cannot smuggle in a string or a NaN."""
-        hints = typing.get_type_hints(type(self))
-        for f in dataclasses.fields(self):
-            if f.name in ("method", "encoder", "eval_tasks"):  # checked below, by name
-                continue
-            value, tp = getattr(self, f.name), hints[f.name]
-            if not _has_type(value, tp):
-                kind = getattr(tp, "__name__", None) if isinstance(tp, type) else None
-                kind = (kind or str(tp).replace("typing.", "")).replace("float", "finite float")
-                raise ValueError(f"invalid training config: {f.name}={value!r} is no {kind}")
+        for holder in (self, self.section):
+            hints = typing.get_type_hints(type(holder))
+            for f in dataclasses.fields(holder):
+                if f.name in ("method", "encoder", "eval_tasks", *SECTIONS):  # checked by name
+                    continue
+                _check_type(f.name, getattr(holder, f.name), hints[f.name])
 
     # ------------------------------------------------------------------ what the method is
     @property
@@ -379,12 +425,7 @@ class TrainConfig:
     def on_policy(self) -> bool:
         """The world has continuous (Box) actions (a ``ROBOT_SPECS`` id of ``fdo.envs``), so a
         PPO learner trains it (``fdo.agents.ppo``, ``fdo.agents.formula.ppo``), not the DQN."""
-        from fdo.envs.registry import ROBOT_SPECS, resolve_env_id
-
-        try:
-            return resolve_env_id(self.env) in ROBOT_SPECS
-        except ValueError:
-            return False
+        return _on_policy(self.env)
 
     @property
     def progresses_task(self) -> bool:
@@ -410,22 +451,78 @@ class TrainConfig:
         self.eval_tasks = tasks
 
     def to_dict(self) -> dict:
+        """Plain data: the shared fields, the learner's section as a dict, the other None."""
         return dataclasses.asdict(self)
+
+    def flat(self) -> dict:
+        """Every setting of this run by name, the section's beside the shared ones."""
+        return _flatten(self.to_dict())
 
     @classmethod
     def from_dict(cls, data: dict) -> TrainConfig:
-        known = {f.name for f in dataclasses.fields(cls)}
+        """A config of `to_dict`'s form, or of an older fdo's one flat dict (which also held
+        the other learner's settings, at their defaults: those are dropped)."""
+        if not isinstance(data, dict):
+            raise ValueError(f"a config is a dict of fields, not {type(data).__name__}")
+        data = _flatten(data)
+        known = {f.name for f in dataclasses.fields(cls)} | set(DQN_FIELDS) | set(PPO_FIELDS)
         unknown = set(data) - known
         if unknown:
             raise ValueError(f"unknown config fields: {', '.join(sorted(unknown))}")
-        data = dict(data)
         for key in ("adam_betas", "hidden", "perception_hidden", "eval_tasks"):
             if key in data and isinstance(data[key], list):
                 data[key] = tuple(data[key])
+        other = DQNConfig if _on_policy(data.get("env", cls.env)) else PPOConfig
+        for f in dataclasses.fields(other):  # an older file's settings of the other learner
+            if f.name in data and _same(data[f.name], f.default):
+                del data[f.name]
         return cls(**data)
 
     def save(self, path: Path) -> None:
         Path(path).write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+
+
+def _flatten(values: dict) -> dict:
+    """``values`` with its ``dqn`` / ``ppo`` sections (dicts, dataclasses or None) spread into
+    plain keys; a key given beside a section overrides the section's."""
+    out = {}
+    for name in SECTIONS:
+        section = values.get(name)
+        if dataclasses.is_dataclass(section):
+            section = dataclasses.asdict(section)
+        if section is not None and not isinstance(section, dict):
+            raise ValueError(f"invalid training config: {name}={section!r} is no section")
+        out.update(section or {})
+    out.update({k: v for k, v in values.items() if k not in SECTIONS})
+    return out
+
+
+def _build_section(cls, values: dict):
+    try:
+        return cls(**values)
+    except TypeError as err:
+        raise ValueError(f"invalid training config: {err}") from None
+
+
+def _check_type(name: str, value, tp) -> None:
+    if not _has_type(value, tp):
+        kind = getattr(tp, "__name__", None) if isinstance(tp, type) else None
+        kind = (kind or str(tp).replace("typing.", "")).replace("float", "finite float")
+        raise ValueError(f"invalid training config: {name}={value!r} is no {kind}")
+
+
+def _same(a, b) -> bool:
+    return (tuple(a) if isinstance(a, list) else a) == b
+
+
+def _on_policy(env) -> bool:
+    """Whether the world ``env`` has Box actions (a ``ROBOT_SPECS`` id), so PPO trains it."""
+    from fdo.envs.registry import ROBOT_SPECS, resolve_env_id
+
+    try:
+        return isinstance(env, str) and resolve_env_id(env) in ROBOT_SPECS
+    except ValueError:
+        return False
 
 
 _WHY = {
@@ -435,4 +532,12 @@ _WHY = {
 }
 
 
-__all__ = ["DQN_FIELDS", "EVAL_FIELDS", "FORMULA_METHODS", "PPO_FIELDS", "TrainConfig"]
+__all__ = [
+    "DQN_FIELDS",
+    "EVAL_FIELDS",
+    "FORMULA_METHODS",
+    "PPO_FIELDS",
+    "DQNConfig",
+    "PPOConfig",
+    "TrainConfig",
+]

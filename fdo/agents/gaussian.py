@@ -21,11 +21,11 @@ class GaussianAgent(AgentBase):
     def features(self, obs) -> torch.Tensor:
         """The observations as the nets read them (normalised if ``obs_norm``)."""
         obs = as_tensor(obs, torch.float32)
-        return self.norm(obs) if self.config.obs_norm else obs
+        return self.norm(obs) if self.config.ppo.obs_norm else obs
 
     def to_world(self, u):
         """The world's actions of Gaussian samples ``u`` (``action_squash``: clip or tanh)."""
-        return to_world(u, self.config.action_squash)
+        return to_world(u, self.config.ppo.action_squash)
 
     def sync_targets(self) -> None:
         """No lagged copies: an on-policy update reads the nets as they were at collection."""

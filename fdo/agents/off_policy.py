@@ -44,8 +44,8 @@ class OffPolicyTrainer(BaseTrainer):
     def epsilon(self) -> float:
         """Linear decay from eps_init to eps_final over eps_fraction of the budget (Table 2)."""
         c = self.config
-        frac = min(1.0, self.stats.env_steps / (c.eps_fraction * c.total_steps))
-        return c.eps_init + frac * (c.eps_final - c.eps_init)
+        frac = min(1.0, self.stats.env_steps / (c.dqn.eps_fraction * c.total_steps))
+        return c.dqn.eps_init + frac * (c.dqn.eps_final - c.dqn.eps_init)
 
     @torch.no_grad()
     def act(self, obs: np.ndarray, conditions) -> np.ndarray:
@@ -57,18 +57,20 @@ class OffPolicyTrainer(BaseTrainer):
     def ready(self) -> bool:
         """Once ``learning_starts`` env steps are done and the replay holds a minibatch."""
         c = self.config
-        return self.stats.env_steps >= c.learning_starts and len(self.buffer) >= c.batch_size
+        return (
+            self.stats.env_steps >= c.dqn.learning_starts and len(self.buffer) >= c.dqn.batch_size
+        )
 
     def run_updates(self, before: int) -> None:
         """The gradient steps due for the env steps (before, now], then the lagged copies'
         sync where a ``target_update_every`` boundary was crossed."""
         self.gradient_steps(before)
-        if crossed(before, self.stats.env_steps, self.config.target_update_every):
+        if crossed(before, self.stats.env_steps, self.config.dqn.target_update_every):
             self.agent.sync_targets()
 
     def gradient_steps(self, before: int) -> None:
         """One `update` per ``q_update_every`` env steps."""
-        for _ in range(crossed(before, self.stats.env_steps, self.config.q_update_every)):
+        for _ in range(crossed(before, self.stats.env_steps, self.config.dqn.q_update_every)):
             self.update()
 
     @abc.abstractmethod

@@ -56,12 +56,12 @@ class OnPolicyTrainer(BaseTrainer):
         c = self.config
         advantages = normalise(rows["adv"])
         policy_loss, kl, clipped = clipped_surrogate(
-            logp, rows["logp"], advantages, rows["weight"], c.clip_eps
+            logp, rows["logp"], advantages, rows["weight"], c.ppo.clip_eps
         )
         critic_loss = 0.5 * (value - rows["ret"]).pow(2).mean()
-        loss = policy_loss + c.vf_coef * critic_loss - c.ent_coef * entropy.mean()
+        loss = policy_loss + c.ppo.vf_coef * critic_loss - c.ppo.ent_coef * entropy.mean()
         if extra_loss is not None:
-            loss = loss + c.vf_coef * extra_loss
+            loss = loss + c.ppo.vf_coef * extra_loss
         self.optimizer_step(loss)
         self.stats.q_loss = float(critic_loss.detach())
         self.last_update.update(update_stats(policy_loss, entropy, kl, clipped))

@@ -45,16 +45,28 @@ def _cli_type(tp):
     return tp
 
 
+def _fields(classes) -> tuple[list, dict, dict]:
+    """The fields of a dataclass or of several (a config and its sections), their type hints
+    and docstrings."""
+    classes = classes if isinstance(classes, tuple) else (classes,)
+    fields, hints, docs = [], {}, {}
+    for cls in classes:
+        fields += dataclasses.fields(cls)
+        hints.update(typing.get_type_hints(cls))
+        docs.update(field_docs(cls))
+    return fields, hints, docs
+
+
 def config_parameters(
-    cls, skip: set[str], minimum: dict[str, int] | None = None
+    classes, skip: set[str], minimum: dict[str, int] | None = None
 ) -> list[inspect.Parameter]:
-    """One keyword-only typer option per field of ``cls`` not in ``skip``, default None (not
-    given); ``minimum`` bounds some numeric fields at the command line (``min=``)."""
+    """One keyword-only typer option per field of ``classes`` (a dataclass, or a tuple of
+    them) not in ``skip``, default None (not given); ``minimum`` bounds some numeric fields at
+    the command line (``min=``)."""
     minimum = minimum or {}
-    docs = field_docs(cls)
-    hints = typing.get_type_hints(cls)
+    fields, hints, docs = _fields(classes)
     params = []
-    for f in dataclasses.fields(cls):
+    for f in fields:
         if f.name in skip:
             continue
         tp = _cli_type(hints[f.name])
@@ -74,9 +86,9 @@ def config_parameters(
     return params
 
 
-def overrides(cls, values: dict) -> dict:
+def overrides(classes, values: dict) -> dict:
     """The options the user gave (not None), converted to the field types."""
-    hints = typing.get_type_hints(cls)
+    hints = _fields(classes)[1]
     out = {}
     for name, value in values.items():
         if value is None or name not in hints:

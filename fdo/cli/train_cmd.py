@@ -8,10 +8,13 @@ from pathlib import Path
 
 import typer
 
-from fdo.agents.config import TrainConfig
+from fdo.agents.config import DQNConfig, PPOConfig, TrainConfig
 from fdo.agents.presets import TRAIN_PRESETS, preset
 from fdo.cli.common import check_writable, fail
 from fdo.cli.config_options import config_parameters, overrides
+
+CONFIG_CLASSES = (TrainConfig, DQNConfig, PPOConfig)
+"""Where ``fdo train``'s options come from: the shared fields, then each learner's section."""
 
 
 def _load_config_file(path: Path) -> dict:
@@ -72,7 +75,7 @@ def _train(
     from fdo.evaluate.during_training import evaluate_trainer
 
     try:
-        values = overrides(TrainConfig, fields)
+        values = overrides(CONFIG_CLASSES, fields)
     except ValueError as err:
         fail(str(err))
     if config_file is not None:
@@ -182,7 +185,10 @@ def _build():
         ),
     ]
     train_command.__signature__ = inspect.Signature(
-        base + config_parameters(TrainConfig, {"env"}, minimum={"seed": 0, "eval_seed": 0})
+        base
+        + config_parameters(
+            CONFIG_CLASSES, {"env", "dqn", "ppo"}, minimum={"seed": 0, "eval_seed": 0}
+        )
     )
     train_command.__doc__ = (
         "Train options (Algorithm 1) on a world preset; every config field is an option."

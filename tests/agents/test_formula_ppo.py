@@ -67,7 +67,7 @@ def test_the_formula_baselines_are_accepted_on_navigation_and_dqn_switches_are_n
         False,
     )
     for switch in (dict(double_q=True), dict(q_return_bound=True)):
-        with pytest.raises(ValueError, match="grid worlds' DQN"):
+        with pytest.raises(ValueError, match="to the DQN section"):
             tiny(**switch)
     with pytest.raises(ValueError, match="no subgoal rings"):
         tiny(goal_planes=1)
@@ -131,7 +131,7 @@ def test_gae_stops_at_a_finished_task_and_bootstraps_at_the_rollout_end():
     r.next_formulas = [[task] * 4, [task] * 4]
     boot = trainer.agent.value(r.next_obs.reshape(8, -1), [task] * 8).numpy().reshape(2, 4)
     rows = trainer._rollout_rows()
-    gamma, lam = trainer.config.gamma, trainer.config.gae_lambda
+    gamma, lam = trainer.config.gamma, trainer.config.ppo.gae_lambda
     adv = rows["adv"].numpy().reshape(2, 4)
     np.testing.assert_allclose(adv[0, 0], -0.01 - 1.0, rtol=1e-5)  # no bootstrap after the end
     np.testing.assert_allclose(adv[0, 1], -0.01 + gamma * boot[0, 1] - 2.0, rtol=1e-5)
@@ -213,5 +213,5 @@ def test_a_tanh_formula_actor_hands_the_world_the_tanh_of_its_samples(monkeypatc
     monkeypatch.setattr(trainer.world, "step", lambda a: sent.append(a.copy()) or step(a))
     run(trainer, 3 * trainer.config.num_envs)
     np.testing.assert_allclose(np.stack(sent), np.tanh(trainer.buffer.actions[:3]), rtol=1e-6)
-    run(trainer, 2 * trainer.config.ppo_steps)  # two updates on the squashed entropy
+    run(trainer, 2 * trainer.config.ppo.ppo_steps)  # two updates on the squashed entropy
     assert np.isfinite(trainer.last_update["entropy"])

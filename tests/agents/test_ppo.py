@@ -317,7 +317,7 @@ def test_the_run_driver_trains_ppo_with_its_files(tmp_path):
     trainer = train(config, tmp_path / "run", progress=False, log_every=512)
     assert isinstance(trainer, PPOTrainer)
     out = tmp_path / "run"
-    assert json.loads((out / "config.json").read_text())["ppo_steps"] == 256
+    assert json.loads((out / "config.json").read_text())["ppo"]["ppo_steps"] == 256
     rows = list(csv.DictReader((out / "progress.csv").open()))
     assert rows and {"steps_per_s", "train_success", "approx_kl", "entropy"} <= set(rows[0])
     assert isinstance(load_agent(out / "agent.pt"), PPOAgent)
@@ -367,8 +367,13 @@ def test_bad_ppo_configs_are_refused(field, value, message):
 
 def test_the_nav_presets_hold_table_1():
     c = preset("nav2-car")
-    assert (c.ppo_steps, c.ppo_minibatch, c.gamma, c.total_steps) == (2048, 256, 0.995, 15e6)
-    assert (c.lr, c.gae_lambda, c.ent_coef, c.vf_coef, c.grad_clip, c.clip_eps) == (
+    assert (c.ppo.ppo_steps, c.ppo.ppo_minibatch, c.gamma, c.total_steps) == (
+        2048,
+        256,
+        0.995,
+        15e6,
+    )
+    assert (c.lr, c.ppo.gae_lambda, c.ppo.ent_coef, c.ppo.vf_coef, c.grad_clip, c.ppo.clip_eps) == (
         3e-4,
         0.95,
         0.01,
@@ -376,7 +381,7 @@ def test_the_nav_presets_hold_table_1():
         0.5,
         0.2,
     )
-    assert (c.reward_final, c.her_ratio, c.perception_hidden) == (10.0, 1.0, (256, 256))
+    assert (c.reward_final, c.her_ratio, c.ppo.perception_hidden) == (10.0, 1.0, (256, 256))
     assert c.on_policy and not TrainConfig(env="letter").on_policy
 
 
@@ -441,7 +446,7 @@ def test_a_tanh_actor_stores_its_samples_and_hands_the_world_their_tanh(monkeypa
 
 
 def test_an_entropy_cap_is_for_clipped_actions_only():
-    assert tiny(entropy_std_cap=1.0).entropy_std_cap == 1.0
+    assert tiny(entropy_std_cap=1.0).ppo.entropy_std_cap == 1.0
     with pytest.raises(ValueError, match="entropy_std_cap"):
         tiny(entropy_std_cap=1.0, action_squash="tanh")
 
@@ -468,13 +473,13 @@ def test_the_on_policy_layer_s_loss_is_ppo_s_written_out():
     a.update(batch, rows, None, None)
     b.rng.bit_generator.state = state
     c = b.config
-    noise = entropy_noise(b.rng, 32, b.n_actions, c.action_squash)
+    noise = entropy_noise(b.rng, 32, b.n_actions, c.ppo.action_squash)
     logp, entropy, value = b.agent.evaluate(x, seq, batch["actions"], noise)
     policy_loss, _, _ = clipped_surrogate(
-        logp, batch["logp"], normalise(batch["adv"]), batch["weight"], c.clip_eps
+        logp, batch["logp"], normalise(batch["adv"]), batch["weight"], c.ppo.clip_eps
     )
-    loss = policy_loss + c.vf_coef * 0.5 * (value - batch["ret"]).pow(2).mean()
-    b.optimizer_step(loss - c.ent_coef * entropy.mean())
+    loss = policy_loss + c.ppo.vf_coef * 0.5 * (value - batch["ret"]).pow(2).mean()
+    b.optimizer_step(loss - c.ppo.ent_coef * entropy.mean())
     for p, q in zip(a.agent.parameters(), b.agent.parameters()):
         assert torch.equal(p, q)
 

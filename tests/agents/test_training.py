@@ -1,5 +1,8 @@
 """Tiny training runs: learning beats random, determinism, save/load round trips, bad input."""
 
+import dataclasses
+import json
+
 import numpy as np
 import pytest
 import torch
@@ -254,7 +257,7 @@ def test_v_q_floor_raises_v_targets_to_the_greedy_option_value():
     run(t, 1200)  # trains with the floor on
     assert t.stats.updates > 0 and np.isfinite(t.stats.v_loss)
     m = t.config.v_batch_size
-    batch = t.buffer.sample(t.config.batch_size, t.rng)
+    batch = t.buffer.sample(t.config.dqn.batch_size, t.rng)
     obs = torch.from_numpy(batch["obs"])[:m]
     seq = torch.from_numpy(batch["sequences"])[:m]
     future = seq[:, 1:]
@@ -262,12 +265,12 @@ def test_v_q_floor_raises_v_targets_to_the_greedy_option_value():
     with torch.no_grad():
         v_sub, v_unreached, _ = t._lagged_values(batch, obs, seq, future, beta[:m], False, True)
         floored = t._v_target(batch, obs, seq, v_sub, v_unreached)
-        t.config.v_q_floor = False
+        t.config.dqn.v_q_floor = False
         plain = t._v_target(batch, obs, seq, v_sub, v_unreached)
         greedy = t._clip(t.agent.q_values(obs, seq, target=True).max(1).values)
     assert torch.allclose(floored, torch.maximum(plain, greedy))
     # a critic that values every state at 0.95 lifts every lower target to it
-    t.config.v_q_floor = True
+    t.config.dqn.v_q_floor = True
     t.agent.q_target.forward = lambda o, g, f: torch.full((len(o), t.world.n_actions), 0.95)
     with torch.no_grad():
         lifted = t._v_target(batch, obs, seq, v_sub, v_unreached)
@@ -310,3 +313,34 @@ def test_next_option_value_only_where_eq4_needs_it(double_q):
     assert 0 < int(open_rows.sum()) < 128
     torch.testing.assert_close(got[open_rows], want[open_rows], atol=1e-5, rtol=1e-5)
     assert torch.all(got[~open_rows] == 0)
+
+
+def test_a_config_holds_the_section_of_its_learner_only():
+    from fdo.agents.config import DQNConfig, PPOConfig
+
+    grid, nav = preset("room"), preset("nav1-point", ppo_epochs=10)
+    assert isinstance(grid.dqn, DQNConfig) and grid.ppo is None
+    assert grid.dqn.q_update_every == 5 and grid.dqn.target_update_every == 1500  # Table 2, Room
+    assert isinstance(nav.ppo, PPOConfig) and nav.dqn is None and nav.ppo.ppo_epochs == 10
+    with pytest.raises(ValueError, match="eps_init belongs to the DQN section"):
+        preset("nav1-point", eps_init=0.5)
+    with pytest.raises(ValueError, match="ppo_steps belongs to the PPO section"):
+        preset("letter", ppo_steps=512)
+    for config in (grid, nav):  # to plain data and back, nested
+        assert TrainConfig.from_dict(json.loads(json.dumps(config.to_dict()))) == config
+
+
+def test_an_older_flat_config_file_still_loads():
+    """Configs written before the sections: one flat dict holding both learners' settings,
+    the other learner's at their defaults (dropped); a changed one is refused."""
+    from fdo.agents.config import DQN_FIELDS, PPO_FIELDS, DQNConfig, PPOConfig
+
+    nav = preset("nav1-point")
+    flat = {**nav.flat(), **dataclasses.asdict(DQNConfig())}
+    assert set(DQN_FIELDS) | set(PPO_FIELDS) <= set(flat)
+    assert TrainConfig.from_dict(flat) == nav
+    grid = preset("letter")
+    flat = {**grid.flat(), **dataclasses.asdict(PPOConfig())}
+    assert TrainConfig.from_dict(flat) == grid
+    with pytest.raises(ValueError, match="ppo_epochs belongs"):
+        TrainConfig.from_dict({**flat, "ppo_epochs": 10})

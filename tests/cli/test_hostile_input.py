@@ -228,9 +228,9 @@ def test_train_help_groups_the_flags_by_learner():
 
     from fdo.agents.config import DQN_FIELDS, EVAL_FIELDS, PPO_FIELDS, TrainConfig
 
-    names = {f.name for f in dataclasses.fields(TrainConfig)}
-    assert set(DQN_FIELDS) <= names and set(PPO_FIELDS) <= names and set(EVAL_FIELDS) <= names
-    assert not (set(DQN_FIELDS) & set(PPO_FIELDS))
+    shared = {f.name for f in dataclasses.fields(TrainConfig)}
+    assert set(EVAL_FIELDS) <= shared and {"dqn", "ppo"} <= shared
+    assert not (set(DQN_FIELDS) & set(PPO_FIELDS)) and not (shared & set(DQN_FIELDS))
     out = invoke("train", "--help").output
     panels = ["Shared by every learner", "DQN (grid worlds)", "PPO (continuous worlds)"]
     assert all(p in out for p in panels)

@@ -41,7 +41,7 @@ def test_grids_are_the_papers_figures(tmp_path):
     assert {(j.env, j.config["method"]) for j in fig5} == {
         (env, m) for env in ("letter", "room-ego") for m in ("fdo", "option", "gcn-ltl", "gru-ltl")
     }
-    floors = {j.variant: j.config["v_q_floor"] for j in fig5}
+    floors = {j.variant: j.config["dqn"]["v_q_floor"] for j in fig5}
     assert floors == {
         "fdo": False,
         "fdo-vfloor": True,

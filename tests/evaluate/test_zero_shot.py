@@ -14,6 +14,7 @@ from fdo.agents.dqn.trainer import Trainer
 from fdo.agents.run import train as run_training
 from fdo.cli.config_options import overrides
 from fdo.cli.main import app
+from fdo.cli.train_cmd import CONFIG_CLASSES
 from fdo.evaluate import evaluate, evaluate_trainer, summarize, task_sampler
 from fdo.logic import decompose, depth, parse
 from fdo.planner import PlannerConfig
@@ -294,7 +295,7 @@ def test_eval_tasks_config_is_validated_and_round_trips():
     ]:
         with pytest.raises(ValueError, match=why):
             TrainConfig(eval_tasks=bad)
-    assert overrides(TrainConfig, {"eval_tasks": "long:4,long:6"}) == {
+    assert overrides(CONFIG_CLASSES, {"eval_tasks": "long:4,long:6"}) == {
         "eval_tasks": ("long:4", "long:6")
     }
 

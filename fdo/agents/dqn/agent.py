@@ -42,7 +42,7 @@ class Agent(AgentBase):
             use_future=future,
             hidden=config.hidden,
             gcn_steps=config.gcn_steps,
-            bf16=config.cnn_bf16,
+            bf16=config.dqn.cnn_bf16,
             **planes,
         )
         self.q_target = copy.deepcopy(self.q).requires_grad_(False)
@@ -53,7 +53,7 @@ class Agent(AgentBase):
                 config.encoder,
                 hidden=config.hidden,
                 gcn_steps=config.gcn_steps,
-                bf16=config.cnn_bf16,
+                bf16=config.dqn.cnn_bf16,
                 **planes,
             )
             self.v_target = copy.deepcopy(self.v).requires_grad_(False)

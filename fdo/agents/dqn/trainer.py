@@ -47,7 +47,7 @@ class Trainer(OffPolicyTrainer):
     def make_buffer(self) -> EpisodeReplay:
         w = self.world
         return EpisodeReplay(
-            self.config.buffer_size,
+            self.config.dqn.buffer_size,
             w.observation_shape,
             self.width,
             self.space.pad,
@@ -114,14 +114,14 @@ class Trainer(OffPolicyTrainer):
     # ------------------------------------------------------------------ lines 21-22
     def gradient_steps(self, before: int) -> None:
         c, now = self.config, self.stats.env_steps
-        n_q = crossed(before, now, c.q_update_every)
-        n_v = crossed(before, now, c.v_update_every)
+        n_q = crossed(before, now, c.dqn.q_update_every)
+        n_v = crossed(before, now, c.dqn.v_update_every)
         for i in range(max(n_q, n_v)):
             self.update(with_q=i < n_q, with_v=i < n_v and c.has_value)
 
     def update(self, with_q: bool = True, with_v: bool = True) -> None:
         c, agent = self.config, self.agent
-        batch = self.buffer.sample(c.batch_size, self.rng)
+        batch = self.buffer.sample(c.dqn.batch_size, self.rng)
         obs = torch.from_numpy(batch["obs"])
         seq = torch.from_numpy(batch["sequences"])
         goal, future = seq[:, 0], seq[:, 1:]
@@ -160,7 +160,7 @@ class Trainer(OffPolicyTrainer):
             at_subgoal = v_next
         q_next = self._next_option_value(batch, goal, future)
         target = q_target(rewards, beta, at_subgoal, q_next, c.gamma)  # eq. 4
-        if c.q_return_bound:
+        if c.dqn.q_return_bound:
             reached = torch.from_numpy(batch["has_boot"])
             if not c.myopic:  # only the last subgoal's return is exact
                 reached = reached & (future[:, 0] == self.space.pad)
@@ -189,7 +189,7 @@ class Trainer(OffPolicyTrainer):
             torch.from_numpy(batch["mc_end"][:m]),
             self.config.gamma,
         )  # eq. 2
-        if self.config.v_q_floor:
+        if self.config.dqn.v_q_floor:
             target = v_floor(target, self.agent.q_target(obs, seq[:, 0], seq[:, 1:]).max(1).values)
         return self._clip(target)
 
@@ -209,7 +209,7 @@ class Trainer(OffPolicyTrainer):
         next_obs = torch.from_numpy(batch["next_obs"])[rows]
         goal, future = goal[rows], future[rows]
         q_next = self.agent.q_target(next_obs, goal, future)
-        if self.config.double_q:
+        if self.config.dqn.double_q:
             best = self.agent.q(next_obs, goal, future).argmax(1, keepdim=True)
             out[rows] = q_next.gather(1, best).squeeze(1)
         else:

@@ -48,7 +48,7 @@ class FormulaAgent(TaskConditioned, AgentBase):
             config.encoder,
             hidden=config.hidden,
             gcn_steps=config.gcn_steps,
-            bf16=config.cnn_bf16,
+            bf16=config.dqn.cnn_bf16,
         )
         self.q_target = copy.deepcopy(self.q).requires_grad_(False)
         self.v = None  # no multi-step value (A.4)

@@ -32,7 +32,7 @@ class FormulaTrainer(FormulaTasks, OffPolicyTrainer):
     def make_buffer(self) -> FormulaReplay:
         w = self.world
         return FormulaReplay(
-            self.config.buffer_size, w.observation_shape, packed=w.binary_observations
+            self.config.dqn.buffer_size, w.observation_shape, packed=w.binary_observations
         )
 
     def store_episode(self, b: int, n: int, success: bool, terminal: bool) -> None:
@@ -49,14 +49,14 @@ class FormulaTrainer(FormulaTasks, OffPolicyTrainer):
     # ------------------------------------------------------------------ DQN updates
     def update(self) -> None:
         c, agent = self.config, self.agent
-        batch = self.buffer.sample(c.batch_size, self.rng)
+        batch = self.buffer.sample(c.dqn.batch_size, self.rng)
         obs = torch.from_numpy(batch["obs"])
         next_obs = torch.from_numpy(batch["next_obs"])
         rewards = torch.from_numpy(batch["rewards"])
         live = 1.0 - torch.from_numpy(batch["terminal"]).float()
         with torch.no_grad():
             next_q = agent.q_target(next_obs, batch["next_formulas"])
-            if c.double_q:
+            if c.dqn.double_q:
                 best = agent.q(next_obs, batch["next_formulas"]).argmax(1, keepdim=True)
                 next_v = next_q.gather(1, best).squeeze(1)
             else:

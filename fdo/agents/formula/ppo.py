@@ -83,7 +83,7 @@ class FormulaPPOTrainer(FormulaTasks, OnPolicyTrainer):
     def make_buffer(self) -> FormulaRollout:
         c = self.config
         dim = self.world.observation_shape[0]
-        return FormulaRollout(c.ppo_steps // c.num_envs, c.num_envs, dim, self.n_actions)
+        return FormulaRollout(c.ppo.ppo_steps // c.num_envs, c.num_envs, dim, self.n_actions)
 
     def make_episode_arrays(self) -> None:
         super().make_episode_arrays()
@@ -117,8 +117,8 @@ class FormulaPPOTrainer(FormulaTasks, OnPolicyTrainer):
         c, r = self.config, self.buffer
         data = self._rollout_rows()
         x = self.agent.features(data.pop("obs"))  # normalised once for all epochs
-        n, mb = len(data["adv"]), c.ppo_minibatch
-        for _ in range(c.ppo_epochs):
+        n, mb = len(data["adv"]), c.ppo.ppo_minibatch
+        for _ in range(c.ppo.ppo_epochs):
             order = self.rng.permutation(n)
             for start in range(0, n, mb):
                 self.update(data, x, order[start : start + mb])
@@ -130,7 +130,7 @@ class FormulaPPOTrainer(FormulaTasks, OnPolicyTrainer):
         """One minibatch: PPO's clipped loss and the critic's regression, one Adam step."""
         c, idx = self.config, torch.from_numpy(rows)
         formulas = [data["formulas"][i] for i in rows]
-        noise = entropy_noise(self.rng, len(rows), self.n_actions, c.action_squash)
+        noise = entropy_noise(self.rng, len(rows), self.n_actions, c.ppo.action_squash)
         logp, entropy, value = self.agent.evaluate(x[idx], formulas, data["actions"][idx], noise)
         batch = {k: data[k][idx] for k in ("logp", "adv", "ret")}  # V -> GAE return
         self.ppo_step(logp, entropy, value, {**batch, "weight": torch.ones(len(rows))})
@@ -151,7 +151,7 @@ class FormulaPPOTrainer(FormulaTasks, OnPolicyTrainer):
                 r.next_obs.reshape(T * B, -1)[cut], [following[i] for i in cut]
             ).numpy()
         next_values = bootstrap_values(r.value, cont, boot.reshape(T, B))
-        adv, ret = option_gae(r.reward, r.value, next_values, cont, c.gamma, c.gae_lambda)
+        adv, ret = option_gae(r.reward, r.value, next_values, cont, c.gamma, c.ppo.gae_lambda)
         flat = lambda a: as_tensor(a.reshape(T * B, *a.shape[2:]))  # noqa: E731
         return dict(
             obs=r.obs.reshape(T * B, -1),

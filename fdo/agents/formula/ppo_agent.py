@@ -98,12 +98,14 @@ class FormulaPPOAgent(TaskConditioned, GaussianAgent):
         nets = dict(
             propositions=self.propositions,
             encoder=c.encoder,
-            perception=c.perception_hidden,
+            perception=c.ppo.perception_hidden,
             hidden=c.hidden,
             gcn_steps=c.gcn_steps,
         )
         self.norm = RunningNorm(dim)
-        self.actor = FormulaActor(dim, n_actions, **nets, max_std=c.max_std, mean=c.actor_mean)
+        self.actor = FormulaActor(
+            dim, n_actions, **nets, max_std=c.ppo.max_std, mean=c.ppo.actor_mean
+        )
         self.critic = FormulaValue(dim, **nets)
         self.v = None  # no multi-step value (A.4)
 
@@ -118,7 +120,7 @@ class FormulaPPOAgent(TaskConditioned, GaussianAgent):
         return (
             gaussian_log_prob(mean, std, actions),
             action_entropy(
-                mean, std, self.config.action_squash, noise, self.config.entropy_std_cap
+                mean, std, self.config.ppo.action_squash, noise, self.config.ppo.entropy_std_cap
             ),
             self.critic(x, formulas),
         )

@@ -38,18 +38,25 @@ class PPOAgent(GaussianAgent):
         asks the world of ``config.env``."""
         c, n_actions = self.config, self.n_actions
         dim, n = self.obs_shape[0], self.space.n
-        nets = dict(perception=c.perception_hidden, hidden=c.hidden, gcn_steps=c.gcn_steps)
+        nets = dict(perception=c.ppo.perception_hidden, hidden=c.hidden, gcn_steps=c.gcn_steps)
         self.rings = None
         if c.goal_planes:  # the subgoals' lidar rings as inputs (not in the paper)
             self.rings = check_rings(rings or ring_layout(c.env), dim, self.space.k, c.env)
             nets.update(rings=self.rings, n_rings=c.goal_planes)
         raw = None
-        if self.rings is not None and c.rings_raw:
+        if self.rings is not None and c.ppo.rings_raw:
             start, k, width = self.rings
             raw = slice(start, start + k * width)
         self.norm = RunningNorm(dim, raw=raw)
         self.actor = GaussianActor(
-            dim, n, n_actions, c.encoder, c.has_future, **nets, max_std=c.max_std, mean=c.actor_mean
+            dim,
+            n,
+            n_actions,
+            c.encoder,
+            c.has_future,
+            **nets,
+            max_std=c.ppo.max_std,
+            mean=c.ppo.actor_mean,
         )
         self.critic = OptionValue(dim, n, c.encoder, c.has_future, **nets)
         self.v = VectorSequenceValue(dim, n, c.encoder, **nets) if c.has_value else None
@@ -103,7 +110,7 @@ class PPOAgent(GaussianAgent):
         return (
             gaussian_log_prob(mean, std, actions),
             action_entropy(
-                mean, std, self.config.action_squash, noise, self.config.entropy_std_cap
+                mean, std, self.config.ppo.action_squash, noise, self.config.ppo.entropy_std_cap
             ),
             self.critic(x, goal, future),
         )

@@ -53,7 +53,7 @@ class PPOTrainer(OnPolicyTrainer):
 
     def make_buffer(self) -> Rollout:
         c = self.config
-        self.horizon = c.ppo_steps // c.num_envs  # steps of every world per rollout
+        self.horizon = c.ppo.ppo_steps // c.num_envs  # steps of every world per rollout
         dim = self.world.observation_shape[0]
         return Rollout(self.horizon, c.num_envs, dim, self.n_actions, self.width)
 
@@ -158,10 +158,10 @@ class PPOTrainer(OnPolicyTrainer):
         data = _concat(on_policy, hindsight)
         data["x"] = self.agent.features(data.pop("obs"))  # normalised once for all epochs
         values = self._value_rows() if c.has_value else None  # eq. 2 targets
-        n, mb = len(data["adv"]), c.ppo_minibatch
+        n, mb = len(data["adv"]), c.ppo.ppo_minibatch
         n_v = 0 if values is None else len(values["target"])
         vb = min(c.v_batch_size, n_v)
-        for _ in range(c.ppo_epochs):
+        for _ in range(c.ppo.ppo_epochs):
             order, v_order = self.rng.permutation(n), self.rng.permutation(max(n_v, 1))
             for i, start in enumerate(range(0, n, mb)):
                 v_rows = v_order[np.arange(i * vb, (i + 1) * vb) % max(n_v, 1)] if vb else None
@@ -175,7 +175,7 @@ class PPOTrainer(OnPolicyTrainer):
         """One minibatch: PPO's clipped loss, the option critic's and V's regressions, one
         Adam step on their sum (as the grid learner sums Q's and V's losses)."""
         c, agent, idx = self.config, self.agent, torch.from_numpy(rows)
-        noise = entropy_noise(self.rng, len(rows), self.n_actions, c.action_squash)
+        noise = entropy_noise(self.rng, len(rows), self.n_actions, c.ppo.action_squash)
         logp, entropy, value = agent.evaluate(  # pi_g and V_g of the minibatch (V_g -> GAE)
             data["x"][idx], data["seq"][idx], data["actions"][idx], noise
         )
@@ -229,7 +229,7 @@ class PPOTrainer(OnPolicyTrainer):
             flat(r.next_obs), flat(r.seq), flat(r.beta), flat(r.last), flat(~r.beta & ~cont)
         ).reshape(T, B)
         next_values = bootstrap_values(r.value, cont, boot)
-        adv, ret = option_gae(r.reward, r.value, next_values, cont, c.gamma, c.gae_lambda)
+        adv, ret = option_gae(r.reward, r.value, next_values, cont, c.gamma, c.ppo.gae_lambda)
         ret = self._clip_returns(ret)
         return dict(
             obs=flat(r.obs),
@@ -265,7 +265,9 @@ class PPOTrainer(OnPolicyTrainer):
         value = value.numpy()
         cont = grid(~beta, False)  # a relabelled episode ends at its last subgoal (beta)
         next_values = bootstrap_values(grid(value), cont, grid(boot))
-        adv, ret = option_gae(grid(reward), grid(value), next_values, cont, c.gamma, c.gae_lambda)
+        adv, ret = option_gae(
+            grid(reward), grid(value), next_values, cont, c.gamma, c.ppo.gae_lambda
+        )
         ret = self._clip_returns(ret)
         logp_old = logp_old.numpy()
         rows = dict(
@@ -275,9 +277,9 @@ class PPOTrainer(OnPolicyTrainer):
             logp=logp_old,
             adv=adv[t, col],
             ret=ret[t, col],
-            weight=hindsight_weight(logp_old, ep["logp"], c.her_is_clip),
+            weight=hindsight_weight(logp_old, ep["logp"], c.ppo.her_is_clip),
         )
-        return self._subsample(rows, c.ppo_steps)
+        return self._subsample(rows, c.ppo.ppo_steps)
 
     @torch.no_grad()
     def _value_rows(self) -> dict | None:
@@ -286,7 +288,7 @@ class PPOTrainer(OnPolicyTrainer):
         c = self.config
         if not self.buffer.episodes:
             return None
-        ep = self._subsample(stack_episodes(self.buffer.episodes), c.ppo_steps, skip="lengths")
+        ep = self._subsample(stack_episodes(self.buffer.episodes), c.ppo.ppo_steps, skip="lengths")
         seq, has_boot = ep["sequences"], ep["has_boot"].astype(bool)
         # one pass of V: V(s_t'; xi[1:]) where xi[0] is reached, V(s_t; xi) where it is not
         x = np.where(has_boot[:, None], ep["boot_obs"], ep["obs"])
