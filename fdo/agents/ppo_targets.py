@@ -14,11 +14,6 @@ import numpy as np
 import torch
 
 
-def remaining(seq: np.ndarray, pad: int) -> np.ndarray:
-    """xi[1:] of padded sequences (..., W), padded back to width W."""
-    return np.concatenate([seq[..., 1:], np.full((*seq.shape[:-1], 1), pad, seq.dtype)], -1)
-
-
 def bootstrap_values(values: np.ndarray, cont: np.ndarray, boot: np.ndarray) -> np.ndarray:
     """The value each step's TD error bootstraps from: V_g(s_{t+1}; xi) = ``values[t + 1]``
     where the same option goes on (``cont``), ``boot`` elsewhere (the continuation at a reached

@@ -62,3 +62,8 @@ class SubgoalSpace:
             out[:, t] = name + self.k * negated
             prev_name, prev_neg = name, negated
         return out
+
+
+def remaining(seq: np.ndarray, pad: int) -> np.ndarray:
+    """xi[1:] of padded sequences (..., W), padded back to width W."""
+    return np.concatenate([seq[..., 1:], np.full((*seq.shape[:-1], 1), pad, seq.dtype)], -1)

@@ -18,12 +18,12 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from fdo.agents.base import crossed, to_tensor
+from fdo.agents.base import crossed
 from fdo.agents.buffer import EpisodeReplay
-from fdo.agents.curriculum import choose_sequences
 from fdo.agents.dqn.agent import Agent
-from fdo.agents.episode import episode_rows, hindsight_sequence
+from fdo.agents.episode import episode_rows
 from fdo.agents.off_policy import OffPolicyTrainer
+from fdo.agents.option_episodes import OptionEpisodes
 from fdo.agents.targets import (
     clip_target,
     myopic_reward,
@@ -35,7 +35,7 @@ from fdo.agents.targets import (
 )
 
 
-class Trainer(OffPolicyTrainer):
+class Trainer(OptionEpisodes, OffPolicyTrainer):
     """Algorithm 1: future-dependent options, their multi-step value, curriculum and HER."""
 
     def make_agent(self) -> Agent:
@@ -54,60 +54,17 @@ class Trainer(OffPolicyTrainer):
             packed=w.binary_observations,
         )
 
-    def make_episode_arrays(self) -> None:
-        B, pad = self.config.num_envs, self.space.pad
-        self.ep_seq = np.full((B, self.width), pad, dtype=np.int64)  # xi of the episode
-        self.seq = self.ep_seq.copy()  # what remains of it
-        self.ep_labels = np.full((B, self.limit), -1, dtype=np.int64)
-
-    @property
-    def width(self) -> int:
-        """Columns of a stored subgoal sequence: one more than the longest, so that xi[1:] is
-        never empty."""
-        return self.config.max_level + 1
-
-    # ------------------------------------------------------------------ Algorithm 1, lines 9-10
-    def _draw_sequences(self, n: int, length: int) -> np.ndarray:
-        return self.space.sample(self.rng, n, length, self.width, self.config.p_negated)
-
-    @torch.no_grad()
-    def start_episodes(self, mask: np.ndarray) -> None:
-        envs = np.flatnonzero(mask)
-        if len(envs) == 0:
-            return
-        n_s = self.config.n_candidates
-        cands = self._draw_sequences(len(envs) * n_s, self.curriculum.level)
-        chosen = choose_sequences(self.agent, self.obs[envs], cands, n_s)
-        self.ep_seq[envs] = chosen
-        self.seq[envs] = chosen
-        self.ep_len[envs] = 0
-        self.ep_obs[envs, 0] = self.obs[envs]
-
-    # ------------------------------------------------------------------ lines 14-19
-    def conditions(self) -> np.ndarray:
-        return self.seq  # the option of xi[0], conditioned on xi[1:]
-
+    # ------------------------------------------------------------------ lines 9-19
+    # the episode's sequence, the adversarial choice and the option switch: `OptionEpisodes`
     def record_step(self, labels: np.ndarray, t: np.ndarray):
-        self.ep_labels[np.arange(len(t)), t] = labels
-        # lines 17-18: the option's subgoal is reached -> the next option takes over
-        reached = self.space.reached(self.seq[:, 0], labels)
-        self.seq[reached] = np.concatenate(
-            [self.seq[reached, 1:], np.full((int(reached.sum()), 1), self.space.pad)], axis=1
-        )
-        success = reached & (self.seq[:, 0] == self.space.pad)
+        _, success = self.advance(labels, t)  # lines 17-18
         return success, success  # an episode ends when its last subgoal is reached
 
     # ------------------------------------------------------------------ lines 26-31
     def store_episode(self, b: int, n: int, success: bool, terminal: bool) -> None:
         c = self.config
-        labels, actions, seq = self.ep_labels[b, :n], self.ep_actions[b, :n], self.ep_seq[b]
-        if not success and c.use_her and self.rng.random() < c.her_ratio:
-            relabel = hindsight_sequence(
-                self.space, labels, self.curriculum.level, self.width, c.p_negated, self.rng
-            )
-            if relabel is not None:
-                seq = relabel
-                self.stats.relabelled += 1
+        labels, actions = self.ep_labels[b, :n], self.ep_actions[b, :n]
+        seq, _ = self.relabel(b, n, success)  # lines 26-28 (HER)
         rows = episode_rows(self.space, labels, actions, seq, c.gamma, c.step_cost, c.reward_final)
         self.buffer.add(self.ep_obs[b, : len(rows.actions) + 1], rows)
 
@@ -257,16 +214,3 @@ class Trainer(OffPolicyTrainer):
         if len(rows):
             estimate = self.agent.sequence_value(next_obs, future[rows], target=True)
         return no_value_continuation(len(beta), rows, estimate)
-
-    # ------------------------------------------------------------------ checkpoint state
-    def episode_state(self) -> dict:
-        return {
-            "labels": to_tensor(self.ep_labels),
-            "sequence": to_tensor(self.ep_seq),
-            "remaining": to_tensor(self.seq),
-        }
-
-    def load_episode_state(self, state: dict) -> None:
-        self.ep_labels[:] = state["labels"].numpy()
-        self.ep_seq[:] = state["sequence"].numpy()
-        self.seq[:] = state["remaining"].numpy()

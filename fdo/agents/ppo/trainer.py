@@ -22,9 +22,9 @@ import numpy as np
 import torch
 
 from fdo.agents.base import to_tensor
-from fdo.agents.curriculum import choose_sequences
-from fdo.agents.episode import episode_rows, hindsight_sequence
+from fdo.agents.episode import episode_rows
 from fdo.agents.on_policy import OnPolicyTrainer
+from fdo.agents.option_episodes import OptionEpisodes
 from fdo.agents.ppo.agent import PPOAgent
 from fdo.agents.ppo_targets import (
     bootstrap_values,
@@ -32,13 +32,13 @@ from fdo.agents.ppo_targets import (
     entropy_noise,
     hindsight_weight,
     option_gae,
-    remaining,
 )
 from fdo.agents.rollout import EPISODE_FIELDS, Rollout, as_tensor, stack_episodes
+from fdo.agents.subgoals import remaining
 from fdo.agents.targets import clip_target, myopic_reward, v_target
 
 
-class PPOTrainer(OnPolicyTrainer):
+class PPOTrainer(OptionEpisodes, OnPolicyTrainer):
     """Algorithm 1 with PPO options: future-dependent Gaussian options, their critics, the
     multi-step value, curriculum, the adversarial scheme and HER."""
 
@@ -58,38 +58,12 @@ class PPOTrainer(OnPolicyTrainer):
         return Rollout(self.horizon, c.num_envs, dim, self.n_actions, self.width)
 
     def make_episode_arrays(self) -> None:
-        B, pad = self.config.num_envs, self.space.pad
-        self.ep_seq = np.full((B, self.width), pad, dtype=np.int64)  # xi of the episode
-        self.seq = self.ep_seq.copy()  # what remains of it
-        self.ep_labels = np.full((B, self.limit), -1, dtype=np.int64)
-        self.ep_logp = np.zeros((B, self.limit), dtype=np.float32)
+        super().make_episode_arrays()  # xi, what remains of it, the labels (`OptionEpisodes`)
+        self.ep_logp = np.zeros((self.config.num_envs, self.limit), dtype=np.float32)
         self.last_update: dict = {}
 
-    @property
-    def width(self) -> int:
-        """Columns of a stored sequence: one more than the longest, so xi[1:] is never empty."""
-        return self.config.max_level + 1
-
-    # ------------------------------------------------------------------ lines 9-10
-    @torch.no_grad()
-    def start_episodes(self, mask: np.ndarray) -> None:
-        envs = np.flatnonzero(mask)
-        if len(envs) == 0:
-            return
-        c, n_s = self.config, self.config.n_candidates
-        cands = self.space.sample(
-            self.rng, len(envs) * n_s, self.curriculum.level, self.width, c.p_negated
-        )
-        chosen = choose_sequences(self.agent, self.obs[envs], cands, n_s)
-        self.ep_seq[envs] = chosen
-        self.seq[envs] = chosen
-        self.ep_len[envs] = 0
-        self.ep_obs[envs, 0] = self.obs[envs]
-
-    # ------------------------------------------------------------------ lines 14-19
-    def conditions(self) -> np.ndarray:
-        return self.seq  # the option of xi[0], conditioned on xi[1:]
-
+    # ------------------------------------------------------------------ lines 9-19
+    # the episode's sequence, the adversarial choice and the option switch: `OptionEpisodes`
     def act(self, obs: np.ndarray, conditions) -> np.ndarray:
         noise = self.rng.standard_normal((len(obs), self.n_actions))
         actions, logp, value = self.agent.act(obs, conditions, noise)  # a ~ pi_g(. | s; xi)
@@ -106,12 +80,7 @@ class PPOTrainer(OnPolicyTrainer):
 
     def record_step(self, labels: np.ndarray, t: np.ndarray):
         c, r, rows = self.config, self.buffer, np.arange(len(t))
-        labels = labels.astype(np.int64)
-        self.ep_labels[rows, t] = labels
-        # lines 17-18: the option's subgoal is reached -> the next option takes over
-        reached = self.space.reached(self.seq[:, 0], labels)
-        self.seq[reached] = remaining(self.seq[reached], self.space.pad)
-        success = reached & (self.seq[:, 0] == self.space.pad)
+        reached, success = self.advance(labels, t)  # lines 17-18
         if c.myopic:  # A.4: each option is paid R_F for its own subgoal
             reward = myopic_reward(reached.astype(np.float32), c.reward_final, c.step_cost)
         else:
@@ -126,14 +95,8 @@ class PPOTrainer(OnPolicyTrainer):
     # ------------------------------------------------------------------ lines 26-31
     def store_episode(self, b: int, n: int, success: bool, terminal: bool) -> None:
         c = self.config
-        labels, seq, her = self.ep_labels[b, :n], self.ep_seq[b], False
-        if not success and c.use_her and self.rng.random() < c.her_ratio:
-            relabel = hindsight_sequence(
-                self.space, labels, self.curriculum.level, self.width, c.p_negated, self.rng
-            )
-            if relabel is not None:  # lines 27-28: xi' that the episode did satisfy
-                seq, her = relabel, True
-                self.stats.relabelled += 1
+        labels = self.ep_labels[b, :n]
+        seq, her = self.relabel(b, n, success)  # lines 26-28: xi' the episode did satisfy
         if not (her or c.has_value):
             return  # its steps were in a rollout already; nothing else learns from it
         rows = episode_rows(
@@ -325,18 +288,14 @@ class PPOTrainer(OnPolicyTrainer):
     # ------------------------------------------------------------------ logs and checkpoints
     def episode_state(self) -> dict:
         return {
-            "labels": to_tensor(self.ep_labels),
+            **super().episode_state(),
             "logp": to_tensor(self.ep_logp),
-            "sequence": to_tensor(self.ep_seq),
-            "remaining": to_tensor(self.seq),
             "last_update": dict(self.last_update),
         }
 
     def load_episode_state(self, state: dict) -> None:
-        self.ep_labels[:] = state["labels"].numpy()
+        super().load_episode_state(state)
         self.ep_logp[:] = state["logp"].numpy()
-        self.ep_seq[:] = state["sequence"].numpy()
-        self.seq[:] = state["remaining"].numpy()
         self.last_update = dict(state["last_update"])
 
 
