@@ -6,7 +6,7 @@ option alone (no planner, no shield), ``worlds`` fixed layouts per colour (layou
 ``seed + colour``), sampled actions:
 
 * **reach**: the share of episodes that reach their colour, the median of their steps over the
-  yardstick's lower bound (`fdo.envs.nav.step_lower_bound`), and the share that **enter another
+  yardstick's lower bound (the world's `step_lower_bound`), and the share that **enter another
   colour's zone first** (a goal-blind tour of k colours: (k - 1) / k);
 * **actor shift**: on states of those rollouts, the actor's mean action under each positive
   subgoal (no future) against the average over subgoals, |mu_g(s) - mean_g' mu_g'(s)|, averaged
@@ -26,7 +26,6 @@ import numpy as np
 import torch
 
 from fdo.envs import make_batch
-from fdo.envs.nav import step_lower_bound
 
 
 @dataclass
@@ -92,10 +91,7 @@ def goal_probe(
     if props != tuple(space.propositions):
         raise ValueError(f"the agent's propositions {space.propositions} are not {env_id}'s")
     bound = np.array(
-        [
-            step_lower_bound(layouts[i], [[props[colour_of[i]]]], props, world.robot) or 0
-            for i in range(n)
-        ],
+        [world.step_lower_bound([[props[colour_of[i]]]], b=i) or 0 for i in range(n)],
         dtype=np.float64,
     )
     seq = np.full((n, width), space.pad, dtype=np.int64)

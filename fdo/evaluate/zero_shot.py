@@ -161,11 +161,9 @@ def draw_episode(env_id: str, episode_seed_: int, sample: Callable, max_tries: i
 
 
 def yardstick_steps(world, formula: Formula) -> int | None:
-    """A lower bound on the steps of ``formula`` from world 0's layout
-    (`fdo.envs.nav.step_lower_bound`) over its subgoal sequences (a negated literal ``!a``
-    reaches any zone of another colour); None if no sequence can be met."""
-    from fdo.envs.nav import step_lower_bound
-
+    """A lower bound on the steps of ``formula`` in world 0 (the world's ``step_lower_bound``,
+    in Navigation the yardstick) over its subgoal sequences (a negated literal ``!a`` reaches
+    any zone of another colour); None if no sequence can be met."""
     props = world.propositions
 
     def colours(lit: Literal) -> tuple[str, ...]:
@@ -174,7 +172,7 @@ def yardstick_steps(world, formula: Formula) -> int | None:
     seqs = [[colours(lit) for lit in seq] for seq in decompose(formula) if seq]
     if not seqs:
         return None
-    return step_lower_bound(world.get_layout(0), seqs, props, world.robot)
+    return world.step_lower_bound(seqs, b=0)
 
 
 AnyAgent = Agent | FormulaAgent | PPOAgent | FormulaPPOAgent

@@ -29,6 +29,7 @@ from fdo.envs.nav import lidar, render
 from fdo.envs.nav.layout import NavLayout, check_layout, place_layout
 from fdo.envs.nav.robots import ROBOTS, build_model, quat_to_mat, sensor_slices
 from fdo.envs.nav.senses import NavSenses
+from fdo.envs.nav.yardstick import step_lower_bound
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 _SENSOR_SIZE = {"ballquat_rear": 9}  # the quaternion is observed as a rotation matrix
@@ -178,6 +179,10 @@ class BatchedNavWorld:
     def senses(self) -> NavSenses:
         """What the robot senses, read back from observations (`fdo.envs.nav.senses`)."""
         return NavSenses.of(self)
+
+    def step_lower_bound(self, sequences, b: int = 0) -> int | None:
+        """The yardstick's bound on the steps world ``b`` needs to meet one of ``sequences``."""
+        return step_lower_bound(self.get_layout(b), sequences, self.propositions, self.robot)
 
     def subgoal_channels(self) -> tuple[int, int, int]:
         """``(start, k, width)``: the observation keeps one ``width``-value block per
