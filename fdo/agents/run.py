@@ -236,6 +236,7 @@ def _run(trainer, out_dir: Path, progress: bool, log_every, evaluator) -> None:
         raise
     finally:
         interrupt.uninstall()
+        torch.set_flush_denormal(False)  # the process's default again, after the run
         if bar:
             bar.close()
         if writer:
