@@ -314,13 +314,17 @@ def cmd_probe(args) -> None:
     for path in args.checkpoints:
         agent = load_agent(path)
         env = resolve_world(agent, args.env, str(path))
-        result = goal_probe(agent, env, worlds=args.worlds, seed=args.seed)
-        print(f"`{path}` on {env}, {args.worlds} layouts per colour, seed {args.seed}")
+        result = goal_probe(
+            agent, env, worlds=args.worlds, seed=args.seed, stochastic=not args.mean
+        )
+        how = "the actor's mean" if args.mean else "sampled actions"
+        print(f"`{path}` on {env}, {args.worlds} layouts per colour, seed {args.seed}, {how}")
         print(result.table(), flush=True)
         if args.out:
             out = Path(args.out)
             out.mkdir(parents=True, exist_ok=True)
-            (out / f"{Path(path).stem}.probe.json").write_text(json.dumps(result.to_dict()))
+            name = f"{Path(path).stem}{'.mean' if args.mean else ''}.probe.json"
+            (out / name).write_text(json.dumps(result.to_dict()))
 
 
 def _controller_first(env: str, worlds: int, seed: int) -> None:
@@ -494,6 +498,7 @@ def main() -> None:
     pr.add_argument("--seed", type=int, default=1000)
     pr.add_argument("--out", default=None, help="write <checkpoint>.probe.json here")
     pr.add_argument("--controller", default=None, help="ENV: the go-to-zone controller's figure")
+    pr.add_argument("--mean", action="store_true", help="act with the actor's mean, not samples")
     a = sub.add_parser("actor", help="the actor's mean and std along a run's snapshots")
     a.add_argument("checkpoints", nargs="+")
     a.add_argument("--env", default=None)

@@ -3,7 +3,8 @@
 A goal-blind option can still reach its zone (a tour of every zone ends in the right one), so
 success alone cannot tell. The probe measures three things on one-subgoal episodes of the
 option alone (no planner, no shield), ``worlds`` fixed layouts per colour (layout seed
-``seed + colour``), sampled actions:
+``seed + colour``), sampled actions (``stochastic``, as in training and the shipped planner) or
+the actor's mean:
 
 * **reach**: the share of episodes that reach their colour, the median of their steps over the
   yardstick's lower bound (the world's `step_lower_bound`), and the share that **enter another
@@ -73,6 +74,7 @@ def goal_probe(
     max_steps: int | None = None,
     states_every: int = 10,
     max_states: int = 2048,
+    stochastic: bool = True,
 ) -> ProbeResult:
     """The probe of the module docstring for a PPO option agent in the continuous world
     ``env_id`` (its propositions must be the world's colours)."""
@@ -107,7 +109,8 @@ def goal_probe(
     for t in range(limit):
         if t % states_every == 0 and sum(len(s) for s in states) < max_states:
             states.append(obs[~done])
-        u, _, _ = agent.act(obs, seq, rng.standard_normal((n, agent.n_actions)))
+        noise = rng.standard_normal((n, agent.n_actions))
+        u, _, _ = agent.act(obs, seq, noise if stochastic else np.zeros_like(noise))
         obs, labels = world.step(agent.to_world(u))
         labels = labels.astype(np.int64)
         entered = (labels >= 0) & (first < 0) & ~done

@@ -104,3 +104,17 @@ def test_shipped_navigation_options_aim_at_their_subgoal(name):
     assert r.actor_shift[1] >= 0.5, r.table()
     assert r.other_first <= 0.35 and min(r.success.values()) >= 0.9, r.table()
     assert r.steps_over_bound <= 2.6, r.table()
+
+
+def test_the_probe_acts_with_the_actors_mean_when_not_stochastic():
+    """``stochastic=False``: every step's action is the actor's mean (zero noise), and the
+    option still reaches its colour (DeepLTL's Zones evaluation acts with the mean too)."""
+    from fdo.evaluate.probe import goal_probe
+
+    torch.set_num_threads(1)
+    agent = load_agent(ROOT / "checkpoints" / "nav1-point.pt")
+    noises, act = [], agent.act
+    agent.act = lambda obs, seq, noise=None: (noises.append(noise), act(obs, seq, noise))[1]
+    r = goal_probe(agent, resolve_env_id(agent.config.env), worlds=4, stochastic=False)
+    assert noises and all(n is not None and not n.any() for n in noises)
+    assert min(r.success.values()) >= 0.75, r.table()
