@@ -60,6 +60,13 @@ for _name in ("nav1-point", "nav2-point", "nav1-car", "nav2-car"):
 # with the same Table 1 PPO; their tasks are LTL (docs/nav.md).
 TRAIN_PRESETS["pointltl2"] = {**TRAIN_PRESETS["nav1-point"], "env": "pointltl2"}
 TRAIN_PRESETS["zones"] = {**TRAIN_PRESETS["nav1-point"], "env": "zones"}
+# The Point worlds' entropy bonus counts each action dimension's std only up to 1, the box's
+# half-width (not in the paper: uncapped, the bonus widens the std past the clip without end,
+# 9.8 nats at 6M, and the options slow after 2-4M; with the cap every fast-loop seed aims by
+# 500k and PointLtl2's options are faster at 3M; docs/agent.md, "Navigation: options trained
+# with PPO"). The Car's worlds keep the uncapped bonus: the cap is untested there.
+for _name in ("nav1-point", "nav2-point", "pointltl2", "zones"):
+    TRAIN_PRESETS[_name]["entropy_std_cap"] = 1.0
 
 
 def preset(name: str, **overrides) -> TrainConfig:
@@ -68,6 +75,8 @@ def preset(name: str, **overrides) -> TrainConfig:
     values = dict(TRAIN_PRESETS[name])
     if overrides.get("method") in FORMULA_METHODS and "goal_planes" not in overrides:
         values.pop("goal_planes", None)  # a world's goal inputs are the options' own
+    if overrides.get("action_squash") == "tanh" and "entropy_std_cap" not in overrides:
+        values.pop("entropy_std_cap", None)  # a squashed Gaussian's bonus is bounded already
     values.update(overrides)
     return TrainConfig(**values)
 

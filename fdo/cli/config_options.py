@@ -36,12 +36,24 @@ def plain(text: str) -> str:
     return re.sub(r"(?<![`\w])`([^`]+)`(?!`)", r"'\1'", text)
 
 
+def _optional_number(tp):
+    """``float | None`` or ``int | None``: the number type (such a field is given as a number or
+    ``none``), else None."""
+    args = typing.get_args(tp)
+    if type(None) in args and len(args) == 2:
+        inner = next(a for a in args if a is not type(None))
+        return inner if inner in (int, float) else None
+    return None
+
+
 def _cli_type(tp):
     origin = typing.get_origin(tp)
     if origin is typing.Literal:
         return str
     if origin is tuple:
         return str  # given as "a,b"
+    if _optional_number(tp):
+        return str  # a number, or "none" to unset a preset's value
     return tp
 
 
@@ -103,6 +115,17 @@ def overrides(classes, values: dict) -> dict:
                     f"{flag} {value!r}: expected comma-separated {inner.__name__} values, "
                     f"e.g. {flag} {','.join([str(inner(1))] * 2)}"
                 ) from None
+        elif inner := _optional_number(hints[name]):
+            flag = "--" + name.replace("_", "-")
+            if str(value).strip().lower() == "none":
+                value = None
+            else:
+                try:
+                    value = inner(value)
+                except (TypeError, ValueError):
+                    raise ValueError(
+                        f"{flag} {value!r}: expected {inner.__name__} or none (unset)"
+                    ) from None
         out[name] = value
     return out
 

@@ -24,6 +24,23 @@ def test_train_refuses_unparsable_tuples_naming_the_flag(tmp_path, flag, value):
     assert not out.exists()
 
 
+def test_an_optional_number_is_a_number_or_none_which_unsets_the_presets(tmp_path):
+    """The Point presets cap the entropy bonus's std at 1; ``none`` gives the paper's bonus."""
+    import json
+
+    out = tmp_path / "run"
+    refused(invoke("train", "--env", "nav1-point", "--entropy-std-cap", "abc", "--out", out),
+            "--entropy-std-cap 'abc'", "float or none")  # fmt: skip
+    assert not out.exists()
+    for value, want in (("none", None), ("2.5", 2.5)):
+        run = tmp_path / value
+        result = invoke("train", "--env", "nav1-point", "--entropy-std-cap", value, "--quiet",
+                        "--total-steps", 2048, "--eval-every", 10**8, "--out", run)  # fmt: skip
+        assert result.exit_code == 0, result.output
+        config = json.loads((run / "config.json").read_text())
+        assert config["ppo"]["entropy_std_cap"] == want
+
+
 def test_a_mistyped_world_suggests_the_nearest_and_creates_nothing(tmp_path):
     out = tmp_path / "run"
     refused(invoke("train", "--env", "nav1-pont", "--out", out), "did you mean 'nav1-point'")
