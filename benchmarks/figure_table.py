@@ -72,9 +72,8 @@ def main() -> None:
             if not shared:
                 cells.append("-")
                 continue
-            parts = [f"{mean_ci(np.array(d))[0]:+.3f} ± {mean_ci(np.array(d))[1]:.3f}"
-                     for d in diff.values()]  # fmt: skip
-            cells.append(" / ".join(parts))
+            cis = [mean_ci(np.array(d)) for d in diff.values()]
+            cells.append(" / ".join(f"{m:+.3f} ± {h:.3f}" for m, h in cis))
         print(f"| {a.world} | {a.budget} | {FAMILY_NAMES.get(fam, fam)} | " + " | ".join(cells) + " |")
 
 

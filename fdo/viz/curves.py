@@ -140,11 +140,21 @@ def plot_grid(
     """One PNG and one SVG per metric, and ``results.md``; returns the files written. With
     ``at``, everything (curves and table) stops at ``at`` env steps (``cut``); with ``envs``,
     only those worlds of the grid are drawn."""
+    return plot_runs(load_grid(run_dir), Path(out_dir or run_dir), at, envs, str(run_dir))
+
+
+def plot_runs(
+    runs: dict[tuple[str, str], dict[int, dict]],
+    out_dir: Path,
+    at: int | None = None,
+    envs: list[str] | None = None,
+    run_dir: str = "the runs",
+) -> list[Path]:
+    """`plot_grid` of runs already read: (world, variant) -> seed -> `read_evals` of a run."""
     from matplotlib.figure import Figure  # no pyplot: no global state, the Agg canvas
     from matplotlib.lines import Line2D
     from matplotlib.ticker import FuncFormatter
 
-    runs = load_grid(run_dir)
     if envs:
         found = sorted({w for w, _ in runs})
         missing = sorted(set(envs) - set(found))
@@ -159,7 +169,7 @@ def plot_grid(
         runs = cut(runs, at)
         if not runs:
             raise ValueError(f"no evaluation of {run_dir} was taken at or before {at:,} steps")
-    out_dir = Path(out_dir or run_dir)
+    out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     worlds = _ordered(w for w, _ in runs)
     variants = _ordered(v for _, v in runs)
