@@ -335,20 +335,26 @@ def _controller_first(env: str, worlds: int, seed: int) -> None:
     from fdo.evaluate.probe import colour_world
 
     env = resolve_env_id(env)
-    firsts, hits = [], []
+    firsts, hits, ratios = [], [], []
     for c, name in enumerate(make_batch(env, 1).propositions):
         world = colour_world(env, worlds, seed, c)
+        bound = np.array([world.step_lower_bound([[name]], b=b) or 0 for b in range(worlds)])
         ctrl, first = GoToZone(world, [name]), np.full(worlds, -1)
-        for _ in range(world.max_episode_steps):
+        steps = np.zeros(worlds, np.int64)
+        for t in range(world.max_episode_steps):
             _, labels = world.step(ctrl())
             first = np.where((first < 0) & (labels >= 0), labels, first)
+            steps[(steps == 0) & (labels == c)] = t + 1
             if ctrl.done.all():
                 break
         firsts.append((first >= 0) & (first != c))
         hits.append(ctrl.done)
+        ok = (steps > 0) & (bound > 0)
+        ratios.append(steps[ok] / bound[ok])
     print(
         f"go-to-zone controller on {env}: another colour first "
-        f"{np.mean(firsts):.1%}, reached {np.mean(hits):.2f}"
+        f"{np.mean(firsts):.1%}, reached {np.mean(hits):.2f}, "
+        f"steps / bound (median) {np.median(np.concatenate(ratios)):.2f}"
     )
 
 
