@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fdo.evaluate.paired import paired_differences
 from fdo.evaluate.zero_shot import load_records, mean_ci
 
 FAMILY_NAMES = {"dnf": "DNF", "recursive": "Recursive"}
@@ -62,19 +63,22 @@ def main() -> None:
         ref = runs[a.methods[0]]
         for m in a.methods[1:]:
             shared = [s for s in a.train_seeds if s in ref and s in runs[m]]
-            diff = {"success": [], "optimality": []}
-            for s in shared:
-                x, y = ref[s], runs[m][s]
-                if [(r["seed"], r["task"]) for r in x] != [(r["seed"], r["task"]) for r in y]:
-                    raise SystemExit(f"{m} seed {s}, {fam}: not the same episodes")
-                for k in diff:
-                    diff[k] += [float(u[k]) - float(v[k]) for u, v in zip(x, y)]
             if not shared:
                 cells.append("-")
                 continue
-            cis = [mean_ci(np.array(d)) for d in diff.values()]
+            diff: dict[str, list[np.ndarray]] = {"success": [], "optimality": []}
+            for s in shared:
+                try:
+                    d = paired_differences(ref[s], runs[m][s], tuple(diff))
+                except ValueError as err:
+                    raise SystemExit(f"{m} seed {s}, {fam}: {err}") from None
+                for k in diff:
+                    diff[k].append(d[k])
+            cis = [mean_ci(np.concatenate(d)) for d in diff.values()]
             cells.append(" / ".join(f"{m:+.3f} ± {h:.3f}" for m, h in cis))
-        print(f"| {a.world} | {a.budget} | {FAMILY_NAMES.get(fam, fam)} | " + " | ".join(cells) + " |")
+        print(
+            f"| {a.world} | {a.budget} | {FAMILY_NAMES.get(fam, fam)} | " + " | ".join(cells) + " |"
+        )
 
 
 if __name__ == "__main__":

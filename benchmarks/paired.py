@@ -16,32 +16,24 @@ import sys
 
 import numpy as np
 
-from fdo.evaluate.zero_shot import load_records, mean_ci
-
-
-def load(path: str) -> list[dict]:
-    return load_records(path)[1]
+from fdo.evaluate.paired import METRICS, describe, paired_differences
+from fdo.evaluate.zero_shot import load_records
 
 
 def main(pairs: list[str]) -> None:
-    diffs: dict[str, list[np.ndarray]] = {"success": [], "return": [], "optimality": []}
+    pooled: dict[str, list[np.ndarray]] = {m: [] for m in METRICS}
     for pair in pairs:
         a_path, b_path = pair.split(":")
-        a, b = load(a_path), load(b_path)
-        if [(r["seed"], r["task"]) for r in a] != [(r["seed"], r["task"]) for r in b]:
-            raise SystemExit(f"{pair}: not the same episodes")
-        row = []
-        for metric, store in diffs.items():
-            d = np.array([float(x[metric]) - float(y[metric]) for x, y in zip(a, b)])
-            store.append(d)
-            m, h = mean_ci(d)
-            row.append(f"{metric} {m:+.3f} ± {h:.3f}")
-        print(f"{pair} ({len(a)} episodes): " + ", ".join(row))
-    pooled = []
-    for metric, store in diffs.items():
-        m, h = mean_ci(np.concatenate(store))
-        pooled.append(f"{metric} {m:+.3f} ± {h:.3f}")
-    print(f"all ({sum(len(d) for d in diffs['success'])} episodes): " + ", ".join(pooled))
+        a, b = load_records(a_path)[1], load_records(b_path)[1]
+        try:
+            diffs = paired_differences(a, b)
+        except ValueError as err:
+            raise SystemExit(f"{pair}: {err}") from None
+        for m, d in diffs.items():
+            pooled[m].append(d)
+        print(f"{pair} ({len(a)} episodes): {describe(diffs)}")
+    all_ = {m: np.concatenate(ds) for m, ds in pooled.items()}
+    print(f"all ({len(all_['success'])} episodes): {describe(all_)}")
 
 
 if __name__ == "__main__":
