@@ -89,21 +89,27 @@ def test_shipped_car_agent_solves_unseen_tasks():
     assert s.success[0] >= 0.95 and s.optimality[0] >= 0.2, s
 
 
-@pytest.mark.parametrize("name", ["nav1-point", "nav2-point", "pointltl2"])
-def test_shipped_navigation_options_aim_at_their_subgoal(name):
+@pytest.mark.parametrize(
+    "name, speed", [("nav1-point", 2.2), ("nav2-point", 2.2), ("pointltl2", 2.2), ("nav1-car", 4.6)]
+)
+def test_shipped_navigation_options_aim_at_their_subgoal(name, speed):
     """The goal-sensitivity probe (`fdo.evaluate.probe`) on 16 layouts per colour, about 5 s: the
-    actor's turn moves by over half a std between subgoals, and few one-zone episodes enter
-    another colour first. The agents of A.9's nets failed this (turn shift 0.004 and 0.003 /
-    std, another colour first in 67% and 75%: docs/benchmarks.md, "Do the Navigation options
-    head for their subgoal?")."""
+    actor moves by over half a std between subgoals (the Point's turn; the Car steers by its
+    wheels' difference, so one wheel), few one-zone episodes enter another colour first, and
+    the option is not much slower than the go-to-zone controller (1.77-1.88x the bound on the
+    Point worlds, 3.15x on Nav1-Car; the shipped agents read 1.88-1.96 and 4.07 here). The
+    agents of A.9's nets failed this (turn shift 0.004 and 0.003 / std, another colour first
+    in 67% and 75%, 4.3-6.6x the bound: docs/benchmarks.md, "Do the Navigation options head
+    for their subgoal?")."""
     from fdo.evaluate.probe import goal_probe
 
     torch.set_num_threads(1)
     agent = load_agent(ROOT / "checkpoints" / f"{name}.pt")
     r = goal_probe(agent, resolve_env_id(agent.config.env), worlds=16)
-    assert r.actor_shift[1] >= 0.5, r.table()
-    assert r.other_first <= 0.35 and min(r.success.values()) >= 0.9, r.table()
-    assert r.steps_over_bound <= 2.6, r.table()
+    shift = max(r.actor_shift) if name.endswith("car") else r.actor_shift[1]
+    assert shift >= 0.5, r.table()
+    assert r.other_first <= 0.25 and min(r.success.values()) >= 0.9, r.table()
+    assert r.steps_over_bound <= speed, r.table()
 
 
 def test_the_probe_acts_with_the_actors_mean_when_not_stochastic():
