@@ -60,12 +60,12 @@ for _name in ("nav1-point", "nav2-point", "nav1-car", "nav2-car"):
 # with the same Table 1 PPO; their tasks are LTL (docs/nav.md).
 TRAIN_PRESETS["pointltl2"] = {**TRAIN_PRESETS["nav1-point"], "env": "pointltl2"}
 TRAIN_PRESETS["zones"] = {**TRAIN_PRESETS["nav1-point"], "env": "zones"}
-# The Point worlds' entropy bonus counts each action dimension's std only up to 1, the box's
-# half-width (not in the paper: uncapped, the bonus widens the std past the clip without end,
-# 9.8 nats at 6M, and the options slow after 2-4M; with the cap every fast-loop seed aims by
-# 500k and PointLtl2's options are faster at 3M; docs/agent.md, "Navigation: options trained
-# with PPO"). The Car's worlds keep the uncapped bonus: the cap is untested there.
-for _name in ("nav1-point", "nav2-point", "pointltl2", "zones"):
+# The Navigation worlds' entropy bonus counts each action dimension's std only up to 1, the
+# box's half-width (not in the paper: uncapped, the bonus widens the std past the clip without
+# end, 9.8 nats at 6M, and the options slow after 2-4M; with the cap every Point fast-loop seed
+# aims by 500k, PointLtl2's options are faster at 3M and Nav1-Car's reach a zone in 2.99x the
+# bound at 5M against 4.02 uncapped; docs/agent.md, "Navigation: options trained with PPO").
+for _name in ("nav1-point", "nav2-point", "pointltl2", "zones", "nav1-car", "nav2-car"):
     TRAIN_PRESETS[_name]["entropy_std_cap"] = 1.0
 
 

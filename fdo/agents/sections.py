@@ -100,8 +100,8 @@ class PPOConfig:
     "Navigation: options trained with PPO")."""
     entropy_std_cap: float | None = None
     """The entropy bonus counts each action dimension's std only up to this (None, ``none`` at
-    the command line: the whole Gaussian's entropy, the paper's; clipped actions only; the Point
-    worlds' presets set 1.0). Past the cap the bonus stops widening the std, which with a
+    the command line: the whole Gaussian's entropy, the paper's; clipped actions only; the
+    Navigation presets set 1.0). Past the cap the bonus stops widening the std, which with a
     linear mean and clipped actions it otherwise does without end, the mean growing with it
     (docs/agent.md, "Navigation: options trained with PPO"). Not in the paper."""
     actor_mean: str = "linear"
