@@ -277,6 +277,7 @@ def test_a_signal_inside_a_step_finishes_the_step_saves_and_leaves_no_lock(
 
     sig = getattr(signal, signum)
     real_step, seen = Trainer.step, []
+    before = signal.getsignal(signal.SIGINT)  # default_int_handler, or SIG_IGN under nohup / &
 
     def step(self):
         real_step(self)
@@ -292,4 +293,4 @@ def test_a_signal_inside_a_step_finishes_the_step_saves_and_leaves_no_lock(
         train(tiny(total_steps=5000, checkpoint_every=100_000), out, progress=False)
     assert load_trainer(out / "checkpoint.pt").stats.env_steps == seen[-1]  # nothing lost
     assert not (out / ".lock").exists()
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
+    assert signal.getsignal(signal.SIGINT) is before  # the handler it found, restored
