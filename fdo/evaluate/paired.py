@@ -27,5 +27,8 @@ def paired_differences(
 
 def describe(diffs: dict[str, np.ndarray]) -> str:
     """``metric mean ± 95% half-width`` per metric, comma-separated."""
-    return ", ".join(f"{m} {mean:+.3f} ± {h:.3f}" for m, (mean, h) in
-                     ((m, mean_ci(d)) for m, d in diffs.items()))  # fmt: skip
+    parts = []
+    for metric, d in diffs.items():
+        mean, half = mean_ci(d)
+        parts.append(f"{metric} {mean:+.3f} ± {half:.3f}")
+    return ", ".join(parts)
