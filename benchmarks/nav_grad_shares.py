@@ -1,6 +1,6 @@
 """Each net's share of a PPO update's gradient, and how much the global norm clip scales it.
 
-    .venv/bin/python benchmarks/nav_grad_shares.py RUN/checkpoint.pt... [--updates 3]
+    .venv/bin/python benchmarks/nav_grad_shares.py RUN/checkpoint.pt... [--rollouts 3]
 
 The three nets (actor, option critic, V) are separate, but their losses are summed into one
 Adam step whose gradient is clipped to ``grad_clip`` (Table 1: 0.5) over all of them, so a
@@ -21,7 +21,7 @@ import torch
 from fdo.agents.checkpoint import load_trainer
 
 
-def shares(path: str, updates: int) -> dict[str, np.ndarray]:
+def shares(path: str, rollouts: int) -> tuple[dict[str, np.ndarray], float]:
     trainer = load_trainer(path)
     trainer.config.total_steps = 1 << 62
     torch.set_flush_denormal(trainer.config.flush_denormal)
@@ -43,8 +43,8 @@ def shares(path: str, updates: int) -> dict[str, np.ndarray]:
 
     torch.nn.utils.clip_grad_norm_ = measuring_clip
     try:
-        start = trainer.stats.updates
-        while trainer.stats.updates < start + updates * 36:
+        stop = trainer.stats.env_steps + rollouts * trainer.config.ppo.ppo_steps
+        while trainer.stats.env_steps < stop:  # each rollout of ppo_steps, then its update
             trainer.step()
     finally:
         torch.nn.utils.clip_grad_norm_ = clip
@@ -55,14 +55,14 @@ def shares(path: str, updates: int) -> dict[str, np.ndarray]:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("checkpoints", nargs="+")
-    p.add_argument("--updates", type=int, default=3)
+    p.add_argument("--rollouts", type=int, default=3)
     a = p.parse_args()
     torch.set_num_threads(1)
     head = "| run | minibatches | actor norm | critic norm | V norm | clipped | clip factor "
     print(head + "(p10 / median / p90) |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for path in a.checkpoints:
-        r, max_norm = shares(path, a.updates)
+        r, max_norm = shares(path, a.rollouts)
         factor = np.minimum(1.0, max_norm / r["total"])
         v = f"{np.median(r['V']):.3f}" if "V" in r else "-"
         print(

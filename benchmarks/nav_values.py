@@ -21,6 +21,7 @@ import numpy as np
 import torch
 
 from fdo.agents import load_agent
+from fdo.agents.subgoals import remaining
 from fdo.envs import make_batch, resolve_env_id
 
 
@@ -39,28 +40,25 @@ def rollouts(agent, env: str, worlds: int, seed: int) -> dict[str, np.ndarray]:
     stage = np.zeros(worlds, np.int64)
     t_boundary = np.full(worlds, -1)
     t_end = np.full(worlds, -1)
+    rest = seq.copy()  # what is left of each sequence (a finished one keeps its last subgoal)
     for t in range(world.max_episode_steps):
         live = t_end < 0
         if not live.any():
             break
-        index = np.arange(width)[None] + np.minimum(stage, 2)[:, None]  # what is left, shifted
-        rest = np.where(
-            index < width, np.take_along_axis(seq, index.clip(max=width - 1), 1), space.pad
-        )
         u, _, _ = agent.act(obs, rest, rng.standard_normal((worlds, agent.n_actions)))
         obs, labels = world.step(agent.to_world(u))
-        current = rest[:, 0]
-        hit = live & (labels == current)
+        hit = live & space.reached(rest[:, 0], labels.astype(np.int64))
         first = hit & (stage == 0)
         if first.any():
-            nxt = np.full_like(seq, space.pad)
-            nxt[:, : width - 1] = seq[:, 1:]
+            nxt = remaining(seq[first], space.pad)
             if has_v:
-                at["V(s'; xi[1:])"][first] = agent.sequence_value(obs[first], nxt[first]).numpy()
-            at["V_xi1(s'; xi[2:])"][first] = agent.option_value(obs[first], nxt[first]).numpy()
+                at["V(s'; xi[1:])"][first] = agent.sequence_value(obs[first], nxt).numpy()
+            at["V_xi1(s'; xi[2:])"][first] = agent.option_value(obs[first], nxt).numpy()
             t_boundary[first] = t
         stage += hit
         t_end[(stage == 3) & (t_end < 0)] = t
+        more = hit & (stage < 3)
+        rest[more] = remaining(rest[more], space.pad)
     done = (t_end >= 0) & (t_boundary >= 0)
     g, cost, rf = c.gamma, c.step_cost, c.reward_final
 
