@@ -115,6 +115,15 @@ class PPOConfig:
     not in the paper; the statistics change only between updates)."""
     perception_hidden: tuple[int, ...] = (256, 256)
     """Perception MLP of vector observations (A.9, Navigation: [256, 256], ReLU)."""
+    v_target: str = "eq2"
+    """What the multi-step value V(s; xi) regresses to: ``eq2``, the paper's eq. 2 on the
+    episodes finished since the last update (the max of the bootstrap at the next subgoal and
+    the Monte Carlo return to the end), or ``lambda``, the on-policy TD(lambda) return of the
+    whole remaining sequence on the rollout's own rows (the trace runs across option
+    boundaries and is cut only where an episode ends; lambda = ``gae_lambda``). ``lambda`` is
+    not in the paper: with sampled Gaussian actions eq. 2's max of two noisy returns, and its
+    keeping V^-(s; xi) where the next subgoal is never reached, make V optimistic at the option
+    boundary where eq. 4 reads it (docs/agent.md, "Navigation: options trained with PPO")."""
     rings_raw: bool = False
     """With ``goal_planes`` on a continuous world: the lidar rings' columns pass the observation
     normaliser unchanged (their values lie in [0, 1]) instead of being standardised with the
@@ -137,6 +146,7 @@ class PPOConfig:
             "actor_mean": c.actor_mean in ("linear", "tanh"),
             "entropy_std_cap": c.entropy_std_cap is None
             or (c.entropy_std_cap > 0 and c.action_squash == "clip"),
+            "v_target": c.v_target in ("eq2", "lambda"),
             "perception_hidden": len(c.perception_hidden) >= 1
             and all(h >= 1 for h in c.perception_hidden),
         }

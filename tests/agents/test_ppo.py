@@ -214,6 +214,55 @@ def test_the_trainer_bootstraps_from_the_continuation_the_limit_and_the_rollout_
     assert len(continuation) == 1 and continuation[0].tolist() == [[1, trainer.space.pad]]
 
 
+class StepValue(torch.nn.Module):
+    """V(s_t; xi) = t + 1 (the step is the observation's first entry), 10 more under xi = b."""
+
+    def forward(self, x, seq):
+        return x[:, 0] + 1 + 10.0 * (seq[:, 0] == 1)
+
+
+def test_v_lambda_targets_run_across_option_boundaries_and_stop_at_episode_ends(monkeypatch):
+    trainer = PPOTrainer(
+        tiny(
+            num_envs=2,
+            ppo_steps=8,
+            ppo_minibatch=8,
+            gamma=0.9,
+            gae_lambda=0.5,
+            v_target="lambda",
+            clip_targets=False,
+        )
+    )
+    r, pad = trainer.buffer, trainer.space.pad
+    r.t = 4
+    r.reward[:] = -0.1
+    r.reward[3, 0] = 9.9
+    r.beta[:] = False
+    r.beta[[1, 3], 0] = True  # env 0: a at s_2 (the option switches), b, the last, at s_4
+    r.last[3, 0] = True
+    r.truncated[1, 1] = True  # env 1: its step limit at s_2, then the rollout ends at s_4
+    r.seq[:] = [0, 1]
+    r.seq[2:, 0] = [1, pad]  # env 0 follows b after s_2
+    r.obs[:, :, 0] = np.arange(4)[:, None]  # V reads the step from the observation
+    r.next_obs[:, :, 0] = np.arange(1, 5)[:, None]
+    monkeypatch.setattr(trainer.agent, "features", lambda obs: torch.from_numpy(obs))
+    monkeypatch.setattr(trainer.agent, "v", StepValue())
+    rows = trainer._value_lambda_rows()
+    target = rows["target"].reshape(4, 2).numpy()
+    # env 0: V = [1, 2, 13, 14]; delta = [-0.1 + 1.8 - 1, -0.1 + 11.7 - 2, -0.1 + 12.6 - 13,
+    # 9.9 - 14] (the trace crosses the switch at s_2 and ends with the episode at s_4)
+    delta = np.array([0.7, 9.6, -0.5, -4.1])
+    adv = np.zeros(4)
+    for t in range(3, -1, -1):
+        adv[t] = delta[t] + (0.45 * adv[t + 1] if t < 3 else 0.0)
+    np.testing.assert_allclose(target[:, 0], adv + [1, 2, 13, 14], rtol=1e-5)
+    # env 1: V = [1, 2, 3, 4], cut at its limit (s_2, V(s_2; xi) = 3) and at the rollout's end
+    delta = np.array([-0.1 + 1.8 - 1, -0.1 + 2.7 - 2, -0.1 + 3.6 - 3, -0.1 + 4.5 - 4])
+    want = [delta[0] + 0.45 * delta[1] + 1, delta[1] + 2, delta[2] + 0.45 * delta[3] + 3,
+            delta[3] + 4]  # fmt: skip
+    np.testing.assert_allclose(target[:, 1], want, rtol=1e-5)
+
+
 @pytest.mark.parametrize("method", ["fdo", "no-value", "option"])
 def test_what_each_method_pays_after_a_reached_subgoal(method):
     kw = dict(use_value=False) if method == "no-value" else {}
@@ -357,6 +406,7 @@ def test_make_trainer_picks_ppo_for_the_navigation_world(monkeypatch):
         ("max_std", 0.0, "max_std"),
         ("actor_mean", "relu", "actor_mean"),
         ("entropy_std_cap", 0.0, "entropy_std_cap"),
+        ("v_target", "mc", "v_target"),
         ("goal_planes", 7, "goal_planes"),
     ],
 )

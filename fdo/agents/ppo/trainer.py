@@ -9,6 +9,7 @@ Reads top-down like the listing; each env of the batch runs its own episode:
               the option critic V_g learns GAE returns that bootstrap from V(s'; xi[1:]) at a
               reached subgoal (eq. 4, on-policy form)
   line 22     the multi-step V learns eq. 2 from the episodes finished since the last update
+              (or, ``v_target = lambda``, the sequence's TD(lambda) return on the rollout)
   line 5-7    the curriculum advances a level when the recent success rate reaches zeta
 The loop (stepping, bookkeeping, the optimiser step, health checks) is `fdo.agents.base`, the
 PPO loss and what both PPO learners share `fdo.agents.on_policy`; the
@@ -120,7 +121,9 @@ class PPOTrainer(OptionEpisodes, OnPolicyTrainer):
         hindsight = self._hindsight_rows()  # the relabelled episodes, under xi'
         data = _concat(on_policy, hindsight)
         data["x"] = self.agent.features(data.pop("obs"))  # normalised once for all epochs
-        values = self._value_rows() if c.has_value else None  # eq. 2 targets
+        values = None
+        if c.has_value:  # eq. 2's targets, or the sequence's TD(lambda) returns
+            values = self._value_rows() if c.ppo.v_target == "eq2" else self._value_lambda_rows()
         n, mb = len(data["adv"]), c.ppo.ppo_minibatch
         n_v = 0 if values is None else len(values["target"])
         vb = min(c.v_batch_size, n_v)
@@ -185,7 +188,7 @@ class PPOTrainer(OptionEpisodes, OnPolicyTrainer):
     def _rollout_rows(self) -> dict:
         c, r = self.config, self.buffer
         T, B = r.steps, r.num_envs
-        cont = ~r.beta & ~r.truncated
+        cont = ~r.last & ~r.truncated
         cont[-1] = False  # the rollout ends: bootstrap from V_g of the state it stopped in
         flat = lambda a: a.reshape(T * B, *a.shape[2:])  # noqa: E731
         boot = self._boot(
@@ -269,6 +272,30 @@ class PPOTrainer(OptionEpisodes, OnPolicyTrainer):
         if c.clip_targets:
             target = clip_target(target, c.gamma, c.reward_final, c.step_cost)
         return dict(x=self.agent.features(ep["obs"]), seq=torch.from_numpy(seq), target=target)
+
+    @torch.no_grad()
+    def _value_lambda_rows(self) -> dict:
+        """``v_target = lambda`` (not in the paper): V(s_t; xi_t) regresses to the TD(lambda)
+        return of the rest of the sequence on every row of the rollout. Its TD error bootstraps
+        from V(s_{t+1}; xi_{t+1}), the sequence that remains after the step (xi_t[1:] where
+        xi_t[0] is reached, 0 after the last subgoal), so the trace runs across option
+        boundaries; it is cut where an episode ends or hits its step limit, and at the
+        rollout's end (bootstrapped there from V of the state it stopped in)."""
+        c, r, agent = self.config, self.buffer, self.agent
+        T, B = r.steps, r.num_envs
+        flat = lambda a: a.reshape(T * B, *a.shape[2:])  # noqa: E731
+        seq, beta, last = flat(r.seq), flat(r.beta), flat(r.last)
+        x = agent.features(flat(r.obs))
+        values = agent.v(x, torch.from_numpy(seq)).numpy().reshape(T, B)
+        after = np.where(beta[:, None], remaining(seq, self.space.pad), seq)  # xi_{t+1}
+        boot = agent.v(agent.features(flat(r.next_obs)), torch.from_numpy(after)).numpy()
+        boot = np.where(last, 0.0, boot).astype(np.float32).reshape(T, B)
+        cont = ~r.last & ~r.truncated
+        cont[-1] = False
+        next_values = bootstrap_values(values, cont, boot)
+        _, ret = option_gae(r.reward, values, next_values, cont, c.gamma, c.ppo.gae_lambda)
+        target = torch.from_numpy(self._clip_returns(ret).reshape(T * B))
+        return dict(x=x, seq=torch.from_numpy(seq), target=target)
 
     def _clip_returns(self, ret: np.ndarray) -> np.ndarray:
         """``clip_targets``: the option critic's GAE returns within the returns an option can
