@@ -263,6 +263,20 @@ def test_v_lambda_targets_run_across_option_boundaries_and_stop_at_episode_ends(
     np.testing.assert_allclose(target[:, 1], want, rtol=1e-5)
 
 
+def test_v_lambda_trains_v_on_every_rollout_row():
+    trainer = PPOTrainer(tiny(v_target="lambda", max_level=2))
+    before = [p.clone() for p in trainer.agent.v.parameters()]
+    rows = []
+    real = trainer._value_lambda_rows
+    trainer._value_lambda_rows = lambda: rows.append(real()) or rows[-1]
+    run(trainer, 512)
+    assert len(rows) == 2  # one per rollout of 256 rows
+    assert all(len(r["target"]) == 256 for r in rows)  # one target per rollout row
+    assert np.isfinite(trainer.stats.v_loss)
+    after = list(trainer.agent.v.parameters())
+    assert any(not torch.equal(x, y) for x, y in zip(before, after))
+
+
 @pytest.mark.parametrize("method", ["fdo", "no-value", "option"])
 def test_what_each_method_pays_after_a_reached_subgoal(method):
     kw = dict(use_value=False) if method == "no-value" else {}

@@ -188,7 +188,7 @@ class PPOTrainer(OptionEpisodes, OnPolicyTrainer):
     def _rollout_rows(self) -> dict:
         c, r = self.config, self.buffer
         T, B = r.steps, r.num_envs
-        cont = ~r.last & ~r.truncated
+        cont = ~r.beta & ~r.truncated
         cont[-1] = False  # the rollout ends: bootstrap from V_g of the state it stopped in
         flat = lambda a: a.reshape(T * B, *a.shape[2:])  # noqa: E731
         boot = self._boot(
