@@ -263,15 +263,19 @@ def test_v_lambda_targets_run_across_option_boundaries_and_stop_at_episode_ends(
     np.testing.assert_allclose(target[:, 1], want, rtol=1e-5)
 
 
-def test_v_lambda_trains_v_on_every_rollout_row():
-    trainer = PPOTrainer(tiny(v_target="lambda", max_level=2))
+@pytest.mark.parametrize("target", ["eq2", "lambda"])
+def test_v_learns_from_its_target_rows(target):
+    trainer = PPOTrainer(tiny(v_target=target, max_level=2))
     before = [p.clone() for p in trainer.agent.v.parameters()]
-    rows = []
-    real = trainer._value_lambda_rows
-    trainer._value_lambda_rows = lambda: rows.append(real()) or rows[-1]
+    name = "_value_rows" if target == "eq2" else "_value_lambda_rows"
+    rows, real = [], getattr(trainer, name)
+    setattr(trainer, name, lambda: rows.append(real()) or rows[-1])
     run(trainer, 512)
-    assert len(rows) == 2  # one per rollout of 256 rows
-    assert all(len(r["target"]) == 256 for r in rows)  # one target per rollout row
+    assert len(rows) == 2  # one call per rollout of 256 rows
+    if target == "lambda":  # one target per rollout row
+        assert all(len(r["target"]) == 256 for r in rows)
+    else:  # eq. 2's rows come from the episodes finished since the last update
+        assert any(r is not None and len(r["target"]) > 0 for r in rows)
     assert np.isfinite(trainer.stats.v_loss)
     after = list(trainer.agent.v.parameters())
     assert any(not torch.equal(x, y) for x, y in zip(before, after))
@@ -447,6 +451,9 @@ def test_the_nav_presets_hold_table_1():
     )
     assert (c.reward_final, c.her_ratio, c.ppo.perception_hidden) == (10.0, 1.0, (256, 256))
     assert c.on_policy and not TrainConfig(env="letter").on_policy
+    # V's TD(lambda) target where it was measured, the paper's eq. 2 elsewhere
+    assert preset("nav1-point").ppo.v_target == preset("nav2-point").ppo.v_target == "lambda"
+    assert preset("pointltl2").ppo.v_target == "eq2"
 
 
 def test_a_bounded_actor_keeps_its_std_below_the_bound():
