@@ -68,12 +68,11 @@ TRAIN_PRESETS["zones"] = {**TRAIN_PRESETS["nav1-point"], "env": "zones"}
 for _name in ("nav1-point", "nav2-point", "pointltl2", "zones", "nav1-car", "nav2-car"):
     TRAIN_PRESETS[_name]["entropy_std_cap"] = 1.0
 
-# V learns the on-policy TD(lambda) return of the whole remaining sequence instead of eq. 2's
-# max of Monte Carlo returns (not in the paper: with eq. 2, No-value was ahead of FDO on
-# Nav1-Point; with lambda FDO leads it, its options reach a zone in 1.67x the bound against eq. 2's
-# 1.92-1.95; docs/agent.md, "v_target lambda"). Measured on these worlds only.
-for _name in ("nav1-point", "nav2-point"):
-    TRAIN_PRESETS[_name]["v_target"] = "lambda"
+# Nav1-Point's V learns the on-policy TD(lambda) return of the whole remaining sequence instead
+# of eq. 2's max of Monte Carlo returns (not in the paper: two seeds at 5M +0.044 / +0.041
+# bound-over-steps over eq. 2, now level with No-value; on Nav2-Point it was 0.016 behind eq. 2 on
+# DNF, so the other worlds keep eq. 2; docs/agent.md, "v_target lambda").
+TRAIN_PRESETS["nav1-point"]["v_target"] = "lambda"
 
 
 def preset(name: str, **overrides) -> TrainConfig:

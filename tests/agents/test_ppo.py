@@ -452,8 +452,8 @@ def test_the_nav_presets_hold_table_1():
     assert (c.reward_final, c.her_ratio, c.ppo.perception_hidden) == (10.0, 1.0, (256, 256))
     assert c.on_policy and not TrainConfig(env="letter").on_policy
     # V's TD(lambda) target where it was measured, the paper's eq. 2 elsewhere
-    assert preset("nav1-point").ppo.v_target == preset("nav2-point").ppo.v_target == "lambda"
-    assert preset("pointltl2").ppo.v_target == "eq2"
+    assert preset("nav1-point").ppo.v_target == "lambda"
+    assert preset("nav2-point").ppo.v_target == preset("pointltl2").ppo.v_target == "eq2"
 
 
 def test_a_bounded_actor_keeps_its_std_below_the_bound():
