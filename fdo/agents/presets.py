@@ -70,8 +70,8 @@ for _name in ("nav1-point", "nav2-point", "pointltl2", "zones", "nav1-car", "nav
 
 # Nav1-Point's V learns the on-policy TD(lambda) return of the whole remaining sequence instead
 # of eq. 2's max of Monte Carlo returns (not in the paper: two seeds at 5M +0.044 / +0.041
-# bound-over-steps over eq. 2, now level with No-value; on Nav2-Point it was 0.016 behind eq. 2 on
-# DNF, so the other worlds keep eq. 2; docs/agent.md, "v_target lambda").
+# bound-over-steps over eq. 2, now level with No-value; behind eq. 2 on Nav2-Point (0.016, DNF),
+# Nav1-Car and PointLtl2, so those keep eq. 2; docs/agent.md, "v_target lambda").
 TRAIN_PRESETS["nav1-point"]["v_target"] = "lambda"
 
 

@@ -123,7 +123,8 @@ class PPOConfig:
     boundaries and is cut only where an episode ends; lambda = ``gae_lambda``). ``lambda`` is
     not in the paper: with sampled Gaussian actions eq. 2's max of two noisy returns, and its
     keeping V^-(s; xi) where the next subgoal is never reached, make V optimistic at the option
-    boundary where eq. 4 reads it (docs/agent.md, "Navigation: options trained with PPO")."""
+    boundary where eq. 4 reads it. The ``nav1-point`` preset sets it (docs/agent.md,
+    "v_target lambda")."""
     rings_raw: bool = False
     """With ``goal_planes`` on a continuous world: the lidar rings' columns pass the observation
     normaliser unchanged (their values lie in [0, 1]) instead of being standardised with the
