@@ -190,20 +190,19 @@ class PPOTrainer(OptionEpisodes, OnPolicyTrainer):
         T, B = r.steps, r.num_envs
         cont = ~r.beta & ~r.truncated
         cont[-1] = False  # the rollout ends: bootstrap from V_g of the state it stopped in
-        flat = lambda a: a.reshape(T * B, *a.shape[2:])  # noqa: E731
         boot = self._boot(
-            flat(r.next_obs), flat(r.seq), flat(r.beta), flat(r.last), flat(~r.beta & ~cont)
+            _flat(r.next_obs), _flat(r.seq), _flat(r.beta), _flat(r.last), _flat(~r.beta & ~cont)
         ).reshape(T, B)
         next_values = bootstrap_values(r.value, cont, boot)
         adv, ret = option_gae(r.reward, r.value, next_values, cont, c.gamma, c.ppo.gae_lambda)
         ret = self._clip_returns(ret)
         return dict(
-            obs=flat(r.obs),
-            seq=flat(r.seq),
-            actions=flat(r.actions),
-            logp=flat(r.logp),
-            adv=flat(adv),
-            ret=flat(ret),
+            obs=_flat(r.obs),
+            seq=_flat(r.seq),
+            actions=_flat(r.actions),
+            logp=_flat(r.logp),
+            adv=_flat(adv),
+            ret=_flat(ret),
             weight=np.ones(T * B, dtype=np.float32),
         )
 
@@ -283,12 +282,11 @@ class PPOTrainer(OptionEpisodes, OnPolicyTrainer):
         rollout's end (bootstrapped there from V of the state it stopped in)."""
         c, r, agent = self.config, self.buffer, self.agent
         T, B = r.steps, r.num_envs
-        flat = lambda a: a.reshape(T * B, *a.shape[2:])  # noqa: E731
-        seq, beta, last = flat(r.seq), flat(r.beta), flat(r.last)
-        x = agent.features(flat(r.obs))
+        seq, beta, last = _flat(r.seq), _flat(r.beta), _flat(r.last)
+        x = agent.features(_flat(r.obs))
         values = agent.v(x, torch.from_numpy(seq)).numpy().reshape(T, B)
         after = np.where(beta[:, None], remaining(seq, self.space.pad), seq)  # xi_{t+1}
-        boot = agent.v(agent.features(flat(r.next_obs)), torch.from_numpy(after)).numpy()
+        boot = agent.v(agent.features(_flat(r.next_obs)), torch.from_numpy(after)).numpy()
         boot = np.where(last, 0.0, boot).astype(np.float32).reshape(T, B)
         cont = ~r.last & ~r.truncated
         cont[-1] = False
@@ -324,6 +322,11 @@ class PPOTrainer(OptionEpisodes, OnPolicyTrainer):
         super().load_episode_state(state)
         self.ep_logp[:] = state["logp"].numpy()
         self.last_update = dict(state["last_update"])
+
+
+def _flat(a: np.ndarray) -> np.ndarray:
+    """A time-major (T, N, ...) rollout array as T * N rows."""
+    return a.reshape(a.shape[0] * a.shape[1], *a.shape[2:])
 
 
 def _grid(a: np.ndarray, t: np.ndarray, col: np.ndarray, n_cols: int, fill=0) -> np.ndarray:
