@@ -88,7 +88,13 @@ def _planner(agent, sets: list[str]) -> PlannerConfig:
     for item in sets:
         key, _, value = item.partition("=")
         words = {"true": True, "false": False, "none": None}
-        given[key] = words[value.lower()] if value.lower() in words else ast.literal_eval(value)
+        if value.lower() in words:
+            given[key] = words[value.lower()]
+        else:
+            try:
+                given[key] = ast.literal_eval(value)
+            except (ValueError, SyntaxError):  # a bare word: a string setting (score=q)
+                given[key] = value
     return PlannerConfig.for_agent(agent, **given)
 
 

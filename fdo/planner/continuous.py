@@ -3,8 +3,9 @@
 own for line 8's "avoid unsafe symbols".
 
 Lines 3-5 and 12-14 are unchanged: decompose the live task into its subgoal sequences, rank
-them by V(s; xi) (``PPOAgent.sequence_value``) and run the first option of the best,
-pi_{xi*[0]}(. | s; xi*[1:]), sampled (``stochastic``) or with its mean.
+them by V(s; xi) (``PPOAgent.sequence_value``; ``score q``: by the first option's critic) and
+run the first option of the best, pi_{xi*[0]}(. | s; xi*[1:]), sampled (``stochastic``) or with
+its mean.
 
 Line 8's mask. On a grid the planner masks the actions whose critic value Q_q(s, a; empty) of
 reaching an unsafe symbol q crosses kappa. The on-policy options have no Q(s, a): their critic
@@ -143,10 +144,10 @@ class ContinuousOptionPlanner(OptionPlanner):
         config = PlannerConfig() if config is None else config
         if not isinstance(config, PlannerConfig):
             raise TypeError(f"config must be a PlannerConfig, got {type(config).__name__}")
-        if config.score != "v" or config.symmetric or config.kappa is not None:
+        if config.symmetric or config.kappa is not None:
             raise ValueError(
-                "planner settings score, symmetric and kappa are for grid agents: a continuous "
-                "option agent ranks by V and avoids zones with the shield (shield_*)"
+                "planner settings symmetric and kappa are for grid agents: a continuous option "
+                "agent avoids zones with the shield (shield_*)"
             )
         self.config, self.agent, self.critic, self.space = config, agent, agent, agent.space
         self.kappa = None
@@ -163,6 +164,19 @@ class ContinuousOptionPlanner(OptionPlanner):
     def reset(self, formulas, seeds=None) -> None:
         super().reset(formulas, seeds)
         self.shielded = 0
+
+    def _values(self, obs: np.ndarray, seqs: np.ndarray) -> np.ndarray:
+        """The planner's score of each sequence (``config.score``): 'v' is V(s; xi) (Algorithm
+        2), 'q' the first option's critic V_{xi[0]}(s; xi[1:]) (what the No-value ablation
+        ranks by: the on-policy options have no Q(s, a)), 'mean' the average of both. Agents
+        without V rank by their first option's critic whatever this says."""
+        score = self.config.score
+        if score == "v" or self.agent.v is None:
+            return self.agent.sequence_value(obs, seqs).numpy()
+        first = self.agent.first_option_value(obs, seqs)
+        if score == "q":
+            return first.numpy()
+        return (0.5 * (self.agent.sequence_value(obs, seqs) + first)).numpy()
 
     def fail(self, mask: np.ndarray) -> None:
         """End the episodes of ``mask`` as failures (the robot left a bounded world)."""

@@ -11,7 +11,7 @@ from fdo.envs.nav import NavLayout
 from fdo.envs.nav.lidar import decode_lidar, ego_xy, pseudo_lidar
 from fdo.envs.nav.senses import world_pose
 from fdo.evaluate.zero_shot import evaluate, run_episodes, yardstick_steps
-from fdo.logic import parse_task
+from fdo.logic import Literal, parse_task
 from fdo.planner import PlannerConfig
 from fdo.planner.continuous import ContinuousOptionPlanner, MotionModel, waypoint
 
@@ -197,9 +197,40 @@ def test_evaluation_in_a_navigation_world_scores_against_the_yardstick():
 def test_continuous_planner_refuses_grid_settings():
     agent = straight_driver()
     with pytest.raises(ValueError, match="grid agents"):
-        ContinuousOptionPlanner(agent, NAV1, PlannerConfig(score="q"))
+        ContinuousOptionPlanner(agent, NAV1, PlannerConfig(symmetric=True))
+    with pytest.raises(ValueError, match="grid agents"):
+        ContinuousOptionPlanner(agent, NAV1, PlannerConfig(kappa=0.5))
     with pytest.raises(ValueError, match="shield_horizon"):
         PlannerConfig(shield_horizon=0)
+
+
+@pytest.mark.parametrize("use_value", [True, False])
+def test_the_planner_ranks_by_v_by_the_first_options_critic_or_by_their_mean(use_value):
+    world = make_batch(NAV1, 4)
+    agent = PPOAgent(
+        preset("nav1-point", use_value=use_value), world.observation_shape, 2, world.propositions
+    )
+    obs = world.reset(seed=3)
+    world.close()
+    space = agent.space
+    g, b, y = (Literal(p) for p in agent.propositions[:3])
+    seqs = np.stack(
+        [space.encode(s, 3) for s in [(g,), (b, y), (y, g, b), (Literal(g.name, True), b)]]
+    )
+    scores = {}
+    for score in ("v", "q", "mean"):
+        planner = ContinuousOptionPlanner(agent, NAV1, PlannerConfig(score=score))
+        scores[score] = planner._values(obs, seqs)
+    first = agent.first_option_value(obs, seqs).numpy()
+    np.testing.assert_allclose(scores["q"], first, rtol=1e-6)
+    if use_value:  # V and the option critic are different nets: the three rankings differ
+        v = agent.sequence_value(obs, seqs).numpy()
+        np.testing.assert_allclose(scores["v"], v, rtol=1e-6)
+        assert not np.allclose(v, first)
+        np.testing.assert_allclose(scores["mean"], 0.5 * (v + first), rtol=1e-5, atol=1e-6)
+    else:  # without V every score is the first option's critic
+        np.testing.assert_allclose(scores["v"], first, rtol=1e-6)
+        np.testing.assert_allclose(scores["mean"], first, rtol=1e-6)
 
 
 @pytest.mark.parametrize("squash", ["clip", "tanh"])

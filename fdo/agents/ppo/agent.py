@@ -141,10 +141,18 @@ class PPOAgent(GaussianAgent):
         for the myopic Option baseline V_{xi[0]}(s) discounted a step per further subgoal, as
         `fdo.agents.Agent.sequence_value`. Empty sequences are worth 0. (``target`` is accepted
         for the planner's signature; an on-policy learner has no lagged nets.)"""
+        if self.v is not None:
+            return self.v(self.features(obs), as_tensor(sequences, torch.long))
+        return self.first_option_value(obs, sequences)
+
+    @torch.no_grad()
+    def first_option_value(self, obs, sequences) -> torch.Tensor:
+        """The sequence's worth by its first option's critic alone, V_{xi[0]}(s; xi[1:]) (the
+        No-value ablation's ranking; the myopic Option baseline's critic discounted a step per
+        further subgoal); empty sequences are worth 0. An FDO agent has it too: the planner's
+        ``score q`` ranks by it, to measure what V adds at planning time."""
         seq = as_tensor(sequences, torch.long)
         x = self.features(obs)
-        if self.v is not None:
-            return self.v(x, seq)
         empty = seq[:, 0] == self.space.pad
         goal = seq[:, 0].clamp(max=self.space.n - 1)
         value = self.critic(x, goal, seq[:, 1:])
