@@ -27,9 +27,8 @@ class PlannerConfig:
     analytic midpoint between one and two steps away."""
     score: Score = "v"
     """What ranks the subgoal sequences: 'v' is V(s; xi), as Algorithm 2; 'q' the first
-    option's own max_a Q(s, a; xi[1:]) (in a continuous world its critic V_{xi[0]}(s; xi[1:])),
-    which eq. 4 trains towards the same return; 'mean' the average of both. Agents without V
-    rank by their first option's critic whatever this says."""
+    option's own critic, max_a Q(s, a; xi[1:]) (continuous: V_{xi[0]}(s; xi[1:])), which eq. 4
+    trains towards the same return; 'mean' their average. Agents without V rank by 'q'."""
     symmetric: bool = False
     """Average every Q and V the planner reads over the 8 symmetries of the square grid view
     (not in the paper): cancels the part of the critic's error that is not equivariant, at 8x
