@@ -222,6 +222,8 @@ def test_the_planner_ranks_by_v_by_the_first_options_critic_or_by_their_mean(use
         planner = ContinuousOptionPlanner(agent, NAV1, PlannerConfig(score=score))
         scores[score] = planner._values(obs, seqs)
     first = agent.first_option_value(obs, seqs).numpy()
+    # the first option's critic under the rest of the sequence, V_{xi[0]}(s; xi[1:])
+    np.testing.assert_allclose(first, agent.option_value(obs, seqs).numpy(), rtol=1e-6)
     np.testing.assert_allclose(scores["q"], first, rtol=1e-6)
     if use_value:  # V and the option critic are different nets: the three rankings differ
         v = agent.sequence_value(obs, seqs).numpy()
