@@ -165,18 +165,10 @@ class ContinuousOptionPlanner(OptionPlanner):
         super().reset(formulas, seeds)
         self.shielded = 0
 
-    def _values(self, obs: np.ndarray, seqs: np.ndarray) -> np.ndarray:
-        """The planner's score of each sequence (``config.score``): 'v' is V(s; xi) (Algorithm
-        2), 'q' the first option's critic V_{xi[0]}(s; xi[1:]) (what the No-value ablation
-        ranks by: the on-policy options have no Q(s, a)), 'mean' the average of both. Agents
-        without V rank by their first option's critic whatever this says."""
-        score = self.config.score
-        if score == "v" or self.agent.v is None:
-            return self.agent.sequence_value(obs, seqs).numpy()
-        first = self.agent.first_option_value(obs, seqs)
-        if score == "q":
-            return first.numpy()
-        return (0.5 * (self.agent.sequence_value(obs, seqs) + first)).numpy()
+    def _first_option_values(self, obs: np.ndarray, seqs: np.ndarray) -> torch.Tensor:
+        """``score q``: the first option's critic V_{xi[0]}(s; xi[1:]), what the No-value ablation
+        ranks by (the on-policy options have no Q(s, a))."""
+        return self.agent.first_option_value(obs, seqs)
 
     def fail(self, mask: np.ndarray) -> None:
         """End the episodes of ``mask`` as failures (the robot left a bounded world)."""

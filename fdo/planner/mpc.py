@@ -97,10 +97,14 @@ class OptionPlanner:
         score = self.config.score
         if score == "v" or self.agent.v is None:
             return self.critic.sequence_value(obs, seqs).numpy()
-        q = self.critic.q_values(obs, seqs).max(1).values
+        q = self._first_option_values(obs, seqs)
         if score == "q":  # V would go unused: skip its forward pass
             return q.numpy()
         return (0.5 * (self.critic.sequence_value(obs, seqs) + q)).numpy()
+
+    def _first_option_values(self, obs: np.ndarray, seqs: np.ndarray) -> torch.Tensor:
+        """``score q``: the first option's own critic, max_a Q(s, a; xi[1:])."""
+        return self.critic.q_values(obs, seqs).max(1).values
 
     @torch.no_grad()
     def _replan(self, obs: np.ndarray, envs: np.ndarray) -> None:

@@ -97,7 +97,7 @@ def test_shipped_navigation_options_aim_at_their_subgoal(name, speed):
     actor moves by over half a std between subgoals (the Point's turn; the Car steers by its
     wheels' difference, so one wheel), few one-zone episodes enter another colour first, and
     the option is not much slower than the go-to-zone controller (1.77-1.88x the bound on the
-    Point worlds, 3.15x on Nav1-Car; the shipped agents read 1.64-1.96 and 3.08 here, the
+    Point worlds, 3.15x on Nav1-Car; the shipped agents read 1.64-1.88 and 3.08 here, the
     uncapped Car 4.07). The agents of A.9's nets failed this (turn shift 0.004 and 0.003 / std,
     another colour first in 67% and 75%, 4.3-6.6x the bound: docs/benchmarks.md, "Do the
     Navigation options head for their subgoal?")."""
