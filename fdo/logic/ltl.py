@@ -8,12 +8,15 @@ TTL. Text syntax::
     binary    U  R  W               until, release, weak until (right-associative)
               &  (&&, ∧)            and
               |  (||, ∨)            or
-              -> (=>, →)            implies (right-associative)
-              <-> (<=>, ↔)          equivalence (right-associative)
+              -> (=>, →)            implies
+              <-> (<=>, ↔)          equivalence
 
-Precedence, tightest first: the unary operators, then ``U R W``, ``&``, ``|``, ``->``,
-``<->`` (Spot's order), so ``!a U b & F c`` is ``((!a) U b) & (F c)`` and ``a -> b | c`` is
-``a -> (b | c)``. Runs of operator letters may be written together: ``GFa`` is ``G F a``.
+Precedence, tightest first: the unary operators, then ``U R W``, ``&``, ``|``, and last ``->``
+and ``<->`` at one level, right-associative (Spot's grammar: ``a -> b <-> c`` is
+``a -> (b <-> c)``, ``a <-> b -> c`` is ``a <-> (b -> c)``), so ``!a U b & F c`` is
+``((!a) U b) & (F c)`` and ``a -> b | c`` is ``a -> (b | c)``. tests/logic/test_ltl.py compares
+the parse with Spot's on random formulas where Spot is installed. Runs of operator letters
+may be written together: ``GFa`` is ``G F a``.
 
 Values are `LTL` named tuples (hashable; ``str`` prints text that parses back to an equal
 value). `nnf` rewrites a formula with negation on atoms only, over ``& | X U R`` (``F φ`` is
@@ -55,7 +58,7 @@ def ap(name: str) -> LTL:
 
 # ----------------------------------------------------------------- printing
 
-_LEVEL = {"<->": 1, "->": 2, "|": 3, "&": 4, "U": 5, "R": 5, "W": 5}
+_LEVEL = {"<->": 1, "->": 1, "|": 2, "&": 3, "U": 4, "R": 4, "W": 4}
 
 
 def _show(f: LTL, outer: int) -> str:
@@ -67,7 +70,7 @@ def _show(f: LTL, outer: int) -> str:
     if op in ("true", "false"):
         return op
     if op in ("!", "X", "F", "G"):
-        return op + ("" if op == "!" else " ") + _show(f.args[0], 6)
+        return op + ("" if op == "!" else " ") + _show(f.args[0], 5)
     level = _LEVEL[op]
     if op in ("&", "|"):  # left-associative: a left operand of the same op needs no parens
         first, *rest = f.args
@@ -132,12 +135,12 @@ class _Parser:
             raise self.fail(f"formula nested deeper than MAX_LTL_DEPTH = {MAX_LTL_DEPTH}")
 
     def binary(self, level: int) -> LTL:
-        """Levels 1 ``<->`` (right), 2 ``->`` (right), 3 ``|``, 4 ``&``, 5 ``U R W`` (right)."""
-        if level == 6:
+        """Levels 1 ``-> <->`` (right), 2 ``|``, 3 ``&``, 4 ``U R W`` (right)."""
+        if level == 5:
             return self.unary()
-        ops = {1: ("<->",), 2: ("->",), 3: ("|",), 4: ("&",), 5: ("U", "R", "W")}[level]
+        ops = {1: ("->", "<->"), 2: ("|",), 3: ("&",), 4: ("U", "R", "W")}[level]
         left = self.binary(level + 1)
-        if level in (1, 2, 5):  # right-associative
+        if level in (1, 4):  # right-associative
             if self.peek() in ops:
                 op = self.toks[self.i][0]
                 self.i += 1

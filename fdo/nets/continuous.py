@@ -19,6 +19,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from fdo.nets.rows import RowLinear
 from fdo.nets.sequence import make_sequence_encoder
 
 MIN_STD = 1e-3
@@ -35,7 +36,7 @@ def mlp(inp: int, hidden: tuple[int, ...], activation: type[nn.Module]) -> nn.Se
     """Linear + activation per hidden width (no output layer); orthogonal, gain sqrt 2."""
     layers: list[nn.Module] = []
     for h in hidden:
-        layers += [_orthogonal(nn.Linear(inp, h), math.sqrt(2)), activation()]
+        layers += [_orthogonal(RowLinear(inp, h), math.sqrt(2)), activation()]
         inp = h
     return nn.Sequential(*layers)
 
@@ -202,8 +203,8 @@ class GaussianActor(_Conditioned):
         if mean not in ("linear", "tanh"):
             raise ValueError(f"the actor's mean is linear or tanh, got {mean!r}")
         self.max_std, self.tanh_mean = max_std, mean == "tanh"
-        self.mean = _orthogonal(nn.Linear(self.out_dim, action_dim), 0.01)
-        self.std = _orthogonal(nn.Linear(self.out_dim, action_dim), 0.01)
+        self.mean = _orthogonal(RowLinear(self.out_dim, action_dim), 0.01)
+        self.std = _orthogonal(RowLinear(self.out_dim, action_dim), 0.01)
         if max_std is None:  # softplus(x) + MIN_STD, 1 at the start (DeepLTL's actor)
             bias = math.log(math.e - 1)
         else:  # MIN_STD + (max_std - MIN_STD) sigmoid(x), 0.8 max_std at the start
@@ -239,7 +240,7 @@ class OptionValue(_Conditioned):
             obs_dim, n_subgoals, encoder, True, use_future, perception, hidden, nn.ReLU,
             gcn_steps, rings=rings, n_rings=n_rings,
         )  # fmt: skip
-        self.out = _orthogonal(nn.Linear(self.out_dim, 1), 1.0)
+        self.out = _orthogonal(RowLinear(self.out_dim, 1), 1.0)
 
     def forward(self, obs, goal, future) -> torch.Tensor:
         return self.out(self.trunk(obs, goal, future)).squeeze(1)
@@ -265,7 +266,7 @@ class VectorSequenceValue(_Conditioned):
             gcn_steps, rings=rings, n_rings=n_rings,
         )  # fmt: skip
         self.pad = n_subgoals
-        self.out = _orthogonal(nn.Linear(self.out_dim, 1), 1.0)
+        self.out = _orthogonal(RowLinear(self.out_dim, 1), 1.0)
 
     def forward(self, obs: torch.Tensor, seq: torch.Tensor) -> torch.Tensor:
         v = self.out(self.trunk(obs, None, seq)).squeeze(1)

@@ -11,6 +11,8 @@ import math
 import torch
 from torch import nn
 
+from fdo.nets.rows import addmm_rows, invariant
+
 
 class ChainGCN(nn.Module):
     """Relational GCN over the chain graph g_1 -> g_2 -> ... -> g_L (A.5: directed successor edges).
@@ -49,7 +51,14 @@ class ChainGCN(nn.Module):
         seq = seq[:, :length]  # padding is on the right; the columns past it carry nothing
         # Each distinct non-empty sequence is encoded once (a replay batch of 256 holds ~150)
         distinct, slot = self._distinct(seq, lengths > 0)
-        h = self._rounds(distinct, length)
+        if invariant():  # each length apart: a row's rounds have its own size (fdo.nets.rows)
+            own = (distinct != self.pad).sum(1)
+            h = torch.zeros(len(distinct), d)
+            for size in own.unique().tolist():
+                rows = own == size
+                h[rows] = self._rounds(distinct[rows, :size], size)
+        else:
+            h = self._rounds(distinct, length)
         return torch.cat([out[:1], h])[slot]  # slot 0: the empty sequence, zeros
 
     def _distinct(self, seq: torch.Tensor, nonempty: torch.Tensor):
@@ -84,7 +93,7 @@ class ChainGCN(nn.Module):
             # nodes farther than steps-1-k from node 0 are never read again, so the round
             # computes only the nearer ones (the same values, ~20% less work at L = 4).
             width = min(length, steps - k) * d
-            h = torch.relu(torch.addmm(b[:width], h, w[: h.shape[1], :width])) * mask[:, :width]
+            h = torch.relu(addmm_rows(b[:width], h, w[: h.shape[1], :width])) * mask[:, :width]
         return h[:, :d]
 
 

@@ -42,6 +42,7 @@ import torch
 
 from fdo.envs import make_batch
 from fdo.logic import FALSE
+from fdo.nets.rows import padded
 from fdo.planner.config import PlannerConfig
 from fdo.planner.mpc import OptionPlanner
 
@@ -93,7 +94,7 @@ class MotionModel:
         pos, yaw, s = np.zeros((M, 2)), np.zeros(M), state.copy()
         out = np.zeros((M, horizon, 2))
         for h in range(horizon):  # over the few look-ahead steps, batched over candidates
-            s = np.concatenate([s, const], axis=1) @ self.W
+            s = _rows_matmul(np.concatenate([s, const], axis=1), self.W)
             c, sn = np.cos(yaw), np.sin(yaw)
             pos = pos + self.dt * np.stack(
                 [c * s[:, 0] - sn * s[:, 1], sn * s[:, 0] + c * s[:, 1]], 1
@@ -101,6 +102,15 @@ class MotionModel:
             yaw = yaw + self.dt * s[:, 2]
             out[:, h] = pos
         return out
+
+
+def _rows_matmul(x: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``x (M, K) @ w (K, N)`` summed in the order of K for every row, so that a row's result
+    does not depend on the others (BLAS picks its kernel by ``M``: `fdo.nets.rows`)."""
+    out = x[:, 0, None] * w[0]
+    for k in range(1, x.shape[1]):
+        out = out + x[:, k, None] * w[k]
+    return out
 
 
 _CLEARANCE = 0.1
@@ -163,7 +173,12 @@ class ContinuousOptionPlanner(OptionPlanner):
 
     def reset(self, formulas, seeds=None) -> None:
         super().reset(formulas, seeds)
+        self.seeds = list(range(len(formulas)) if seeds is None else (int(s) for s in seeds))
         self.shielded = 0
+
+    def _values(self, obs: np.ndarray, seqs: np.ndarray) -> np.ndarray:
+        # every row as it would be alone (fdo.nets.rows): an episode's plan is its own
+        return padded(super()._values, obs, seqs)
 
     def _first_option_values(self, obs: np.ndarray, seqs: np.ndarray) -> torch.Tensor:
         """``score q``: the first option's critic V_{xi[0]}(s; xi[1:]), what the No-value ablation
@@ -191,7 +206,9 @@ class ContinuousOptionPlanner(OptionPlanner):
         if len(envs) == 0:
             return actions
         seqs = self._encode([self.option_sequence(self.plans[b]) for b in envs])
-        mean, std = self.agent.distribution(self.agent.features(obs[envs]), seqs)
+        mean, std = padded(
+            lambda o, q: self.agent.distribution(self.agent.features(o), q), obs[envs], seqs
+        )  # every row as it would be alone (fdo.nets.rows): an episode acts as it would alone
         mean, std = mean.numpy().astype(np.float64), std.numpy().astype(np.float64)
         if self.config.stochastic:  # the option's Gaussian, as in training
             noise = np.stack([self.rngs[e].standard_normal(mean.shape[1]) for e in envs])
@@ -219,9 +236,17 @@ class ContinuousOptionPlanner(OptionPlanner):
             if len(goals):
                 goal = goals[np.argmin(np.hypot(goals[:, 0], goals[:, 1]))]
                 ways[i] = waypoint(goal, unsafe[i], self.radius + c.shield_margin + _CLEARANCE)
-        rng = np.random.default_rng([c.seed, self.t])
+        # each episode's own draws (its seed and the step), whatever else is in the batch
+        noise = np.stack(
+            [
+                np.random.default_rng([c.seed, self.seeds[b], self.t]).standard_normal(
+                    (c.shield_samples, A)
+                )
+                for b in envs
+            ]
+        )
         box = np.array([(x, y) for x in (-1.0, 0.0, 1.0) for y in (-1.0, 0.0, 1.0)])
-        samples = mean[:, None] + std[:, None] * rng.standard_normal((M, c.shield_samples, A))
+        samples = mean[:, None] + std[:, None] * noise
         cands = np.concatenate(
             [
                 self.agent.to_world(mean[:, None]),

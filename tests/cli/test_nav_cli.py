@@ -49,3 +49,21 @@ def test_eval_solve_and_demo_run_a_navigation_agent(tmp_path, short_episodes):
     )
     assert res.exit_code == 0, res.output
     assert (tmp_path / "d" / "episode.png").exists()
+
+
+def test_an_evaluated_navigation_episode_replays_to_its_result(tmp_path):
+    """`fdo eval --json` of the shipped PointLtl2 agent on a DeepLTL task (a batch of two),
+    then `fdo solve --replay` of each alone: the same steps, no "different result" (before
+    rows were computed apart, the second took 328 steps in the batch and 223 alone)."""
+    from pathlib import Path
+
+    ckpt = Path(__file__).resolve().parents[2] / "checkpoints" / "pointltl2.pt"
+    task = "ltl:F (green & (!blue U yellow)) & F magenta"
+    out = tmp_path / "eval.json"
+    res = invoke("eval", "--checkpoint", ckpt, "--tasks", task, "--episodes", "2",
+                 "--seed", "1001", "--json", out)  # fmt: skip
+    assert res.exit_code == 0, res.output
+    for i, rec in enumerate(json.loads(out.read_text())["episodes"]):
+        res = invoke("solve", "--replay", out, "--record", i)
+        assert res.exit_code == 0, res.output
+        assert f"in {rec['steps']} steps" in res.output and "a different result" not in res.output

@@ -24,6 +24,9 @@ def L(op, *args):
         ("!a U b & F c", L("&", L("U", L("!", a("a")), a("b")), L("F", a("c")))),
         ("a -> b | c", L("->", a("a"), L("|", a("b"), a("c")))),
         ("a -> b -> c", L("->", a("a"), L("->", a("b"), a("c")))),
+        ("a -> b <-> c", L("->", a("a"), L("<->", a("b"), a("c")))),  # Spot's reading
+        ("a <-> b -> c", L("<->", a("a"), L("->", a("b"), a("c")))),
+        ("(a -> b) <-> c", L("<->", L("->", a("a"), a("b")), a("c"))),
         ("a U b U c", L("U", a("a"), L("U", a("b"), a("c")))),
         ("a | b & c", L("|", a("a"), L("&", a("b"), a("c")))),
         ("a & b | c <-> d", L("<->", L("|", L("&", a("a"), a("b")), a("c")), a("d"))),
@@ -97,3 +100,52 @@ def test_nnf_has_negation_on_atoms_only(formula):
                 yield from ops(x)
 
     assert set(ops(nnf(formula))) <= {"ap", "nap", "true", "false", "&", "|", "X", "U", "R"}
+
+
+def _bracketed(f: LTL) -> str:
+    """Text with every operator bracketed: one reading in any grammar."""
+    if f.op == "ap":
+        return f.args[0]
+    if f.op in ("true", "false"):
+        return f.op
+    if f.op in ("!", "X", "F", "G"):
+        return f"({f.op} {_bracketed(f.args[0])})"
+    return "(" + f" {f.op} ".join(_bracketed(x) for x in f.args) + ")"
+
+
+def _loose(f: LTL, rng) -> str:
+    """Text of ``f`` where each operand is bracketed only sometimes, so that the reader's
+    precedence and associativity decide what most of it means."""
+
+    def part(x):
+        text = _loose(x, rng)
+        return f"({text})" if x.op not in ("ap", "true", "false") and rng.random() < 0.3 else text
+
+    if f.op in ("ap", "true", "false"):
+        return _bracketed(f)
+    if f.op in ("!", "X", "F", "G"):
+        return f"{f.op} {part(f.args[0])}"
+    return f" {f.op} ".join(part(x) for x in f.args)
+
+
+def _random_ltl(rng, depth: int) -> LTL:
+    if depth == 0 or rng.random() < 0.25:
+        return ap(rng.choice(["a", "b", "c", "d"])) if rng.random() < 0.9 else L("true")
+    if rng.random() < 0.3:
+        return L(rng.choice(["!", "X", "F", "G"]), _random_ltl(rng, depth - 1))
+    op = rng.choice(["&", "|", "->", "<->", "U", "R", "W"])
+    return L(op, _random_ltl(rng, depth - 1), _random_ltl(rng, depth - 1))
+
+
+def test_the_parser_reads_what_spot_reads():
+    """3,000 random texts over every operator, most of their brackets left out: the formula this
+    parser reads is the one Spot reads (compared as Spot formulas, so Spot's own rewriting of
+    trivial identities applies to both)."""
+    import random
+
+    spot = pytest.importorskip("spot")
+    rng = random.Random(0)
+    for _ in range(3000):
+        text = _loose(_random_ltl(rng, 4), rng)
+        ours = spot.formula(_bracketed(parse_ltl(text)))
+        assert ours == spot.formula(text), (text, str(ours), str(spot.formula(text)))

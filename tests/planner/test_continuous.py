@@ -1,6 +1,8 @@
 """Algorithm 2 in the Navigation world: the lidar read back, the robot's motion model, the way
 round a zone, and the shield keeping a straight-driving option out of a zone to avoid."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
@@ -10,7 +12,15 @@ from fdo.envs import make_batch
 from fdo.envs.nav import NavLayout
 from fdo.envs.nav.lidar import decode_lidar, ego_xy, pseudo_lidar
 from fdo.envs.nav.senses import world_pose
-from fdo.evaluate.zero_shot import evaluate, run_episodes, yardstick_steps
+from fdo.evaluate.zero_shot import (
+    draw_episode,
+    episode_seed,
+    evaluate,
+    make_policy,
+    run_episodes,
+    task_sampler,
+    yardstick_steps,
+)
 from fdo.logic import Literal, parse_task
 from fdo.planner import PlannerConfig
 from fdo.planner.continuous import ContinuousOptionPlanner, MotionModel, waypoint
@@ -249,3 +259,41 @@ def test_the_planner_hands_the_world_the_squashed_mean(squash):
     action = planner.act(world.reset(seed=0))
     expected = np.tanh([0.5, -2.0]) if squash == "tanh" else [0.5, -1.0]
     np.testing.assert_allclose(action, [expected] * 2, rtol=1e-6)
+
+
+def _acted(agent, drawn, seeds):
+    """Run the episodes ``drawn`` (layout, task) as one batch; each episode's actions while live."""
+    config = PlannerConfig.from_dict(agent.planner) if agent.planner else PlannerConfig()
+    planner = make_policy(agent, config, "fdo/PointLtl2-v0")
+    acts, orig = [[] for _ in drawn], planner.act
+
+    def act(obs):
+        live, a = ~planner.done, orig(obs)
+        for b in np.flatnonzero(live):
+            acts[b].append(a[b].tolist())
+        return a
+
+    planner.act = act
+    steps, success, _ = run_episodes(agent, "fdo/PointLtl2-v0", [d[0] for d in drawn],
+                                     [d[1] for d in drawn], planner, seeds=seeds)  # fmt: skip
+    return list(zip(steps.tolist(), success.tolist())), acts
+
+
+def test_an_episode_acts_the_same_alone_and_in_a_batch():
+    """The shipped PointLtl2 agent with its shield: each episode's every action, alone and in a
+    batch of three, is the same to the last bit (`fdo.nets.rows`), so its result is the same
+    and an evaluated episode replays alone (`fdo solve --replay`). Before rows were computed
+    apart, the second of these took 223 steps alone and 328 in a batch of two."""
+    from fdo.agents import load_agent
+
+    torch.set_num_threads(1)
+    agent = load_agent(Path(__file__).resolve().parents[2] / "checkpoints" / "pointltl2.pt")
+    seeds = [episode_seed(1001, i) for i in range(3)]
+    sample = task_sampler("deepltl-zones", agent.space.propositions)
+    drawn = [draw_episode("fdo/PointLtl2-v0", s, sample)[:2] for s in seeds]
+    together, acts_together = _acted(agent, drawn, seeds)
+    for b in range(3):
+        alone, acts_alone = _acted(agent, drawn[b : b + 1], seeds[b : b + 1])
+        assert alone == together[b : b + 1]
+        assert acts_alone == acts_together[b : b + 1]
+    assert [len(a) for a in acts_together] == [s for s, _ in together]
