@@ -96,7 +96,7 @@ def memory(env: str) -> None:
     )
 
 
-if __name__ == "__main__":
+def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--env", default="letter")
     p.add_argument("--steps", type=int, default=60_000)
@@ -121,3 +121,9 @@ if __name__ == "__main__":
         ),
     )
     memory(a.env)
+
+
+if __name__ == "__main__":
+    from _cli import run
+
+    run(main)

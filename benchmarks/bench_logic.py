@@ -11,6 +11,7 @@ by the next pre-sampled one, so every call has work to do. Three figures per cal
 
 from __future__ import annotations
 
+import argparse
 import time
 
 import numpy as np
@@ -82,4 +83,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from _cli import run
+
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # --help
+    run(main)

@@ -65,7 +65,7 @@ def greedy_accuracy(agent, env_id: str, layouts: int, per_letter: int, max_d: in
     return right, total, np.concatenate(enter), np.concatenate(other)
 
 
-if __name__ == "__main__":
+def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--checkpoint", type=Path, required=True)
     p.add_argument("--layouts", type=int, default=40)
@@ -94,3 +94,9 @@ if __name__ == "__main__":
         f"  next to g: max Q of entering {enter.mean():.3f} (exact 0.99), of any other action "
         f"{other.mean():.3f} (exact <= 0.97); other above entering in {np.mean(other > enter):.1%}"
     )
+
+
+if __name__ == "__main__":
+    from _cli import run
+
+    run(main)

@@ -202,7 +202,7 @@ def kappa_accuracy(agent, env_id: str, layouts: int = 30, seed: int = 7) -> None
     )
 
 
-if __name__ == "__main__":
+def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--checkpoint", type=Path, required=True)
     p.add_argument("--episodes", type=int, default=500)
@@ -238,3 +238,9 @@ if __name__ == "__main__":
     if "Room" not in env_id:
         myopic_traps(agent, env_id, planner=planner, future_horizon=h)
     kappa_accuracy(agent, env_id)
+
+
+if __name__ == "__main__":
+    from _cli import run
+
+    run(main)

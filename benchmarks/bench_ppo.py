@@ -109,10 +109,13 @@ def measure(
 def side_by_side(rev: str) -> None:
     """This benchmark with the same arguments, alternately at ``rev`` and in this tree."""
     here = Path(__file__).resolve().parents[1]
-    sha = subprocess.run(
-        ["git", "-C", str(here), "rev-parse", "--short", rev], check=True, capture_output=True,
-        text=True,
-    ).stdout.strip()  # fmt: skip
+    found = subprocess.run(
+        ["git", "-C", str(here), "rev-parse", "--short", "--verify", "--quiet",
+         f"{rev}^{{commit}}"], capture_output=True, text=True,
+    )  # fmt: skip
+    if found.returncode:
+        raise ValueError(f"--against {rev}: not a revision of {here}")
+    sha = found.stdout.strip()
     other = Path(tempfile.mkdtemp(prefix=f"fdo-{sha}-"))
     subprocess.run(["git", "-C", str(here), "worktree", "add", "--detach", str(other), sha],
                    check=True, capture_output=True)  # fmt: skip
@@ -130,7 +133,9 @@ def side_by_side(rev: str) -> None:
                 print(f"## {name}", flush=True)
                 env = {**os.environ, "PYTHONPATH": str(tree), "OMP_NUM_THREADS": "1"}
                 script = tree / "benchmarks" / "bench_ppo.py"
-                subprocess.run([sys.executable, str(script), *argv], cwd=tree, env=env, check=True)
+                done = subprocess.run([sys.executable, str(script), *argv], cwd=tree, env=env)
+                if done.returncode:  # it said why on stderr
+                    raise SystemExit(done.returncode)
     finally:
         subprocess.run(["git", "-C", str(here), "worktree", "remove", "--force", str(other)],
                        check=False)  # fmt: skip
@@ -147,13 +152,30 @@ def main() -> None:
     ap.add_argument("--from", dest="start", default=None, help="a run's checkpoint.pt")
     ap.add_argument("--against", default=None, help="a git revision to run side by side")
     args = ap.parse_args()
+    for flag, value in (("--steps-per-env", args.steps_per_env), ("--threads", args.threads)):
+        if value < 1:
+            raise ValueError(f"{flag} must be at least 1, got {value}")
+    if args.start:
+        if args.epochs is not None:
+            raise ValueError("--epochs: --from measures the checkpoint with its own settings")
+        c = load_trainer(args.start).config
+        if c.ppo is None:
+            raise ValueError(f"--from {args.start}: a DQN run of the grid world {c.env}, not PPO")
+        args.env, args.envs, epochs = c.env, str(c.num_envs), c.ppo.ppo_epochs
+    else:
+        sizes = args.envs.split(",")
+        if not all(b.strip().isdigit() and int(b) >= 1 for b in sizes):
+            raise ValueError(f"--envs {args.envs}: give numbers of worlds, e.g. 16,32,64")
+        own = preset(args.env)  # ValueError for an unknown preset
+        if own.ppo is None:
+            raise ValueError(f"--env {args.env}: a grid world, trained by the DQN, not PPO")
+        epochs = own.ppo.ppo_epochs if args.epochs is None else args.epochs
+        for b in sizes:  # each B's config checked now (e.g. ppo_steps a multiple of B)
+            preset(args.env, num_envs=int(b), ppo_epochs=epochs, threads=1)
     if args.against:
         return side_by_side(args.against)
     torch.set_num_threads(args.threads)
-    epochs = args.epochs or preset(args.env).ppo_epochs
     if args.start:
-        c = load_trainer(args.start).config
-        args.env, args.envs, epochs = c.env, str(c.num_envs), c.ppo.ppo_epochs
         print(f"from {args.start}")
     print(
         f"{args.env}, {epochs} PPO epochs, {args.steps_per_env} steps per world, "
@@ -174,4 +196,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from _cli import run
+
+    run(main)

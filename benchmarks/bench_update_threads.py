@@ -67,8 +67,10 @@ def main(checkpoint: str, reps: int) -> None:
 
 
 if __name__ == "__main__":
+    from _cli import run
+
     p = argparse.ArgumentParser()
     p.add_argument("--checkpoint", required=True, help="a training checkpoint.pt (with replay)")
     p.add_argument("--reps", type=int, default=40)
     a = p.parse_args()
-    main(a.checkpoint, a.reps)
+    run(main, a.checkpoint, a.reps)

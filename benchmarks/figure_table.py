@@ -71,7 +71,7 @@ def main() -> None:
                 try:
                     d = paired_differences(ref[s], runs[m][s], tuple(diff))
                 except ValueError as err:
-                    raise SystemExit(f"{m} seed {s}, {fam}: {err}") from None
+                    raise ValueError(f"{m} seed {s}, {fam}: {err}") from None
                 for k in diff:
                     diff[k].append(d[k])
             cis = [mean_ci(np.concatenate(d)) for d in diff.values()]
@@ -82,4 +82,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from _cli import run
+
+    run(main)

@@ -14,7 +14,7 @@ seeds, and the episodes per seed.
 
 from __future__ import annotations
 
-import sys
+import argparse
 from collections import defaultdict
 from pathlib import Path
 
@@ -23,28 +23,40 @@ import numpy as np
 from fdo.evaluate.zero_shot import load_records
 from fdo.viz.curves import mean_ci_over_seeds
 
+METRICS = ("success", "return", "optimality")
+
 
 def main(run_dir: str) -> None:
+    if not Path(run_dir).is_dir():
+        raise ValueError(f"{run_dir}: no such directory")
+    paths = sorted(Path(run_dir).glob("*/*/seed*/final-*.json"))
+    if not paths:
+        raise ValueError(f"no <world>/<method>/seed<k>/final-<tasks>.json under {run_dir}")
     cells: dict[tuple[str, str, str], list[dict]] = defaultdict(list)
-    for path in sorted(Path(run_dir).glob("*/*/seed*/final-*.json")):
+    for path in paths:
         world, method = path.parts[-4], path.parts[-3]
         family = path.stem.removeprefix("final-")
-        records = load_records(path)[1]
+        records = load_records(path)[1]  # ValueError naming the file if it is not one
+        if not records:
+            raise ValueError(f"{path}: no episode records")
+        if not all(isinstance(r, dict) and all(m in r for m in METRICS) for r in records):
+            raise ValueError(f"{path}: an episode record lacks one of {', '.join(METRICS)}")
         cells[(world, family, method)].append(
-            {
-                m: np.mean([float(r[m]) for r in records])
-                for m in ("success", "return", "optimality")
-            }
+            {m: np.mean([float(r[m]) for r in records]) for m in METRICS}
             | {"episodes": len(records)}
         )
     print("| world | tasks | method | seeds | episodes per seed | success | return | optimality |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for (world, family, method), seeds in sorted(cells.items()):
         row = [world, family, method, str(len(seeds)), str(seeds[0]["episodes"])]
-        for metric in ("success", "return", "optimality"):
+        for metric in METRICS:
             row.append(mean_ci_over_seeds(np.array([s[metric] for s in seeds])))
         print("| " + " | ".join(row) + " |")
 
 
 if __name__ == "__main__":
-    main(sys.argv[1])
+    from _cli import run
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("run_dir", help="a grid of runs with their final-<tasks>.json files")
+    run(main, ap.parse_args().run_dir)

@@ -40,6 +40,8 @@ import csv
 import json
 import math
 import re
+import shlex
+import sys
 import time
 from collections import Counter
 from pathlib import Path
@@ -47,8 +49,17 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from fdo.agents import load_agent
-from fdo.evaluate.zero_shot import eval_settings, evaluate, resolve_world, write_records
+from fdo.agents import PPOAgent, load_agent
+from fdo.envs import resolve_env_id
+from fdo.evaluate.zero_shot import (
+    eval_settings,
+    evaluate,
+    load_records,
+    propositions_of,
+    resolve_world,
+    task_sampler,
+    write_records,
+)
 from fdo.logic import DEEPLTL_ZONES
 from fdo.nets.continuous import gaussian_entropy
 from fdo.planner import PlannerConfig
@@ -65,15 +76,111 @@ PEERS = {
 }
 
 
+RECORD_KEYS = ("success", "optimality", "outcome", "steps", "optimal_steps")
+"""What the tables read of an episode record."""
+
+
 def expand(tasks: list[str]) -> dict[str, str]:
-    """Task names to task text: ``deepltl-zones`` is DeepLTL's six, anything else is itself."""
+    """Task names to task text: ``deepltl-zones`` is DeepLTL's six, anything else is itself
+    (named by its text, cut to a file name). Two tasks that would share a name are refused."""
     out: dict[str, str] = {}
     for t in tasks:
-        if t == "deepltl-zones":
-            out.update(ZONE_TASKS)
-        else:
-            out[re.sub(r"[^A-Za-z0-9_-]+", "_", t)[:40]] = t
+        named = ZONE_TASKS if t == "deepltl-zones" else {re.sub(r"[^A-Za-z0-9_-]+", "_", t)[:40]: t}
+        for name, text in named.items():
+            if out.setdefault(name, text) != text:
+                raise ValueError(
+                    f"--tasks {out[name]!r} and {text!r} would both be written as {name}-SEED.json"
+                )
     return out
+
+
+# ------------------------------------------------------------------ checks of the arguments
+def _at_least(minimum: int, **values) -> None:
+    """Refuse a count or seed (or any of a list of them) below ``minimum``, naming its flag."""
+    for name, value in values.items():
+        flag = "--" + name.replace("_", "-")
+        for v in value if isinstance(value, list) else [value]:
+            if v < minimum:
+                raise ValueError(f"{flag} must be at least {minimum}, got {v}")
+        if isinstance(value, list) and len(set(value)) < len(value):
+            raise ValueError(f"{flag} repeats a value: {' '.join(map(str, value))}")
+
+
+def _tasks(tasks: list[str], agent, env: str) -> dict[str, str]:
+    """`expand`, every task checked against the agent's propositions in ``env`` now, before
+    the first episode (a formula that does not parse, a symbol the world lacks, a bad family)."""
+    named = expand(tasks)
+    for text in named.values():
+        try:
+            task_sampler(text, propositions_of(agent), env)
+        except ValueError as err:
+            raise ValueError(f"--tasks {text!r}: {err}") from None
+    return named
+
+
+def _option_agent(path: str, command: str):
+    """The PPO option agent in ``path``; a grid agent or a formula baseline is refused."""
+    agent = load_agent(path)
+    if not isinstance(agent, PPOAgent):
+        why = (
+            f"the {agent.config.method} baseline, which has no options"
+            if agent.config.on_policy
+            else f"an agent of the grid world {agent.config.env}"
+        )
+        raise ValueError(
+            f"{command} needs a PPO option agent of a Navigation world; {path} is {why}"
+        )
+    return agent
+
+
+def _nav_world(env: str, flag: str) -> str:
+    """The registered id of the Navigation (continuous) world ``env``; a grid world is refused."""
+    from fdo.envs.registry import ROBOT_SPECS
+
+    env_id = resolve_env_id(env)
+    if env_id not in ROBOT_SPECS:
+        raise ValueError(f"{flag} {env}: {env_id} is a grid world, not a Navigation world")
+    return env_id
+
+
+def _out_dir(path: str, flag: str = "--out") -> Path:
+    """The output folder, made now (``OSError`` if it cannot be)."""
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"{flag} {path}: exists and is not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _check_out(path: str | None, flag: str = "--out") -> None:
+    """Refuse an output folder that is a file, before any work (`_out_dir` makes it later)."""
+    if path is not None and Path(path).exists() and not Path(path).is_dir():
+        raise ValueError(f"{flag} {path}: exists and is not a directory")
+
+
+def _labelled(spec: str, flag: str, what: str) -> tuple[str, str]:
+    label, sep, value = spec.partition("=")
+    if not sep or not label or not value:
+        raise ValueError(f"{flag} {spec!r}: give LABEL={what}")
+    return label, value
+
+
+def _read_csv(path: str, flag: str, types: dict) -> list[dict]:
+    """A CSV file's rows, the columns of ``types`` converted; ``ValueError`` naming the file."""
+    with open(path, newline="") as f:
+        reader = csv.DictReader(f)
+        missing = sorted(set(types) - set(reader.fieldnames or ()))
+        if missing:
+            raise ValueError(f"{flag} {path}: no column {', '.join(missing)}")
+        try:
+            return [r | {k: tp(r[k]) for k, tp in types.items()} for r in reader]
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"{flag} {path}, line {reader.line_num}: {err}") from None
+
+
+def _command() -> str:
+    """This run's command line, as typed (every flag: --set, --env, ...)."""
+    return shlex.join(["python", *sys.argv])
 
 
 def _ci(x) -> tuple[float, float]:
@@ -83,10 +190,13 @@ def _ci(x) -> tuple[float, float]:
     return float(x.mean()), float(1.96 * x.std(ddof=1) / math.sqrt(len(x)))
 
 
-def _planner(agent, sets: list[str]) -> PlannerConfig:
+def _sets(sets: list[str]) -> dict:
+    """``--set KEY=VALUE ...`` as planner fields (checked by `_planner`)."""
     given = {}
     for item in sets:
-        key, _, value = item.partition("=")
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"--set {item!r}: give KEY=VALUE, e.g. stochastic=False")
         words = {"true": True, "false": False, "none": None}
         if value.lower() in words:
             given[key] = words[value.lower()]
@@ -95,7 +205,14 @@ def _planner(agent, sets: list[str]) -> PlannerConfig:
                 given[key] = ast.literal_eval(value)
             except (ValueError, SyntaxError):  # a bare word: a string setting (score=q)
                 given[key] = value
-    return PlannerConfig.for_agent(agent, **given)
+    return given
+
+
+def _planner(agent, given: dict) -> PlannerConfig:
+    try:
+        return PlannerConfig.for_agent(agent, **given)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"--set: {err}") from None
 
 
 def _row(name: str, text: str, pooled: list[dict], per_seed: list[float]) -> str:
@@ -133,36 +250,58 @@ def _table(title: str, command: str, planner: str, rows: list[str]) -> list[str]
 
 def cmd_summary(args) -> None:
     """summary.md again from a folder's ``<task>-<seed>.json`` files (e.g. of ``eval`` runs
-    split over processes by seed or task and written into one folder)."""
+    split over processes by seed or task and written into one folder). The files must be of
+    one evaluation: the same checkpoint, world, planner and episodes per seed."""
+    _at_least(0, seeds=args.seeds)
     out = Path(args.dir)
-    rows, planner, command = [], "", ""
-    for name, text in expand(args.tasks).items():
+    if not out.is_dir():
+        raise ValueError(f"{args.dir}: no such directory")
+    tasks = expand(args.tasks)
+    paths = {(name, seed): out / f"{name}-{seed}.json" for name in tasks for seed in args.seeds}
+    missing = [p.name for p in paths.values() if not p.is_file()]
+    if missing:
+        raise ValueError(f"{out} has no {', '.join(missing)} (written by eval)")
+    episodes, first = {}, None
+    for key, path in paths.items():
+        settings, records = load_records(path)
+        if settings is None:
+            raise ValueError(f"{path}: no settings (an older file), so its planner is unknown")
+        if not records or not all(isinstance(r, dict) and set(RECORD_KEYS) <= set(r)
+                                  for r in records):  # fmt: skip
+            raise ValueError(f"{path}: an episode record lacks one of {', '.join(RECORD_KEYS)}")
+        shared = {k: settings.get(k) for k in ("checkpoint", "env", "planner", "episodes")}
+        if first is None:
+            first = (path, shared)
+        elif shared != first[1]:
+            differ = ", ".join(k for k in shared if shared[k] != first[1][k])
+            raise ValueError(f"{path} and {first[0]} differ in {differ}: not one evaluation")
+        episodes[key] = records
+    rows = []
+    for name, text in tasks.items():
         pooled, per_seed = [], []
         for seed in args.seeds:
-            data = json.loads((out / f"{name}-{seed}.json").read_text())
-            pooled += data["episodes"]
-            per_seed.append(float(np.mean([r["success"] for r in data["episodes"]])))
-            st = data["settings"]
-            planner = json.dumps(st["planner"])
-            command = (
-                f"python benchmarks/nav_eval.py eval --checkpoint {st['checkpoint']} --tasks "
-                f"{' '.join(args.tasks)} --seeds {' '.join(map(str, args.seeds))} --episodes "
-                f"{st['episodes']}"
-            )
+            pooled += episodes[name, seed]
+            per_seed.append(float(np.mean([r["success"] for r in episodes[name, seed]])))
         rows.append(_row(name, text, pooled, per_seed))
-    lines = _table(f"`{out}`, joined", command, planner, rows)
+    st = first[1]
+    title = f"`{st['checkpoint']}` on {st['env']}, {st['episodes']} episodes per seed, joined"
+    lines = _table(title, _command(), json.dumps(st["planner"]), rows)
     (out / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
 def cmd_eval(args) -> None:
+    _at_least(1, episodes=args.episodes)
+    _at_least(0, seeds=args.seeds)
+    _check_out(args.out)
+    given = _sets(args.set)
     agent = load_agent(args.checkpoint)
     env = resolve_world(agent, args.env, str(args.checkpoint))
-    planner = _planner(agent, args.set)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    planner = _planner(agent, given)
+    tasks = _tasks(args.tasks, agent, env)
+    out = _out_dir(args.out)
     rows = []
-    for name, text in expand(args.tasks).items():
+    for name, text in tasks.items():
         pooled, per_seed = [], []
         for seed in args.seeds:
             t0 = time.time()
@@ -176,22 +315,25 @@ def cmd_eval(args) -> None:
             per_seed.append(float(np.mean([r.success for r in records])))
             print(f"{name} seed {seed}: success {per_seed[-1]:.3f} ({time.time() - t0:.0f} s)")
         rows.append(_row(name, text, pooled, per_seed))
-    command = (
-        f"python benchmarks/nav_eval.py eval --checkpoint {args.checkpoint} --tasks "
-        f"{' '.join(args.tasks)} --seeds {' '.join(map(str, args.seeds))} --episodes "
-        f"{args.episodes}"
-    )
-    lines = _table(f"`{args.checkpoint}` on {env}", command, planner.describe(), rows)
+    lines = _table(f"`{args.checkpoint}` on {env}", _command(), planner.describe(), rows)
     (out / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
 def cmd_shield(args) -> None:
+    _at_least(1, episodes=args.episodes)
+    _at_least(0, seed=args.seed)
     agent = load_agent(args.checkpoint)
+    if agent.config.is_formula:
+        raise ValueError(
+            f"shield compares the planner with and without its mask; {args.checkpoint} is the "
+            f"{agent.config.method} baseline, which has no planner"
+        )
     env = resolve_world(agent, args.env, str(args.checkpoint))
+    tasks = _tasks(args.tasks, agent, env)
     print("| task | planner | success | steps | successes / falsified / time-outs |")
     print("| --- | --- | --- | --- | --- |")
-    for text in expand(args.tasks).values():
+    for text in tasks.values():
         for label, given in (("shield", {}), ("no mask", {"avoid_unsafe": False})):
             planner = PlannerConfig.for_agent(agent, **given)
             records = evaluate(agent, env, text, args.episodes, args.seed, planner=planner)
@@ -213,9 +355,12 @@ def cmd_motion(args) -> None:
     from fdo.envs import make_batch
     from fdo.planner.continuous import MotionModel
 
+    _at_least(1, horizon=args.horizon)
+    _at_least(0, seed=args.seed)
+    envs = [_nav_world(env, "--envs") for env in args.envs]
     print("| world | moved (median, m) | error (median, m) | error (90th pct, m) |")
     print("| --- | --- | --- | --- |")
-    for env in args.envs:
+    for env in envs:
         model, world = MotionModel.fit(env), make_batch(env, 64)
         rng = np.random.default_rng(args.seed)
         obs = world.reset(seed=args.seed)
@@ -259,13 +404,17 @@ def cmd_reach(args) -> None:
     slack (dynamics it ignores) and the options' own are told apart. First, how tightly the
     Point itself turns at full speed (action (-1, 1) held, after 200 steps to settle)."""
     from fdo.envs import make_batch
-    from fdo.evaluate.zero_shot import draw_episode, episode_seed, run_episodes, task_sampler
+    from fdo.evaluate.zero_shot import draw_episode, episode_seed, run_episodes
 
-    agent = load_agent(args.checkpoint)
+    _at_least(1, episodes=args.episodes)
+    _at_least(0, seed=args.seed)
+    agent = _option_agent(args.checkpoint, "reach")
     env = resolve_world(agent, args.env, str(args.checkpoint))
     probe = make_batch(env, 1)
     if probe.robot.name != "point":
-        raise SystemExit(f"reach: the controller drives a Point; {env} has another robot")
+        raise ValueError(
+            f"reach: the controller drives a Point; {env} has the {probe.robot.name} robot"
+        )
     probe.reset(seed=args.seed)
     xy, yaw = [], []
     for _ in range(400):
@@ -315,11 +464,19 @@ def cmd_probe(args) -> None:
     episodes of the option alone, 64 layouts per colour, layout seed 1000 + colour)."""
     from fdo.evaluate.probe import goal_probe
 
-    if args.controller:
-        _controller_first(args.controller, args.worlds, args.seed)
+    if not args.checkpoints and not args.controller:
+        raise ValueError("probe: give checkpoints to probe, or --controller ENV, or both")
+    _at_least(1, worlds=args.worlds)
+    _at_least(0, seed=args.seed)
+    _check_out(args.out)
+    controller = _nav_world(args.controller, "--controller") if args.controller else None
+    agents = []  # every checkpoint checked before the first probe
     for path in args.checkpoints:
-        agent = load_agent(path)
-        env = resolve_world(agent, args.env, str(path))
+        agent = _option_agent(path, "probe")
+        agents.append((path, agent, resolve_world(agent, args.env, str(path))))
+    if controller:
+        _controller_first(controller, args.worlds, args.seed)
+    for path, agent, env in agents:
         result = goal_probe(
             agent, env, worlds=args.worlds, seed=args.seed, stochastic=not args.mean
         )
@@ -327,8 +484,7 @@ def cmd_probe(args) -> None:
         print(f"`{path}` on {env}, {args.worlds} layouts per colour, seed {args.seed}, {how}")
         print(result.table(), flush=True)
         if args.out:
-            out = Path(args.out)
-            out.mkdir(parents=True, exist_ok=True)
+            out = _out_dir(args.out)
             name = f"{Path(path).stem}{'.mean' if args.mean else ''}.probe.json"
             (out / name).write_text(json.dumps(result.to_dict()))
 
@@ -371,13 +527,17 @@ def cmd_actor(args) -> None:
     than the box, so mean and std growing together is a drift that changes no behaviour."""
     from fdo.envs import make_batch
 
+    _at_least(0, seed=args.seed)
+    agents = []  # every checkpoint checked before the first is measured
+    for path in args.checkpoints:
+        agent = _option_agent(path, "actor")
+        agents.append((path, agent, resolve_world(agent, args.env, str(path))))
     print(
         "| checkpoint | median \\|mean\\| | median std | median \\|mean\\| / std | entropy (nats) |"
     )
     print("| --- | --- | --- | --- | --- |")
-    for path in args.checkpoints:
-        agent = load_agent(path)
-        world = make_batch(resolve_world(agent, args.env, str(path)), 64)
+    for path, agent, env in agents:
+        world = make_batch(env, 64)
         obs, rng = world.reset(seed=args.seed), np.random.default_rng(args.seed)
         seqs = torch.from_numpy(agent.space.sample(rng, 64, 2, agent.config.max_level + 1, 0.0))
         means, stds = [], []
@@ -394,39 +554,50 @@ def cmd_actor(args) -> None:
 
 
 def _snapshots(run: Path) -> list[tuple[int, Path]]:
-    return sorted(
-        (int(re.search(r"agent-(\d+)\.pt$", p.name).group(1)), p)
-        for p in (run / "snapshots").glob("agent-*.pt")
-    )
+    found = ((re.fullmatch(r"agent-(\d+)\.pt", p.name), p) for p in (run / "snapshots").glob("*"))
+    return sorted((int(m.group(1)), p) for m, p in found if m)
 
 
 def cmd_curve(args) -> None:
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    _at_least(1, episodes=args.episodes)
+    _at_least(0, seed=args.seed, every=args.every)
+    _check_out(args.out)
     tasks = expand(args.tasks)
     rows = []
     for path in args.csv:  # curves evaluated before (e.g. of a run stopped earlier), joined
-        with open(path) as f:
-            for r in csv.DictReader(f):
-                rows.append(
-                    {"run": r["run"], "env_steps": int(r["env_steps"])}
-                    | {name: float(r[name]) for name in tasks}
-                )
+        types = {"run": str, "env_steps": int} | {name: float for name in tasks}
+        rows += [{k: r[k] for k in types} for r in _read_csv(path, "--csv", types)]
     for spec in args.evals:  # a run's own evaluations during training (evals.csv), as they are
-        label, _, path = spec.partition("=")
+        label, path = _labelled(spec, "--evals", "evals.csv")
         by_steps: dict[int, dict] = {}
-        with open(path) as f:
-            for r in csv.DictReader(f):
-                if r["family"] in tasks:
-                    steps = int(r["env_steps"])
-                    by_steps.setdefault(steps, {"run": label, "env_steps": steps})
-                    by_steps[steps][r["family"]] = float(r["success"])
-        rows += [r for _, r in sorted(by_steps.items()) if all(n in r for n in tasks)]
+        for r in _read_csv(path, "--evals", {"family": str, "env_steps": int, "success": float}):
+            if r["family"] in tasks:
+                by_steps.setdefault(r["env_steps"], {"run": label, "env_steps": r["env_steps"]})
+                by_steps[r["env_steps"]][r["family"]] = r["success"]
+        found = [r for _, r in sorted(by_steps.items()) if all(n in r for n in tasks)]
+        if not found:
+            raise ValueError(f"--evals {path}: no evaluation of all of {', '.join(tasks)}")
+        rows += found
+    runs = []  # every run checked before the first snapshot is evaluated
     for spec in args.runs:
-        label, _, run = spec.partition("=")
-        for steps, path in _snapshots(Path(run)):
-            if args.every and steps % args.every:
-                continue
+        label, run = _labelled(spec, "--runs", "RUN_DIR")
+        if not Path(run).is_dir():
+            raise ValueError(f"--runs {spec}: {run} is no directory")
+        snaps = [(n, p) for n, p in _snapshots(Path(run)) if not args.every or n % args.every == 0]
+        if not snaps:
+            at = f" at a multiple of --every {args.every}" if args.every else ""
+            raise ValueError(
+                f"--runs {spec}: no snapshots/agent-<N>.pt{at} in {run} "
+                "(a run keeps them with fdo train --snapshot-every N)"
+            )
+        first = load_agent(snaps[0][1])
+        _tasks(args.tasks, first, resolve_world(first, args.env, str(snaps[0][1])))
+        runs.append((label, snaps))
+    if not rows and not runs:
+        raise ValueError("curve: nothing to draw; give --runs, --evals or --csv")
+    out = _out_dir(args.out)
+    for label, snaps in runs:
+        for steps, path in snaps:
             agent = load_agent(path)
             env = resolve_world(agent, args.env, str(path))
             planner = PlannerConfig.for_agent(agent)
@@ -530,4 +701,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from _cli import run
+
+    run(main)

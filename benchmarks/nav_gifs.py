@@ -59,4 +59,6 @@ def _write(path: Path, frames: list[np.ndarray]) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from _cli import run
+
+    run(main)

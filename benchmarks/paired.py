@@ -12,7 +12,7 @@ the same per pair (one per seed).
 
 from __future__ import annotations
 
-import sys
+import argparse
 
 import numpy as np
 
@@ -20,15 +20,30 @@ from fdo.evaluate.paired import METRICS, describe, paired_differences
 from fdo.evaluate.zero_shot import load_records
 
 
+def records(path: str) -> list[dict]:
+    """The episode records of an ``fdo eval --json`` file, each with what the pairing reads."""
+    episodes = load_records(path)[1]  # ValueError naming the file if it is not one
+    keys = ("seed", "task", *METRICS)
+    if not episodes:
+        raise ValueError(f"{path}: no episode records")
+    if not all(isinstance(r, dict) and all(k in r for k in keys) for r in episodes):
+        raise ValueError(f"{path}: an episode record lacks one of {', '.join(keys)}")
+    return episodes
+
+
 def main(pairs: list[str]) -> None:
     pooled: dict[str, list[np.ndarray]] = {m: [] for m in METRICS}
+    loaded = []  # every pair read and checked before anything is printed
     for pair in pairs:
-        a_path, b_path = pair.split(":")
-        a, b = load_records(a_path)[1], load_records(b_path)[1]
+        paths = pair.split(":")
+        if len(paths) != 2 or not all(paths):
+            raise ValueError(f"{pair!r}: give a pair of files as A.json:B.json")
+        a, b = records(paths[0]), records(paths[1])
         try:
-            diffs = paired_differences(a, b)
+            loaded.append((pair, a, paired_differences(a, b)))
         except ValueError as err:
-            raise SystemExit(f"{pair}: {err}") from None
+            raise ValueError(f"{pair}: {err}") from None
+    for pair, a, diffs in loaded:
         for m, d in diffs.items():
             pooled[m].append(d)
         print(f"{pair} ({len(a)} episodes): {describe(diffs)}")
@@ -37,4 +52,8 @@ def main(pairs: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    from _cli import run
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("pairs", nargs="+", metavar="A.json:B.json", help="evaluations of A and B")
+    run(main, ap.parse_args().pairs)

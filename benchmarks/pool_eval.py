@@ -39,7 +39,7 @@ def main() -> None:
     for f in args.files:
         m = re.search(r"-(dnf|recursive|long:\d+)-(\d+)\.json$", Path(f).name)
         if not m:
-            raise SystemExit(f"{f}: name it <agent>-<family>-<seed>.json")
+            raise ValueError(f"{f}: name it <agent>-<family>-<seed>.json")
         families[m.group(1)].append((int(m.group(2)), load_records(f)[1]))
     targets = [float(t) for t in args.targets.split(",")] if args.targets else None
     print("| tasks | eval seed | episodes | success | optimality |")
@@ -71,4 +71,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from _cli import run
+
+    run(main)

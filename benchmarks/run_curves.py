@@ -10,22 +10,28 @@ family at seed 12345) as one seed of FDO on ENV, and writes ``success.png``, ``o
 
 from __future__ import annotations
 
-import sys
+import argparse
 from pathlib import Path
 
 from fdo.viz.curves import plot_runs, read_evals
 
 
 def main(folder: Path) -> None:
+    if not folder.is_dir():
+        raise ValueError(f"{folder}: no such directory")
     runs = {
         (f.name.removesuffix("-evals.csv"), "fdo"): {0: read_evals(f)}
         for f in sorted(folder.glob("*-evals.csv"))
     }
     if not runs:
-        raise SystemExit(f"no *-evals.csv in {folder}")
+        raise ValueError(f"no *-evals.csv in {folder}")
     for path in plot_runs(runs, folder, run_dir=str(folder)):
         print(f"wrote {path}")
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]))
+    from _cli import run
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("folder", type=Path, help="a folder of ENV-evals.csv files")
+    run(main, ap.parse_args().folder)

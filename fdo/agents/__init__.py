@@ -10,7 +10,7 @@ with PPO) and ``formula`` (the A.4 baselines, DQN on grids and PPO on Navigation
 """
 
 from fdo.agents.base import TrainingError
-from fdo.agents.checkpoint import CHECKPOINT_FORMAT, CheckpointError, read_safely
+from fdo.agents.checkpoint import CHECKPOINT_FORMAT, CheckpointError, newer_format, read_safely
 from fdo.agents.config import FORMULA_METHODS, TrainConfig
 from fdo.agents.dqn.agent import Agent
 from fdo.agents.formula.agent import FORMAT as FORMULA_AGENT_FORMAT
@@ -34,6 +34,9 @@ AGENT_CLASSES = {
 def agent_from_export(data) -> AnyAgent:
     """The agent of an exported dict (``agent.pt``'s content), of whichever kind it is."""
     kind = data.get("format") if isinstance(data, dict) else None
+    newer = newer_format(kind, (*AGENT_CLASSES, *Agent.formats()))
+    if newer:
+        raise ValueError(newer)
     return AGENT_CLASSES.get(kind, Agent).from_export(data)
 
 
@@ -41,6 +44,10 @@ def load_agent(path) -> AnyAgent:
     """An agent from ``agent.pt`` (weights only) or a resumable ``checkpoint.pt``. Files are
     read weights-only (they cannot run code); anything else is a ValueError naming the file."""
     data = read_safely(path)
+    tag = data.get("format") if isinstance(data, dict) else None
+    newer = newer_format(tag, (CHECKPOINT_FORMAT,))
+    if newer:
+        raise CheckpointError(f"{path}: {newer}")
     if isinstance(data, dict) and data.get("format") == CHECKPOINT_FORMAT:
         state = data.get("state")
         data = state.get("agent") if isinstance(state, dict) else None

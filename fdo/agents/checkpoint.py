@@ -13,6 +13,7 @@ from __future__ import annotations
 import errno
 import os
 import pickle
+import re
 import tempfile
 import zipfile
 from pathlib import Path
@@ -20,6 +21,7 @@ from pathlib import Path
 import torch
 
 from fdo.agents.config import TrainConfig
+from fdo.envs.registry import clip
 
 CHECKPOINT_FORMAT = "fdo-trainer-v2"
 LEGACY_FORMAT = "fdo-trainer-v1"  # a pickled Trainer object
@@ -44,6 +46,17 @@ def save_atomic(obj, path) -> None:
     interrupted save never leaves half a file, a reader never sees one, and two writers never
     share a temporary file."""
     path = Path(path)
+    if path.exists() and not path.is_file():  # a device or pipe (/dev/full): never replaced
+        try:
+            with open(path, "wb") as fh:
+                torch.save(obj, fh)
+        except (OSError, RuntimeError) as err:
+            if not _write_failure(err):
+                raise
+            raise CheckpointWriteError(
+                f"could not write {path}: {_why_write_failed(err, path.parent)}"
+            ) from None
+        return
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -59,6 +72,27 @@ def save_atomic(obj, path) -> None:
                 f"could not write {path}: {_why_write_failed(err, path.parent)}{kept}"
             ) from None
         raise
+
+
+_TEMPORARY = re.compile(r"\..+\.pt\.[a-z0-9_]{8}\.tmp")
+"""The name `save_atomic` gives its temporary file: ``.checkpoint.pt.k3j_9xq2.tmp``."""
+
+
+def remove_stale_temporaries(out_dir) -> list[Path]:
+    """Remove the temporary files of saves that were killed midway (`save_atomic`'s, beside
+    ``checkpoint.pt``, ``agent.pt`` and in ``snapshots/``) from a run directory; returns them.
+    Call it under the run's lock (`fdo.agents.run.run_lock`): then no save of a live process is
+    in flight there, so every such file is stale."""
+    out_dir = Path(out_dir)
+    removed = []
+    for folder in (out_dir, out_dir / "snapshots"):
+        if not folder.is_dir():
+            continue
+        for path in folder.iterdir():
+            if _TEMPORARY.fullmatch(path.name) and path.is_file() and not path.is_symlink():
+                path.unlink(missing_ok=True)
+                removed.append(path)
+    return removed
 
 
 class CheckpointWriteError(OSError):
@@ -127,13 +161,58 @@ def _check_archive(path: Path) -> None:
     try:
         with zipfile.ZipFile(path) as archive:
             bad = archive.testzip()
-    except (zipfile.BadZipFile, OSError, EOFError, ValueError) as err:
-        raise CheckpointError(f"{path}: corrupt file ({err}); use another copy") from None
+    except Exception as err:  # a damaged header: BadZipFile, a CRC, zlib's errors,
+        # an encryption flag (RuntimeError), a compression method zipfile lacks (NotImplemented)
+        raise CheckpointError(
+            f"{path}: damaged checkpoint, corrupt file ({type(err).__name__}: {clip(err, 200)}); "
+            "use another copy"
+        ) from None
     if bad is not None:
         raise CheckpointError(
-            f"{path}: corrupt file (its member {bad} fails its CRC check: the bytes changed "
-            "since it was written); use another copy"
+            f"{path}: damaged checkpoint, corrupt file (its member {bad} fails its CRC check: "
+            "the bytes changed since it was written); use another copy"
         )
+
+
+def newer_format(tag, known) -> str | None:
+    """What to say of a file whose format tag ``tag`` is a later version (``...-vN``) of one of
+    the ``known`` tags this fdo reads, else None."""
+    version = re.fullmatch(r"(.+)-v(\d+)", tag) if isinstance(tag, str) else None
+    if version is None:
+        return None
+    ours = [m for m in (re.fullmatch(r"(.+)-v(\d+)", k) for k in known) if m]
+    ours = [m for m in ours if m[1] == version[1]]
+    if not ours:
+        return None
+    newest = max(ours, key=lambda m: int(m[2]))
+    if int(version[2]) <= int(newest[2]):
+        return None
+    return (
+        f"written in format {clip(tag)!r}, newer than this fdo reads ({newest[0]!r}): open it "
+        "with the fdo that wrote it, or upgrade this one"
+    )
+
+
+def check_world(env) -> None:
+    """A `CheckpointError` when the world a file was trained on, ``env``, is not registered in
+    this process (a world another program added): building its agent would fail on it, and the
+    file itself is fine."""
+    from fdo.envs.registry import NAV_MISSING, resolve_env_id
+
+    if not isinstance(env, str) or not env:
+        return  # the config's own checks name it
+    try:
+        resolve_env_id(env)
+    except ValueError as err:
+        if env.lower() in NAV_MISSING:  # a Navigation world in a process without MuJoCo
+            raise CheckpointError(str(err)) from None
+        raise CheckpointError(
+            f"the agent was trained on world {clip(env)!r}, which is not registered in this "
+            "process: fdo builds only the worlds of fdo.envs.registry's ENV_SPECS (grid worlds) "
+            "and ROBOT_SPECS (continuous worlds); register it with an EnvSpec entry there, in "
+            "fdo/envs/registry.py or from Python before loading the file (docs/envs.md, 'Adding "
+            "a world'); gymnasium.register alone is not enough"
+        ) from None
 
 
 def _refused_object(err: pickle.UnpicklingError) -> str | None:
@@ -160,8 +239,13 @@ def save_trainer(trainer, path) -> None:
 def read_trainer_file(path) -> dict:
     """The checked dict of a resumable checkpoint (format tag, config, state)."""
     data = read_safely(path)
-    if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(f"{path}: not an fdo training checkpoint (format tag missing)")
+    tag = data.get("format") if isinstance(data, dict) else None
+    if tag != CHECKPOINT_FORMAT:
+        newer = newer_format(tag, (CHECKPOINT_FORMAT, LEGACY_FORMAT))
+        if newer:
+            raise CheckpointError(f"{path}: {newer}")
+        what = "format tag missing" if tag is None else f"its format is {clip(tag)!r}"
+        raise CheckpointError(f"{path}: not an fdo training checkpoint ({what})")
     if not isinstance(data.get("config"), dict) or not isinstance(data.get("state"), dict):
         raise CheckpointError(f"{path}: corrupt fdo training checkpoint (no config or state)")
     return data
@@ -177,6 +261,10 @@ def load_trainer(path, config: TrainConfig | None = None):
 
     data = read_trainer_file(path)
     try:
+        check_world(data["config"].get("env"))
+    except CheckpointError as err:
+        raise CheckpointError(f"{path}: {err}") from None
+    try:
         saved = TrainConfig.from_dict(data["config"])
     except (TypeError, ValueError) as err:
         raise CheckpointError(f"{path}: corrupt fdo training checkpoint ({err})") from None
@@ -185,7 +273,8 @@ def load_trainer(path, config: TrainConfig | None = None):
         diff = config_diff(saved, config, ignore=EXTENDABLE_FIELDS)
         if diff:
             raise CheckpointError(f"{path} was written by another config: " + "; ".join(diff))
-        if config.total_steps < steps:
+        reach = -(-config.total_steps // config.num_envs) * config.num_envs  # a run's end
+        if reach < steps:  # (a budget no multiple of the worlds ends at the next multiple)
             raise CheckpointError(
                 f"{path} has already taken {steps:,} steps: "
                 f"total_steps {config.total_steps:,} is less"
@@ -298,6 +387,7 @@ def convert_legacy_checkpoint(src, dst) -> str:
 
     allowed = [(_resolve(today), name) for name, today in _LEGACY_CLASSES]
     allowed += [getattr(np.dtypes, n) for n in dir(np.dtypes) if n.endswith("DType")]
+    _check_archive(Path(src))  # damaged bytes would convert into a file with valid CRCs
     try:
         with torch.serialization.safe_globals(allowed):
             data = torch.load(src, weights_only=True, map_location="cpu")
@@ -329,4 +419,8 @@ def convert_legacy_checkpoint(src, dst) -> str:
         return "resumable checkpoint"
     if isinstance(data, dict) and data.get("format") == CHECKPOINT_FORMAT:
         raise CheckpointError(f"{src} is already in today's format")
+    newer = newer_format(data.get("format") if isinstance(data, dict) else None,
+                         (CHECKPOINT_FORMAT, LEGACY_FORMAT))  # fmt: skip
+    if newer:
+        raise CheckpointError(f"{src}: {newer}")
     raise CheckpointError(f"{src}: not an fdo file of a known older format")

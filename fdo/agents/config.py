@@ -13,7 +13,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from fdo.agents.sections import DQN_FIELDS, PPO_FIELDS, SECTIONS, DQNConfig, PPOConfig
+from fdo.agents.sections import (
+    DQN_FIELDS,
+    PPO_FIELDS,
+    SECTIONS,
+    DQNConfig,
+    PPOConfig,
+    widths_check,
+)
 from fdo.agents.typecheck import has_type as _has_type
 from fdo.logic.sampling import family_sampler
 
@@ -26,6 +33,11 @@ EVAL_FIELDS = ("eval_every", "eval_episodes", "eval_tasks", "eval_seed", "checkp
 """The formula-conditioned baselines of A.4, which have no options: a DQN on the grids
 (``fdo.agents.formula.dqn``), PPO in the continuous worlds (``fdo.agents.formula.ppo``)."""
 Encoder = Literal["gcn", "gru"]
+
+MAX_EVAL_EPISODES = 100_000
+"""The most episodes per task family of an evaluation (``eval_episodes``; ``fdo eval``'s cap)."""
+MAX_CANDIDATES = 1024
+"""The most candidate sequences drawn per episode start (``n_candidates``)."""
 
 
 @dataclass(init=False)
@@ -170,41 +182,64 @@ class TrainConfig:
     def __post_init__(self) -> None:
         self._check_types()
         c = self
+        from fdo.envs.registry import MAX_BATCH
+
+        deepest = _episode_limit(c.env)  # a longer sequence can never be completed
+        batch = c.dqn.batch_size if c.dqn else None
         checks = {
-            "env": isinstance(c.env, str) and bool(c.env),
-            "seed": c.seed >= 0,
-            "total_steps": c.total_steps > 0,
-            "num_envs": c.num_envs > 0,
-            "v_batch_size": 0 < c.v_batch_size <= (c.dqn.batch_size if c.dqn else c.v_batch_size),
-            "gamma": 0.0 < c.gamma < 1.0,
-            "max_level": c.max_level >= 1,
-            "level_threshold": 0.0 < c.level_threshold <= 1.0,
-            "level_window": c.level_window >= 1,
-            "reward_final": c.reward_final > 0,
-            "step_cost": c.step_cost >= 0,
-            "her_ratio": 0.0 <= c.her_ratio <= 1.0,
-            "lr": c.lr > 0,
-            "adam_eps": c.adam_eps > 0,
-            "adam_betas": len(c.adam_betas) == 2 and all(0 <= b < 1 for b in c.adam_betas),
-            "n_candidates": c.n_candidates >= 1,
-            "p_negated": 0.0 <= c.p_negated < 1.0,
-            "grad_clip": c.grad_clip > 0,
-            "goal_planes": 0 <= c.goal_planes <= c.max_level + 1,
-            "gcn_steps": c.gcn_steps >= 1,
-            "hidden": len(c.hidden) >= 1 and all(h >= 1 for h in c.hidden),
-            "threads": c.threads >= 0,
-            "eval_every": c.eval_every > 0,
-            "eval_episodes": c.eval_episodes >= 1,
-            "eval_seed": c.eval_seed >= 0,
-            "checkpoint_every": c.checkpoint_every > 0,
-            "snapshot_every": c.snapshot_every >= 0,
+            "env": (isinstance(c.env, str) and bool(c.env), "a world's name"),
+            "seed": (c.seed >= 0, ">= 0"),
+            "total_steps": (c.total_steps > 0, ">= 1"),
+            "num_envs": (0 < c.num_envs <= MAX_BATCH, f"in 1..{MAX_BATCH:,}"),
+            "v_batch_size": (
+                0 < c.v_batch_size <= (batch or c.v_batch_size),
+                ">= 1" + (f" and must not exceed batch_size={batch!r}" if batch else ""),
+            ),
+            "gamma": (0.0 < c.gamma < 1.0, "in (0, 1)"),
+            "max_level": (
+                1 <= c.max_level <= (deepest or c.max_level),
+                ">= 1" + (f" and <= {deepest}, the episode limit of {c.env}" if deepest else ""),
+            ),
+            "level_threshold": (0.0 < c.level_threshold <= 1.0, "in (0, 1]"),
+            "level_window": (c.level_window >= 1, ">= 1"),
+            "reward_final": (c.reward_final > 0, "> 0"),
+            "step_cost": (c.step_cost >= 0, ">= 0"),
+            "her_ratio": (0.0 <= c.her_ratio <= 1.0, "in [0, 1]"),
+            "lr": (c.lr > 0, "> 0"),
+            "adam_eps": (c.adam_eps > 0, "> 0"),
+            "adam_betas": (
+                len(c.adam_betas) == 2 and all(0 <= b < 1 for b in c.adam_betas),
+                "two numbers in [0, 1)",
+            ),
+            "n_candidates": (
+                1 <= c.n_candidates <= MAX_CANDIDATES,
+                f"in 1..{MAX_CANDIDATES}",
+            ),
+            "p_negated": (0.0 <= c.p_negated < 1.0, "in [0, 1)"),
+            "grad_clip": (c.grad_clip > 0, "> 0"),
+            "goal_planes": (
+                0 <= c.goal_planes <= c.max_level + 1,
+                f"in 0..{c.max_level + 1} (max_level + 1)",
+            ),
+            "gcn_steps": (c.gcn_steps >= 1, ">= 1"),
+            "hidden": widths_check(c.hidden),
+            "threads": (c.threads >= 0, ">= 0 (0: one per core)"),
+            "eval_every": (c.eval_every > 0, ">= 1"),
+            "eval_episodes": (
+                1 <= c.eval_episodes <= MAX_EVAL_EPISODES,
+                f"in 1..{MAX_EVAL_EPISODES:,}, as for fdo eval",
+            ),
+            "eval_seed": (c.eval_seed >= 0, ">= 0"),
+            "checkpoint_every": (c.checkpoint_every > 0, ">= 1"),
+            "snapshot_every": (c.snapshot_every >= 0, ">= 0 (0: none)"),
             **c.section.checks(),
         }
-        bad = [name for name, ok in checks.items() if not ok]
+        bad = [(name, why) for name, (ok, why) in checks.items() if not ok]
         if bad:
+            flat = self.flat()
             raise ValueError(
                 "invalid training config: "
-                + ", ".join(f"{name}={self.flat()[name]!r}" for name in bad)
+                + "; ".join(f"{name}={flat[name]!r} must be {why}" for name, why in bad)
             )
         if self.method not in ("fdo", "option", *FORMULA_METHODS):
             raise ValueError(
@@ -378,14 +413,26 @@ def _same(a, b) -> bool:
     return (tuple(a) if isinstance(a, list) else a) == b
 
 
+def _episode_limit(env) -> int | None:
+    """The registered episode limit of the world ``env``, None if it is no known world."""
+    from fdo.envs.registry import ENV_SPECS, ROBOT_SPECS, resolve_env_id
+
+    try:
+        env_id = resolve_env_id(env)
+    except (TypeError, ValueError, AttributeError):
+        return None
+    spec = ENV_SPECS.get(env_id) or ROBOT_SPECS.get(env_id)
+    return spec.max_episode_steps if spec else None
+
+
 def _on_policy(env) -> bool:
     """Whether the world ``env`` has Box actions (a ``ROBOT_SPECS`` id), so PPO trains it."""
-    from fdo.envs.registry import ROBOT_SPECS, resolve_env_id
+    from fdo.envs.registry import NAV_MISSING, ROBOT_SPECS, resolve_env_id
 
     try:
         return isinstance(env, str) and resolve_env_id(env) in ROBOT_SPECS
-    except ValueError:
-        return False
+    except ValueError:  # a Navigation world without MuJoCo is still one (it fails when built)
+        return isinstance(env, str) and env.lower() in NAV_MISSING
 
 
 _WHY = {

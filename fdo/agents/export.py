@@ -12,6 +12,7 @@ import math
 
 import torch
 
+from fdo.agents.checkpoint import check_world
 from fdo.agents.config import TrainConfig
 
 
@@ -52,6 +53,8 @@ class Exportable:
         (another format, junk under the right tag, weights that do not fit, NaN weights)."""
         if not isinstance(data, dict) or data.get("format") not in cls.formats():
             raise ValueError(f"not an fdo agent checkpoint of format {cls.FORMAT!r}")
+        if isinstance(data.get("config"), dict):
+            check_world(data["config"].get("env"))
         try:
             config = data["config"]
             if not isinstance(config, dict):

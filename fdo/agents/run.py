@@ -29,7 +29,7 @@ import numpy as np
 import torch
 
 from fdo.agents.base import BaseTrainer, TrainingError
-from fdo.agents.checkpoint import load_trainer, save_atomic, save_trainer
+from fdo.agents.checkpoint import load_trainer, remove_stale_temporaries, save_atomic, save_trainer
 from fdo.agents.config import TrainConfig
 from fdo.agents.off_policy import OffPolicyTrainer
 from fdo.logic.sampling import family_sampler
@@ -76,11 +76,29 @@ def _append(path: Path, fields: list[str], row: dict) -> None:
 
 
 def _truncate(path: Path, env_steps: int) -> None:
+    """Keep the header and the whole rows logged at or before ``env_steps`` (the checkpoint's:
+    the resume logs the later ones again). A row cut short (no final newline, a wrong number of
+    fields, no step count: what a full disk or a kill leaves) is dropped too, else the next row
+    would be glued to it. Rewritten by a rename: an interruption leaves the file as it was."""
     if not path.exists():
         return
-    lines = path.read_text().splitlines(keepends=True)
-    keep = lines[:1] + [ln for ln in lines[1:] if int(ln.split(",", 1)[0]) <= env_steps]
-    path.write_text("".join(keep))
+    lines = [ln for ln in path.read_text(errors="replace").splitlines(True) if ln.endswith("\n")]
+    if not lines:  # not even a whole header: the run writes the file anew
+        path.unlink()
+        return
+    width = len(next(csv.reader([lines[0]])))
+    keep = lines[:1]
+    for line in lines[1:]:
+        fields = next(csv.reader([line]), [])
+        try:
+            whole = len(fields) == width and int(fields[0]) <= env_steps
+        except ValueError:
+            whole = False
+        if whole:
+            keep.append(line)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text("".join(keep))
+    os.replace(tmp, path)
 
 
 def make_trainer(config: TrainConfig) -> BaseTrainer:
@@ -104,28 +122,41 @@ def make_trainer(config: TrainConfig) -> BaseTrainer:
 @contextmanager
 def run_lock(out_dir: Path):
     """Hold ``out_dir/.lock`` for the run: two trainers in one directory would corrupt each
-    other's logs and checkpoints. The lock is the kernel's (flock): a killed run releases it."""
+    other's logs and checkpoints. The lock is the kernel's (flock): a killed run releases it.
+    The holder removes the file on release (no stale lock naming a finished run's pid), so a
+    process that opened it just before may lock a file no longer at ``.lock``: after the flock
+    it checks that ``.lock`` still names the file it locked, and else starts again."""
     path = out_dir / ".lock"
-    fh = path.open("a+")
-    try:
+    while True:
+        fh = path.open("a+")
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             fh.seek(0)
             owner = fh.read().strip() or "another process"
+            fh.close()
             raise TrainingError(
                 f"{out_dir} is in use by another fdo train ({owner}); wait for it or use "
                 "another --out"
             ) from None
+        except BaseException:
+            fh.close()
+            raise
+        try:
+            same = os.path.samestat(os.fstat(fh.fileno()), os.stat(path))
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        fh.close()  # the holder removed it after this open: lock the file at .lock now
+    try:
         fh.seek(0)
         fh.truncate()
         fh.write(f"pid {os.getpid()}\n")
         fh.flush()
-        held = True
         yield
     finally:
-        if locals().get("held"):
-            path.unlink(missing_ok=True)  # no stale lock naming a finished run's pid
+        path.unlink(missing_ok=True)  # while still holding it: see above
         fh.close()
 
 
@@ -136,10 +167,14 @@ def train(
     progress: bool = True,
     log_every: int | None = None,
     evaluator: Evaluator | None = None,
+    locked: bool = False,
 ) -> BaseTrainer:
+    """Train into ``out_dir`` under its lock (``locked``: the caller holds ``run_lock(out_dir)``
+    already, having taken it before touching anything in the directory)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    with run_lock(out_dir):
+    with nullcontext() if locked else run_lock(out_dir):
+        remove_stale_temporaries(out_dir)  # of a save killed midway: no save is in flight now
         trainer = _open_run(config, out_dir, resume)
         _run(trainer, out_dir, progress, log_every, evaluator)
     return trainer
@@ -180,12 +215,18 @@ def _run(trainer, out_dir: Path, progress: bool, log_every, evaluator) -> None:
     next_ckpt = (st.env_steps // c.checkpoint_every + 1) * c.checkpoint_every
     snap = c.snapshot_every
     next_snap = (st.env_steps // snap + 1) * snap if snap else None
-    bar = _Bar(c.total_steps, st.env_steps) if progress else None
+    evaluates = evaluator is not None and trainer.evaluable
+    bar = (
+        _Bar(c.total_steps, st.env_steps, c.eval_every if evaluates else None, st.last_eval)
+        if progress
+        else None
+    )
 
     def evaluate_now() -> None:
         nonlocal next_eval
         if evaluator is not None and trainer.evaluable:
-            with bar.evaluating(c.eval_tasks, c.eval_episodes) if bar else nullcontext():
+            shown = bar.evaluating(c.eval_tasks, c.eval_episodes, st.env_steps) if bar else None
+            with shown or nullcontext():
                 results = evaluator(trainer, c.eval_episodes)
             for family, s in results.items():
                 _append(out_dir / "evals.csv", EVAL_FIELDS, _eval_row(st.env_steps, family, s))
@@ -193,6 +234,8 @@ def _run(trainer, out_dir: Path, progress: bool, log_every, evaluator) -> None:
                     writer.add_scalar(f"eval/{family}/success", s.success[0], st.env_steps)
                     writer.add_scalar(f"eval/{family}/optimality", s.optimality[0], st.env_steps)
                     writer.add_scalar(f"eval/{family}/return", s.episode_return[0], st.env_steps)
+            if bar:
+                bar.evaluated(st.env_steps, {f: s.success[0] for f, s in results.items()})
         st.last_eval = st.env_steps
         next_eval = (st.env_steps // c.eval_every + 1) * c.eval_every
 
@@ -245,16 +288,26 @@ def _run(trainer, out_dir: Path, progress: bool, log_every, evaluator) -> None:
     (out_dir / "curriculum.json").write_text(json.dumps(trainer.curriculum.history))
 
 
+SECOND_SIGNAL_INTERRUPTS = True
+"""Whether a second SIGINT / SIGTERM during a training step interrupts it at once (a user's
+second Ctrl-C), losing what the run did since its last checkpoint. An experiment grid's pool
+worker turns it off: the grid asks it once to stop, and a signal to the whole process group (a
+scheduler's SIGTERM) may reach it too, so any number of signals means one stop; the grid kills
+a worker that must stop at once."""
+
+
 class _DeferredInterrupt:
     """SIGINT / SIGTERM that arrive inside a training step wait for the step to finish, so the
     run saves a whole state on the way out instead of losing everything since its last
     checkpoint (a PPO update is most of a run's time). A second signal during the same step
-    interrupts at once. Installed only in the main thread (where Python delivers signals)."""
+    interrupts at once, unless ``SECOND_SIGNAL_INTERRUPTS`` is off: then every signal after the
+    first is ignored, and the run stops after its step and saves. Installed only in the main
+    thread (where Python delivers signals)."""
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
     def __init__(self):
-        self.stepping, self.pending, self._old = False, None, {}
+        self.stepping, self.pending, self.stopping, self._old = False, None, False, {}
 
     def install(self) -> None:
         if threading.current_thread() is not threading.main_thread():
@@ -270,14 +323,17 @@ class _DeferredInterrupt:
         self._old = {}
 
     def _handle(self, signum, frame) -> None:
+        if not SECOND_SIGNAL_INTERRUPTS and (self.stopping or self.pending is not None):
+            return  # on its way out already: let it finish the step and save
         if self.stepping and self.pending is None:
             self.pending = signum
             return
+        self.stopping = True
         raise KeyboardInterrupt(signal.Signals(signum).name)
 
     def deliver(self) -> None:
         if self.pending is not None:
-            signum, self.pending = self.pending, None
+            signum, self.pending, self.stopping = self.pending, None, True
             raise KeyboardInterrupt(signal.Signals(signum).name)
 
 
@@ -331,38 +387,147 @@ def _tensorboard(out_dir: Path):
 
 
 class _Bar:
-    def __init__(self, total: int, done: int):
-        from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+    """The training bar, in up to three lines::
 
-        self.progress = Progress(
+        train ━━━━━━━━━━━━━━━━━━━━━━━━ 200,000/1,000,000 steps  0:00:50 left incl. evals
+          20,000 steps/s   train success (level 3) 0.52
+          eval success at 200,000 steps: dnf 0.93 recursive 0.80
+
+    The time left counts the evaluations still due (``eval_every``: their number), each costed
+    at the mean of those timed so far; until one has been timed it reads ``0:00:40 + 8 untimed
+    evals``. The training success is that of the recent training episodes (at the curriculum
+    level shown); the zero-shot score is the last evaluation's. ``clock`` (seconds) is the time
+    it reads, ``console`` (rich's) where it draws."""
+
+    def __init__(
+        self,
+        total: int,
+        done: int,
+        eval_every: int | None = None,
+        last_eval: int = -1,
+        clock: Callable[[], float] = time.monotonic,
+        console=None,
+    ):
+        from rich.progress import BarColumn, Progress, ProgressColumn, TextColumn
+        from rich.text import Text
+
+        self.total, self.steps, self.s0 = total, done, done
+        self.eval_every = eval_every or None
+        self.clock, self.t0 = clock, clock()
+        self.eval_seconds: list[float] = []  # the evaluations timed in this process
+        self.final_done = last_eval >= total
+        self.next_eval = (max(last_eval, 0) // eval_every + 1) * eval_every if eval_every else 0
+        self.train_text = self.eval_text = self.activity = ""
+        self.estimate: float | None = None  # seconds left at ``marked``
+        self.marked, self.counted = self.t0, False
+        bar = self
+
+        class TimeLeft(ProgressColumn):
+            def render(self, task) -> Text:
+                return Text(bar.time_left_text(), style="progress.remaining")
+
+        class Lines(Progress):  # the bar, then what it is doing and the scores
+            def get_renderables(self):
+                yield from super().get_renderables()
+                for line in bar.lines():
+                    yield Text.from_markup("  " + line)
+
+        self.progress = Lines(
             TextColumn("[bold]train"),
-            BarColumn(),
+            BarColumn(bar_width=24),
             TextColumn("{task.completed:,}/{task.total:,} steps"),
-            TextColumn("{task.fields[info]}"),
-            TimeRemainingColumn(),
+            TimeLeft(),
+            console=console,
         )
         self.progress.start()
-        self.task = self.progress.add_task("train", total=total, completed=done, info="")
+        self.task = self.progress.add_task("train", total=total, completed=done)
+
+    def lines(self) -> list[str]:
+        """The lines under the bar: the training (its speed and success, or the evaluation
+        running), then the last zero-shot evaluation's success."""
+        return [t for t in (self.activity or self.train_text, self.eval_text) if t]
 
     def update(self, steps: int, row: dict) -> None:
-        info = (
-            f"{row['steps_per_s']:,} steps/s  level {row['level']}  "
-            f"success {row['train_success']:.2f}"
+        self.steps = steps
+        self.train_text = (
+            f"{row['steps_per_s']:,} steps/s   "
+            f"train success (level {row['level']}) {row['train_success']:.2f}"
         )
-        self.progress.update(self.task, completed=steps, info=info)
+        self._estimate()
+        self.progress.update(self.task, completed=steps)
+
+    def evals_left(self) -> int:
+        """The evaluations still due: one per ``eval_every`` up to the budget, and the last."""
+        if not self.eval_every or self.final_done:
+            return 0
+        every = self.eval_every
+        return max(0, -(-self.total // every) - self.next_eval // every) + 1
+
+    def _estimate(self) -> None:
+        """Re-estimate the time left now (after a log row or an evaluation); in between it
+        counts down. The training goes at the speed of this process's steps, evaluations
+        taken out; each evaluation due costs the mean of those timed."""
+        now = self.clock()
+        trained = now - self.t0 - sum(self.eval_seconds)
+        if self.steps >= self.total:
+            left = 0.0
+        elif self.steps > self.s0 and trained > 0:
+            left = (self.total - self.steps) * trained / (self.steps - self.s0)
+        else:
+            return
+        due = self.evals_left()
+        self.counted = not due or bool(self.eval_seconds)
+        if due and self.eval_seconds:
+            left += due * sum(self.eval_seconds) / len(self.eval_seconds)
+        self.estimate, self.marked = left, now
+
+    def time_left(self) -> tuple[float | None, bool]:
+        """Seconds left, and whether the evaluations still due are counted in them (False:
+        some are due and none has been timed yet). None: no step timed yet."""
+        if self.estimate is None:
+            return None, False
+        return max(0.0, self.estimate - (self.clock() - self.marked)), self.counted
+
+    def time_left_text(self) -> str:
+        left, counted = self.time_left()
+        if left is None:
+            return "-:--:-- left"
+        minutes, seconds = divmod(int(left), 60)
+        hours, minutes = divmod(minutes, 60)
+        text = f"{hours:d}:{minutes:02d}:{seconds:02d}"
+        due = self.evals_left()
+        if not counted:
+            return f"{text} + {due} untimed eval{'s' * (due > 1)}"
+        return f"{text} left incl. evals" if due else f"{text} left"
 
     @contextmanager
-    def evaluating(self, families, episodes: int):
-        """While the zero-shot evaluation runs (it can take longer than the training before
-        it), the bar says so instead of sitting still."""
-        task = self.progress.tasks[0]
-        before = task.fields.get("info", "")
+    def evaluating(self, families, episodes: int, steps: int | None = None):
+        """While the zero-shot evaluation (at ``steps`` env steps) runs (it can take longer
+        than the training before it), the bar says so instead of sitting still; it is timed."""
         text = f"evaluating {', '.join(families)}, {episodes} episodes each..."
-        self.progress.update(self.task, info=f"[yellow]{text}[/yellow]")
+        self.activity = f"[yellow]{text}[/yellow]"
+        if steps is not None:
+            self.steps = max(self.steps, steps)
+            self.progress.update(self.task, completed=self.steps)
+        self.progress.refresh()
+        started = self.clock()
         try:
             yield
         finally:
-            self.progress.update(self.task, info=before)
+            self.eval_seconds.append(self.clock() - started)
+            self.activity = ""
+
+    def evaluated(self, steps: int, success: dict[str, float]) -> None:
+        """An evaluation at ``steps`` env steps is done: its success rate per family is shown
+        (as the zero-shot score, apart from the training success)."""
+        self.steps = max(self.steps, steps)
+        if self.eval_every:
+            self.next_eval = (steps // self.eval_every + 1) * self.eval_every
+        self.final_done = steps >= self.total
+        scores = " ".join(f"{family} {value:.2f}" for family, value in success.items())
+        self.eval_text = f"eval success at {steps:,} steps: {scores}" if scores else ""
+        self._estimate()
+        self.progress.update(self.task, completed=self.steps)
 
     def close(self) -> None:
         self.progress.stop()

@@ -9,6 +9,26 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
+MAX_BUFFER = 100_000_000
+"""The largest replay (``buffer_size``), 100x Table 2's: its rows are allocated up front."""
+MAX_PPO_STEPS = 1_048_576
+"""The longest rollout (``ppo_steps``), 512x Table 1's: its rows are allocated up front."""
+MAX_WIDTH, MAX_LAYERS = 8192, 16
+"""The widest and deepest MLP (``hidden``, ``perception_hidden``)."""
+SQUASHES = ("clip", "tanh")
+ACTOR_MEANS = ("linear", "tanh")
+V_TARGETS = ("eq2", "lambda")
+
+
+def _one_of(allowed: tuple[str, ...]) -> str:
+    return "one of " + ", ".join(repr(a) for a in allowed)
+
+
+def widths_check(widths: tuple[int, ...]) -> tuple[bool, str]:
+    """The test and requirement of an MLP's hidden widths."""
+    ok = 1 <= len(widths) <= MAX_LAYERS and all(1 <= h <= MAX_WIDTH for h in widths)
+    return ok, f"1 to {MAX_LAYERS} widths, each in 1..{MAX_WIDTH}"
+
 
 @dataclass
 class DQNConfig:
@@ -48,17 +68,27 @@ class DQNConfig:
     """Run the CNN's convolutions in bfloat16 (autocast; weights, GCN and MLP stay float32).
     Pays off on large views (Room's agent-centred 17x17) on CPUs with AMX / AVX512-BF16."""
 
-    def checks(self) -> dict[str, bool]:
+    def checks(self) -> dict[str, tuple[bool, str]]:
+        """Each field's test and what it must be, for the message that refuses it."""
         c = self
         return {
-            "learning_starts": c.learning_starts >= 0,
-            "batch_size": c.batch_size > 0,
-            "eps_init": 0.0 <= c.eps_final <= c.eps_init <= 1.0,
-            "eps_fraction": 0.0 < c.eps_fraction <= 1.0,
-            "q_update_every": c.q_update_every > 0,
-            "v_update_every": c.v_update_every > 0,
-            "target_update_every": c.target_update_every > 0,
-            "buffer_size": c.buffer_size >= c.batch_size,
+            "learning_starts": (c.learning_starts >= 0, ">= 0"),
+            "batch_size": (
+                0 < c.batch_size <= c.buffer_size,
+                f">= 1 and must not exceed buffer_size={c.buffer_size!r}",
+            ),
+            "eps_init": (
+                0.0 <= c.eps_final <= c.eps_init <= 1.0,
+                f"in [eps_final, 1] (eps_final={c.eps_final!r}, which must be >= 0)",
+            ),
+            "eps_fraction": (0.0 < c.eps_fraction <= 1.0, "in (0, 1]"),
+            "q_update_every": (c.q_update_every > 0, ">= 1"),
+            "v_update_every": (c.v_update_every > 0, ">= 1"),
+            "target_update_every": (c.target_update_every > 0, ">= 1"),
+            "buffer_size": (
+                1 <= c.buffer_size <= MAX_BUFFER,
+                f"in 1..{MAX_BUFFER:,} (a replay row takes 100 to 600 bytes)",
+            ),
         }
 
 
@@ -131,25 +161,34 @@ class PPOConfig:
     rest. Not in the paper; off: on the fast loop the normalised rings aimed better on two seeds
     of three (docs/benchmarks.md, "Do the Navigation options head for their subgoal?")."""
 
-    def checks(self) -> dict[str, bool]:
+    def checks(self) -> dict[str, tuple[bool, str]]:
+        """Each field's test and what it must be, for the message that refuses it."""
         c = self
         return {
-            "ppo_steps": c.ppo_steps >= c.ppo_minibatch,
-            "ppo_minibatch": c.ppo_minibatch > 0,
-            "ppo_epochs": c.ppo_epochs >= 1,
-            "gae_lambda": 0.0 <= c.gae_lambda <= 1.0,
-            "ent_coef": c.ent_coef >= 0,
-            "vf_coef": c.vf_coef > 0,
-            "clip_eps": 0.0 < c.clip_eps < 1.0,
-            "her_is_clip": c.her_is_clip > 0,
-            "max_std": c.max_std is None or c.max_std > 0.01,
-            "action_squash": c.action_squash in ("clip", "tanh"),
-            "actor_mean": c.actor_mean in ("linear", "tanh"),
-            "entropy_std_cap": c.entropy_std_cap is None
-            or (c.entropy_std_cap > 0 and c.action_squash == "clip"),
-            "v_target": c.v_target in ("eq2", "lambda"),
-            "perception_hidden": len(c.perception_hidden) >= 1
-            and all(h >= 1 for h in c.perception_hidden),
+            "ppo_steps": (
+                1 <= c.ppo_steps <= MAX_PPO_STEPS,
+                f"in 1..{MAX_PPO_STEPS:,} (a rollout row takes about 1 kB)",
+            ),
+            "ppo_minibatch": (
+                0 < c.ppo_minibatch <= c.ppo_steps,
+                f">= 1 and must not exceed ppo_steps={c.ppo_steps!r}",
+            ),
+            "ppo_epochs": (c.ppo_epochs >= 1, ">= 1"),
+            "gae_lambda": (0.0 <= c.gae_lambda <= 1.0, "in [0, 1]"),
+            "ent_coef": (c.ent_coef >= 0, ">= 0"),
+            "vf_coef": (c.vf_coef > 0, "> 0"),
+            "clip_eps": (0.0 < c.clip_eps < 1.0, "in (0, 1)"),
+            "her_is_clip": (c.her_is_clip > 0, "> 0"),
+            "max_std": (c.max_std is None or c.max_std > 0.01, "> 0.01 or none (unbounded)"),
+            "action_squash": (c.action_squash in SQUASHES, _one_of(SQUASHES)),
+            "actor_mean": (c.actor_mean in ACTOR_MEANS, _one_of(ACTOR_MEANS)),
+            "entropy_std_cap": (
+                c.entropy_std_cap is None or (c.entropy_std_cap > 0 and c.action_squash == "clip"),
+                "> 0 with action_squash='clip', or none (a tanh-squashed Gaussian's entropy "
+                "is bounded already)",
+            ),
+            "v_target": (c.v_target in V_TARGETS, _one_of(V_TARGETS)),
+            "perception_hidden": widths_check(c.perception_hidden),
         }
 
 

@@ -1,8 +1,10 @@
 """What every command shares: how it refuses bad input (``error: ...`` on stderr, exit status 2,
-no traceback) and the check that an output path can be written, made before any work starts."""
+no traceback), the check that an output path can be written, made before any work starts, and
+the write of an output whole or not at all."""
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from pathlib import Path
@@ -27,6 +29,13 @@ def _probe_directory(folder: Path) -> None:
 
 def _why_not(path: Path, directory: bool) -> str | None:
     try:
+        try:
+            os.stat(path)
+        except OSError as err:
+            if err.errno == errno.ELOOP:  # pathlib's exists() says a plain False
+                return "a symbolic link loops" + ("" if path.is_symlink() else " on its way")
+        if path.is_symlink() and not path.exists():  # dangling: the write creates its target
+            path = Path(os.path.realpath(path))
         if path.exists():
             if directory:
                 if not path.is_dir():
@@ -54,7 +63,8 @@ def _why_not(path: Path, directory: bool) -> str | None:
 
 def check_writable(path: Path | str | None, directory: bool = False) -> None:
     """Refuse (``fail``) an output that could not be written: an existing directory where a file
-    goes (or a file where a folder goes), a path under a file, a read-only or pseudo file system.
+    goes (or a file where a folder goes), a path under a file, a symbolic link that loops, a
+    read-only or pseudo file system.
     Missing folders are fine: the command makes them when it writes. Nothing is left behind.
     None (no output asked for) passes."""
     if path is None:
@@ -62,3 +72,46 @@ def check_writable(path: Path | str | None, directory: bool = False) -> None:
     why = _why_not(Path(path), directory)
     if why is not None:
         fail(f"cannot write {path}: {why}")
+
+
+def why_write_failed(err: OSError) -> str:
+    """The reason an OSError gives, in words (a full disk named as such)."""
+    if err.errno in (errno.ENOSPC, errno.EDQUOT):
+        return "no space left on the device"
+    return err.strerror or str(err)
+
+
+def fail_write(err: OSError, path: Path | str) -> NoReturn:
+    """Refuse (``fail``) after ``err`` while writing ``path`` (or the file ``err`` names)."""
+    told = err.strerror if err.strerror and err.filename is None else str(err)
+    if told.startswith(("cannot write ", "could not write ")):  # already names the file
+        fail(told)
+    fail(f"cannot write {err.filename or path}: {why_write_failed(err)}")
+
+
+def write_output(path: Path | str, data: bytes) -> None:
+    """Write ``data`` to ``path`` whole or not at all, or refuse (``fail``) naming the path: a
+    regular file (or a symbolic link's target) through a temporary file beside it and a rename,
+    so a full disk leaves the old file, or none, never a 0-byte or partial one; a device or pipe
+    (``/dev/full``, ``/dev/stdout``) directly. Missing folders are made."""
+    path = Path(path)
+    target = Path(os.path.realpath(path))
+    try:
+        if target.exists() and not target.is_file():
+            with open(target, "wb") as fh:
+                fh.write(data)
+            return
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+            mask = os.umask(0)
+            os.umask(mask)
+            os.chmod(tmp, 0o666 & ~mask)  # mkstemp makes it private; an output is not
+            os.replace(tmp, target)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+    except OSError as err:
+        fail_write(err, path)

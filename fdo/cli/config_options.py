@@ -106,15 +106,7 @@ def overrides(classes, values: dict) -> dict:
         if value is None or name not in hints:
             continue
         if typing.get_origin(hints[name]) is tuple:
-            inner = typing.get_args(hints[name])[0]
-            flag = "--" + name.replace("_", "-")
-            try:
-                value = tuple(inner(v.strip()) for v in str(value).split(","))
-            except (TypeError, ValueError):
-                raise ValueError(
-                    f"{flag} {value!r}: expected comma-separated {inner.__name__} values, "
-                    f"e.g. {flag} {','.join([str(inner(1))] * 2)}"
-                ) from None
+            value = tuple_value(value, hints[name], "--" + name.replace("_", "-") + " ")
         elif inner := _optional_number(hints[name]):
             flag = "--" + name.replace("_", "-")
             if str(value).strip().lower() == "none":
@@ -128,6 +120,39 @@ def overrides(classes, values: dict) -> dict:
                     ) from None
         out[name] = value
     return out
+
+
+def tuple_value(value, tp, flag: str) -> tuple:
+    """The value of a tuple field ``tp`` as given on the command line: ``64,64``, ``[64, 64]``,
+    ``(64, 64)`` or a list (``--set``'s JSON); ``flag`` names it in the error ("--hidden ",
+    "--set hidden=")."""
+    inner = typing.get_args(tp)[0]
+    if isinstance(value, (list, tuple)):
+        items = list(value)
+    else:
+        text = str(value).strip()
+        if text[:1] + text[-1:] in ("[]", "()"):
+            text = text[1:-1]
+        items = [v.strip() for v in text.split(",")] if text.strip() else []
+    try:  # a JSON number stays itself: the config refuses 64.5 for an int, not rounds it
+        return tuple(inner(v) if isinstance(v, str) else v for v in items)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"{flag}{value!r}: expected comma-separated {inner.__name__} values, "
+            f"e.g. {flag}{','.join([str(inner(1))] * 2)}"
+        ) from None
+
+
+def tuple_fields(classes, values: dict) -> dict:
+    """``values`` with those of the tuple fields of ``classes`` read as tuples (`tuple_value`);
+    other keys, known or not, are left for the config to check."""
+    hints = _fields(classes)[1]
+    return {
+        k: tuple_value(v, hints[k], f"--set {k}=")
+        if k in hints and typing.get_origin(hints[k]) is tuple
+        else v
+        for k, v in values.items()
+    }
 
 
 def comma_names(text: str | None) -> list[str] | None:

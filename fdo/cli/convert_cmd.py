@@ -4,11 +4,12 @@ today's weights-only format. Only the classes an fdo trainer is made of are read
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import typer
 
-from fdo.cli.common import check_writable, fail
+from fdo.cli.common import check_writable, fail, fail_write
 
 
 def convert(
@@ -20,11 +21,13 @@ def convert(
 
     if not source.is_file():
         fail(f"no checkpoint at {source}")
-    if source.resolve() == target.resolve():
+    check_writable(target)  # first: a symbolic link loop there is named, not resolved
+    if os.path.realpath(source) == os.path.realpath(target):
         fail("write the converted file beside the old one, not over it")
-    check_writable(target)
     try:
         what = convert_legacy_checkpoint(source, target)
     except CheckpointError as err:
         fail(str(err))
+    except OSError as err:  # a full disk (CheckpointWriteError names it), a device
+        fail_write(err, target)
     typer.echo(f"wrote {target} ({what})")

@@ -9,6 +9,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from fdo.agents.config import MAX_EVAL_EPISODES
 from fdo.cli.common import check_writable, fail
 from fdo.cli.planner_options import describe_planner, resolve_planner, with_planner_options
 
@@ -24,7 +25,10 @@ def eval(
         'a TTL formula such as "a ; (b | c)" or LTL after ltl:, e.g. "ltl:F (a & F b)"',
     ),
     episodes: int = typer.Option(
-        100, min=1, max=100_000, help="episodes (each a fresh layout), at most 100,000"
+        100,
+        min=1,
+        max=MAX_EVAL_EPISODES,
+        help=f"episodes (each a fresh layout), at most {MAX_EVAL_EPISODES:,}",
     ),
     seed: int = typer.Option(0, min=0, help="evaluation seed: fixes every layout and task"),
     env: str | None = typer.Option(None, help="world to evaluate in (default: the one trained on)"),

@@ -8,12 +8,16 @@ from pathlib import Path
 
 import typer
 
-from fdo.cli.common import check_writable
+from fdo.cli.common import check_writable, fail_write
 from fdo.cli.config_options import comma_names
 
 
 def _parse_set(items: list[str]) -> dict:
-    """``KEY=VALUE`` pairs; values are read as JSON where they parse (numbers, true, lists)."""
+    """``KEY=VALUE`` pairs; values are read as JSON where they parse (numbers, true, lists),
+    a tuple field's as a tuple (``hidden=64,64``, ``[64,64]`` or ``(64, 64)``)."""
+    from fdo.agents.config import DQNConfig, PPOConfig, TrainConfig
+    from fdo.cli.config_options import tuple_fields
+
     out = {}
     for item in items:
         key, sep, value = item.partition("=")
@@ -23,7 +27,10 @@ def _parse_set(items: list[str]) -> dict:
             out[key.replace("-", "_")] = json.loads(value)
         except json.JSONDecodeError:
             out[key.replace("-", "_")] = value
-    return out
+    try:
+        return tuple_fields((TrainConfig, DQNConfig, PPOConfig), out)
+    except ValueError as err:
+        raise typer.BadParameter(str(err)) from None
 
 
 def _seeds(text: str) -> int | list[int]:
@@ -81,7 +88,7 @@ def experiment(
         check_writable(out or Path("runs/fig10"), directory=True)
         _fig10(checkpoint, out or Path("runs/fig10"), seed)
         return
-    from fdo.evaluate.experiments import GRIDS, Terminated, run_grid
+    from fdo.evaluate.experiments import GRIDS, RunsKilled, Terminated, run_grid
 
     if name not in GRIDS:
         known = ", ".join([*GRIDS, "fig10"])
@@ -118,20 +125,30 @@ def experiment(
     except (RuntimeError, ValueError, TypeError) as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None
-    except (KeyboardInterrupt, Terminated):
+    except RunsKilled:
         typer.echo(
-            "stopped: the runs in progress were stopped with the grid; the same command "
-            "resumes them from their last checkpoints",
+            "stopped at once: the runs in progress were killed; the same command resumes them "
+            "from their last checkpoints",
             err=True,
         )
         raise typer.Exit(130) from None
-    count = {s: sum(r.status == s for r in results) for s in ("finished", "skipped", "failed")}
-    typer.echo(
-        f"{len(results)} runs: "
-        + ", ".join(f"{n} {s}" for s, n in count.items())
-        + ("" if count["failed"] else f"; plot with: fdo plot {out}")
-    )
-    if count["failed"]:
+    except (KeyboardInterrupt, Terminated):
+        typer.echo(
+            "stopped: the runs in progress saved a checkpoint and stopped with the grid; the "
+            "same command resumes them",
+            err=True,
+        )
+        raise typer.Exit(130) from None
+    statuses = ("finished", "skipped", "failed", "stopped")
+    count = {s: sum(r.status == s for r in results) for s in statuses}
+    if not count["stopped"]:
+        del count["stopped"]
+    if count.get("stopped"):
+        after = "; the same command resumes the stopped ones"
+    else:
+        after = "" if count["failed"] else f"; plot with: fdo plot {out}"
+    typer.echo(f"{len(results)} runs: " + ", ".join(f"{n} {s}" for s, n in count.items()) + after)
+    if count["failed"] or count.get("stopped"):
         raise typer.Exit(1)
 
 
@@ -147,5 +164,7 @@ def _fig10(checkpoint: Path | None, out: Path, seed: int) -> None:
     except (FileNotFoundError, ValueError) as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None
+    except OSError as err:  # a full disk, say
+        fail_write(err, out)
     for path in written:
         typer.echo(f"wrote {path}")

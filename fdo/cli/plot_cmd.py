@@ -1,4 +1,4 @@
-"""``fdo plot``: learning curves and a results table of an experiment folder."""
+"""``fdo plot``: learning curves and a results table of ``fdo train`` runs and experiment grids."""
 
 from __future__ import annotations
 
@@ -6,13 +6,23 @@ from pathlib import Path
 
 import typer
 
-from fdo.cli.common import check_writable, fail
+from fdo.cli.common import check_writable, fail, fail_write
 from fdo.cli.config_options import comma_names
+
+SEVERAL_OUT = Path("plots")
+"""Where the figures of several folders go unless --out says."""
 
 
 def plot(
-    run_dir: Path = typer.Argument(..., help="folder of an experiment (OUT of fdo experiment)"),
-    out: Path | None = typer.Option(None, help="where to write (default: RUN_DIR)"),
+    run_dirs: list[Path] = typer.Argument(
+        ...,
+        help="one or more folders: a run of fdo train (its evals.csv: one curve) or an "
+        "experiment (OUT of fdo experiment: a curve per variant, over its seeds)",
+        show_default=False,
+    ),
+    out: Path | None = typer.Option(
+        None, help=f"where to write (default: RUN_DIR for one folder, ./{SEVERAL_OUT} for several)"
+    ),
     at: int | None = typer.Option(
         None,
         min=1,
@@ -21,14 +31,20 @@ def plot(
     ),
     envs: str | None = typer.Option(None, help="only these worlds, comma-separated"),
 ) -> None:
-    """Mean ± standard error over seeds against env steps, per world, task family and metric
-    (PNG and SVG), and results.md with the final success, return and optimality (95% CI)."""
-    from fdo.viz.curves import plot_grid
+    """Zero-shot learning curves against env steps, per world, task family and metric (PNG and
+    SVG): a line per run of fdo train, or per variant of an experiment (mean ± standard error
+    over its seeds); and results.md with the final success, return and optimality (95% CI)."""
+    from fdo.viz.curves import plot_dirs
 
-    check_writable(out or run_dir, directory=True)
+    out = out or (run_dirs[0] if len(run_dirs) == 1 else SEVERAL_OUT)
+    check_writable(out, directory=True)
     try:
-        written = plot_grid(run_dir, out, at, comma_names(envs))
+        written = plot_dirs(
+            run_dirs, out, at, comma_names(envs), warn=lambda text: typer.echo(text, err=True)
+        )
     except (FileNotFoundError, ValueError) as err:
         fail(str(err))
+    except OSError as err:  # a full disk, say: the figure it names is not left half-written
+        fail_write(err, out)
     for path in written:
         typer.echo(f"wrote {path}")

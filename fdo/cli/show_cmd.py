@@ -8,7 +8,7 @@ from typing import Annotated
 import imageio.v3 as iio
 import typer
 
-from fdo.cli.common import check_writable, fail
+from fdo.cli.common import check_writable, fail, write_output
 
 
 def show(
@@ -23,6 +23,7 @@ def show(
 ) -> None:
     """Render a layout to a PNG and print it as text, with the optimum for a scenario."""
     from fdo.envs import make_batch
+    from fdo.envs.registry import clip
     from fdo.envs.scenarios import SCENARIOS
 
     check_writable(out)
@@ -32,7 +33,7 @@ def show(
     if scenario is not None:
         if scenario not in SCENARIOS:
             raise typer.BadParameter(
-                f"unknown scenario {scenario!r}; known: {', '.join(SCENARIOS)}"
+                f"unknown scenario {clip(scenario)!r}; known: {', '.join(SCENARIOS)}"
             )
         sc = SCENARIOS[scenario]
         world = sc.make_world()
@@ -47,8 +48,7 @@ def show(
             raise typer.BadParameter(str(err)) from err
         world.reset(seed=seed)
         header = f"{env} seed {seed}: propositions {', '.join(world.propositions)}"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    iio.imwrite(out, world.render_rgb(0))
+    write_output(out, iio.imwrite("<bytes>", world.render_rgb(0), extension=".png"))
     typer.echo(header)
     typer.echo(world.render_ansi(0), nl=False)
     typer.echo(f"wrote {out.resolve()}")

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from fdo.cli.common import check_writable, fail
+from fdo.cli.common import check_writable, fail, write_output
 from fdo.cli.planner_options import describe_planner, with_planner_options
 
 
@@ -95,6 +95,8 @@ def solve(
         fail(f"bad task formula: {err}")
     except (FileNotFoundError, ValueError, UnsolvableTask) as err:
         fail(str(err))
+    if gif is not None and gif.suffix.lower() != ".gif":  # before the episode runs
+        fail(f"cannot write {gif}: --gif takes a .gif file")
     if episode is not None:
         typer.echo(f"replaying episode {record} of {replay}: task {task}, seed {seed}")
     typer.echo(f"{checkpoint} on {env_id}; planner: {describe_planner(agent, config)}")
@@ -120,9 +122,9 @@ def solve(
             + ("" if same else " (a different result: other settings or code)")
         )
     if gif:
-        gif.parent.mkdir(parents=True, exist_ok=True)
         if exact:
-            imageio.mimsave(gif, frames, duration=0.25, loop=0)
+            data = imageio.mimsave("<bytes>", frames, format="GIF", duration=0.25, loop=0)
         else:  # a continuous world's 20 ms steps: every 4th, in real time
-            imageio.mimsave(gif, frames[::4], duration=0.08, loop=0)
+            data = imageio.mimsave("<bytes>", frames[::4], format="GIF", duration=0.08, loop=0)
+        write_output(gif, data)
         typer.echo(f"wrote {gif}")

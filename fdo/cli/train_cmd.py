@@ -10,7 +10,7 @@ import typer
 
 from fdo.agents.config import DQNConfig, PPOConfig, TrainConfig
 from fdo.agents.presets import TRAIN_PRESETS, preset
-from fdo.cli.common import check_writable, fail
+from fdo.cli.common import check_writable, fail, fail_write
 from fdo.cli.config_options import config_parameters, overrides
 
 CONFIG_CLASSES = (TrainConfig, DQNConfig, PPOConfig)
@@ -122,12 +122,58 @@ def _train(
     ) as err:
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None
+    except OSError as err:  # a full disk under the run's lock, logs or TensorBoard files
+        fail_write(err, out)
     except KeyboardInterrupt:
         saved = Path(out) / "checkpoint.pt"
         where = f"saved {saved}; continue with --resume" if saved.exists() else "nothing saved"
         typer.echo(f"interrupted: {where}", err=True)
         raise typer.Exit(130) from None
     typer.echo(f"done: {out / 'agent.pt'}")
+    for line in run_summary(out, config):
+        typer.echo(line)
+
+
+def run_summary(out: Path, config: TrainConfig) -> list[str]:
+    """What a finished run tells: its last zero-shot evaluation per family (from
+    ``OUT/evals.csv``), where its TensorBoard logs are, and how to plot its learning curves."""
+    from fdo.viz.curves import exact_optimum, read_evals
+
+    lines = []
+    path = Path(out) / "evals.csv"
+    try:
+        evals = read_evals(path, lambda text: typer.echo(text, err=True)) if path.exists() else {}
+    except ValueError as err:  # the run is done: say why there are no scores, and go on
+        lines.append(f"no final scores: {err}")
+        evals = None
+    if evals:
+        last = max(step for _, step in evals)
+        ratio = "optimality" if exact_optimum(config.env) else "bound / steps"
+        lines.append(
+            f"final zero-shot scores at {last:,} env steps ({config.eval_episodes} episodes per "
+            f"family, evaluation seed {config.eval_seed}; ± 95% CI):"
+        )
+        width = max(len(family) for family, _ in evals)
+        for (family, step), row in evals.items():
+            if step == last:
+                cells = [
+                    f"{label} {_with_ci(row, metric)}"
+                    for metric, label in (("success", "success"), ("optimality", ratio))
+                ]
+                lines.append(f"  {family:<{width}}  " + "   ".join(cells))
+    elif evals is not None:
+        lines.append(f"no zero-shot evaluation was logged in {path}")
+    if (Path(out) / "tb").is_dir():
+        lines.append(f"training logs: tensorboard --logdir {Path(out) / 'tb'}")
+    lines.append(f"learning curves: fdo plot {out}")
+    return lines
+
+
+def _with_ci(row: dict, metric: str) -> str:
+    if metric not in row:
+        return "–"
+    ci = row.get(f"{metric}_ci")
+    return f"{row[metric]:.2f}" + (f" ± {ci:.2f}" if ci is not None else "")
 
 
 def _build():

@@ -200,6 +200,9 @@ class TabularModel:
         return frozenset() if lab < 0 else frozenset((self.propositions[lab],))
 
 
+_INT64 = np.dtype(np.int64)
+
+
 class BatchedGridWorld(abc.ABC):
     """``num_envs`` copies of a grid world stepped at once; state along axis 0.
 
@@ -310,8 +313,43 @@ class BatchedGridWorld(abc.ABC):
         """Move every agent; returns ``(observations (B, C, H, W) uint8, labels (B,) int16)``."""
         if self._layouts[0] is None:
             raise RuntimeError("call reset() before step()")
-        self._state = self._next[self._state, actions]
+        a = np.asarray(actions)
+        if a.dtype is not _INT64 or a.shape != self._state.shape:
+            a = self._checked_actions(a)
+        try:  # bounds-checked, unlike indexing, which would take -1 as the last action
+            rows = np.ravel_multi_index((self._state, a), self._next.shape)
+        except ValueError:
+            self._checked_actions(a)  # names the actions outside 0..n_actions-1
+            raise
+        self._state = self._next.reshape(-1)[rows]
         return self._observe_global(self._state), self._label[self._state]
+
+    def _checked_actions(self, a: np.ndarray) -> np.ndarray:
+        """``a`` as int64 actions if it holds one valid action per env, else ValueError naming
+        the bad ones and the allowed range (the slow path of ``step``)."""
+        n, B = self.n_actions, self.num_envs
+        expected = f"expected one integer action in 0..{n - 1} per env"
+        if a.shape != (B,):
+            raise ValueError(f"actions must have shape ({B},), got {a.shape}; {expected}")
+        if a.dtype.kind in "iu":
+            bad = np.flatnonzero((a < 0) | (a >= n))
+        elif a.dtype.kind == "b":
+            bad = np.arange(B)  # True/False are no actions
+        else:
+            try:
+                x = a.astype(np.float64)
+            except (TypeError, ValueError):
+                bad = np.arange(B)
+            else:
+                with np.errstate(invalid="ignore"):
+                    bad = np.flatnonzero(~((x >= 0) & (x < n) & (x == np.floor(x))))
+                if not len(bad):  # whole numbers of another type, e.g. 2.0
+                    bad = np.arange(B)
+        if len(bad):
+            shown = ", ".join(f"env {int(b)}: {a[b].tolist()!r}" for b in bad[:5])
+            more = f" and {len(bad) - 5} more" if len(bad) > 5 else ""
+            raise ValueError(f"invalid actions {shown}{more} (dtype {a.dtype}); {expected}")
+        return a.astype(np.int64)
 
     def observe(self) -> np.ndarray:
         """Observations ``(B, C, H, W)`` uint8 of the current states."""

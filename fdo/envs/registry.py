@@ -81,11 +81,15 @@ _add_room()
 ROBOT_SPECS: dict[str, EnvSpec] = {}
 
 
+NAV_MISSING: dict[str, str] = {}
+"""Without MuJoCo (the ``nav`` extra): each Navigation id and alias, and why it is missing."""
+
+
 def _add_nav() -> None:
     try:
         from fdo.envs.nav import BatchedNavWorld
-    except ImportError:
-        return
+    except ImportError as err:
+        BatchedNavWorld, missing = None, f"{type(err).__name__}: {err}"
     nav = "fdo.envs.nav:NavEnv"
     nav1 = dict(colours=("green", "yellow", "blue"))
     nav2 = dict(colours=("green", "yellow", "blue", "magenta", "cyan"))
@@ -114,6 +118,9 @@ def _add_nav() -> None:
         ),
     }
     for env_id, (alias, kwargs) in presets.items():
+        if BatchedNavWorld is None:
+            NAV_MISSING[env_id.lower()] = NAV_MISSING[alias] = missing
+            continue
         ROBOT_SPECS[env_id] = EnvSpec(BatchedNavWorld, nav, kwargs, 1000)
         ENV_ALIASES[alias] = env_id
 
@@ -128,11 +135,23 @@ def resolve_env_id(name_or_id: str) -> str:
     key = name_or_id.lower()
     if key in ENV_ALIASES:
         return ENV_ALIASES[key]
+    if key in NAV_MISSING:
+        raise ValueError(
+            f"{name_or_id!r} is a Navigation world, which needs MuJoCo: pip install 'fdo[nav]' "
+            f"(importing it failed: {NAV_MISSING[key]})"
+        )
     names = [*ENV_SPECS, *ROBOT_SPECS, *ENV_ALIASES]
-    close = difflib.get_close_matches(key, [n.lower() for n in names], n=1, cutoff=0.6)
-    hint = f"did you mean {close[0]!r}? " if close else ""
+    cased = {n.lower(): n for n in reversed(names)}  # a spelling's registered id or alias
+    close = difflib.get_close_matches(key, list(cased), n=1, cutoff=0.6)
+    hint = f"did you mean {cased[close[0]]!r}? " if close else ""
     known = ", ".join(names)
-    raise ValueError(f"unknown environment {name_or_id!r}; {hint}known: {known}")
+    raise ValueError(f"unknown environment {clip(name_or_id)!r}; {hint}known: {known}")
+
+
+def clip(text: str, limit: int = 80) -> str:
+    """``text`` cut to ``limit`` characters with an ellipsis: what a message echoes of input."""
+    text = str(text)
+    return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
 MAX_BATCH = 65_536

@@ -30,6 +30,7 @@ from fdo.envs.core import BatchedGridWorld, Layout, TabularModel, reachable
 from fdo.envs.oracle import entry_steps, sequence_return, sequence_steps, sequence_through
 from fdo.envs.registry import make_batch
 from fdo.envs.room import BatchedRoomWorld
+from fdo.evaluate.zero_shot import write_atomically
 from fdo.logic import Literal
 from fdo.viz.heatmap import Future, HeatMaps, draw_heatmaps, parse_future
 
@@ -250,7 +251,7 @@ def figure10(
         **maps.to_json(),
     }
     path = out_dir / "fig10.json"
-    path.write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n")
+    write_atomically(path, json.dumps(data, indent=1, ensure_ascii=False) + "\n")
     return [*written, path]
 
 

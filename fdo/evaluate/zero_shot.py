@@ -204,6 +204,7 @@ def make_policy(
             )
         return FormulaGaussianPolicy(agent, planner.stochastic, planner.seed)
     if executor == "continuous-options":
+        planner.check_agent(agent)
         return ContinuousOptionPlanner(agent, env_id or resolve_env_id(agent.config.env), planner)
     if executor == "formula-q":
         if planner != PlannerConfig():

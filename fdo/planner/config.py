@@ -15,6 +15,20 @@ Score = Literal["v", "q", "mean"]
 SCORES: tuple[str, ...] = ("v", "q", "mean")
 """What can rank the candidate sequences (``PlannerConfig.score``)."""
 
+CONTINUOUS_ONLY: tuple[str, ...] = (
+    "stochastic",
+    "shield_horizon",
+    "shield_margin",
+    "shield_samples",
+)
+"""The settings only the continuous planner reads (its Gaussian options and the shield)."""
+
+MAX_SHIELD_HORIZON = 1000
+"""The most env steps the shield predicts a path for (``PlannerConfig.shield_horizon``): 1000
+Point steps at full speed are 30 m, far past any zone a robot senses."""
+MAX_SHIELD_SAMPLES = 10000
+"""The most candidate actions the shield scores per step (``PlannerConfig.shield_samples``)."""
+
 
 @dataclass(frozen=True)
 class PlannerConfig:
@@ -28,7 +42,8 @@ class PlannerConfig:
     score: Score = "v"
     """What ranks the subgoal sequences: 'v' is V(s; xi), as Algorithm 2; 'q' the first
     option's own critic, max_a Q(s, a; xi[1:]) (continuous: V_{xi[0]}(s; xi[1:])), which eq. 4
-    trains towards the same return; 'mean' their average. Agents without V rank by 'q'."""
+    trains towards the same return; 'mean' their average. Agents without V rank by 'q' (under 'v'
+    too) and refuse 'mean'."""
     symmetric: bool = False
     """Average every Q and V the planner reads over the 8 symmetries of the square grid view
     (not in the paper): cancels the part of the critic's error that is not equivariant, at 8x
@@ -74,15 +89,20 @@ class PlannerConfig:
         for name in ("symmetric", "avoid_unsafe", "avoid_setbacks", "break_loops", "stochastic"):
             if not isinstance(getattr(self, name), bool):
                 bad.append(f"{name} must be true or false, got {getattr(self, name)!r}")
-        for name in ("shield_horizon", "shield_samples"):
+        bounds = (("shield_horizon", MAX_SHIELD_HORIZON), ("shield_samples", MAX_SHIELD_SAMPLES))
+        for name, most in bounds:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
                 bad.append(f"{name} must be an integer >= 1, got {value!r}")
+            elif value > most:
+                bad.append(f"{name} must be <= {most}, got {value}")
         margin = self.shield_margin
         if isinstance(margin, bool) or not isinstance(margin, numbers.Real):
             bad.append(f"shield_margin must be a number, got {margin!r}")
         elif not math.isfinite(float(margin)):
             bad.append(f"shield_margin must be finite, got {margin!r}")
+        elif margin < 0:
+            bad.append(f"shield_margin must be >= 0 (metres outside every zone), got {margin!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, numbers.Integral):
             bad.append(f"seed must be an integer, got {self.seed!r}")
         elif self.seed < 0:
@@ -120,6 +140,18 @@ class PlannerConfig:
         except ValueError as err:
             raise ValueError(f"the agent's stored planner settings: {err}") from None
         return cls.from_dict({**base.to_dict(), **given})
+
+    def check_agent(self, agent) -> None:
+        """Refuse (``ValueError``) a score the agent cannot rank by: 'mean' averages V(s; xi)
+        with the first option's critic, and an agent without V (the No-value ablation, the
+        myopic Option baseline) ranks by that critic alone under 'v' or 'q' alike."""
+        if self.score == "mean" and getattr(agent, "v", None) is None:
+            method = getattr(getattr(agent, "config", None), "method", "this agent")
+            raise ValueError(
+                f"planner setting score='mean' averages V(s; xi) with the first option's critic, "
+                f"but {method} has no V: it ranks sequences by the first option's critic "
+                f"(score 'q', or the default 'v', which falls back to it)"
+            )
 
     def changes(self) -> dict:
         """The fields that differ from the defaults."""

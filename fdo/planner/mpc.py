@@ -22,7 +22,7 @@ import torch
 
 from fdo.agents.dqn.agent import Agent
 from fdo.logic import FALSE, TRUE, Formula, Literal, decompose, progress
-from fdo.planner.config import PlannerConfig
+from fdo.planner.config import CONTINUOUS_ONLY, PlannerConfig
 from fdo.planner.safety import avoided_symbols, default_kappa, safe_actions
 from fdo.planner.symmetry import SymmetricCritic
 
@@ -59,6 +59,13 @@ class OptionPlanner:
         config = PlannerConfig() if config is None else config
         if not isinstance(config, PlannerConfig):
             raise TypeError(f"config must be a PlannerConfig, got {type(config).__name__}")
+        unread = [k for k in CONTINUOUS_ONLY if k in config.changes()]
+        if unread:
+            raise ValueError(
+                f"planner settings {', '.join(unread)} are for continuous worlds: a grid option "
+                "agent has no Gaussian to sample and no shield (it masks unsafe actions: kappa)"
+            )
+        config.check_agent(agent)
         self.config = config
         self.agent = agent
         self.critic = SymmetricCritic(agent) if config.symmetric else agent

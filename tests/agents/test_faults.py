@@ -269,15 +269,26 @@ def test_world_state_round_trips_through_a_weights_only_file(tmp_path):
             assert np.array_equal(a.reset_where(mask), b.reset_where(mask))
 
 
+@pytest.fixture
+def terminal_sigint():
+    """SIGINT as a terminal's run has it (Python's KeyboardInterrupt), also when the suite itself
+    runs under nohup or ``&``, which start it ignored."""
+    import signal
+
+    found = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, found)
+
+
 @pytest.mark.parametrize("signum", ["SIGINT", "SIGTERM"])
 def test_a_signal_inside_a_step_finishes_the_step_saves_and_leaves_no_lock(
-    tmp_path, monkeypatch, signum
+    tmp_path, monkeypatch, signum, terminal_sigint
 ):
     import signal
 
     sig = getattr(signal, signum)
     real_step, seen = Trainer.step, []
-    before = signal.getsignal(signal.SIGINT)  # default_int_handler, or SIG_IGN under nohup / &
+    before = signal.getsignal(signal.SIGINT)
 
     def step(self):
         real_step(self)

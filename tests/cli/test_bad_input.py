@@ -191,6 +191,39 @@ def test_a_writable_output_is_left_as_it_was_by_the_check(tmp_path):
     assert keep.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["keep.json"]
 
 
+# ------------------------------------------------------------------ sizes past their bound
+@pytest.mark.parametrize(
+    "args, why",
+    [
+        (["--eval-episodes", "1000000000"], "eval_episodes=1000000000 must be in 1..100,000"),
+        (["--max-level", "100000"], "max_level=100000 must be >= 1 and <= 75"),
+        (["--hidden", "100000,100000"], "hidden=(100000, 100000) must be 1 to 16 widths"),
+        (["--buffer-size", "1000000000000"], "buffer_size=1000000000000 must be in 1.."),
+        (["--batch-size", "1000000000"], "batch_size=1000000000 must be >= 1 and must not exceed"),
+        (["--env", "nav1-point", "--ppo-steps", "1073741824"], "ppo_steps=1073741824 must be in"),
+        (["--eval-episodes", "0"], "eval_episodes=0 must be in 1..100,000"),
+        (["--num-envs", "0"], "num_envs=0 must be in 1..65,536"),
+    ],
+)
+def test_a_size_past_its_bound_is_refused_before_anything_is_built(args, why, tmp_path):
+    out = tmp_path / "run"
+    refused(invoke("train", *args, "--out", out), why)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "flag, value, why",
+    [
+        ("--shield-horizon", "1000000000", "shield_horizon must be <= 1000"),
+        ("--shield-samples", "1000000000", "shield_samples must be <= 10000"),
+        ("--shield-margin", "-100", "shield_margin must be >= 0"),
+    ],
+)
+def test_a_shield_setting_past_its_bound_is_refused(flag, value, why):
+    nav = LETTER.replace("letter.pt", "nav1-point.pt")
+    refused(invoke("solve", "--checkpoint", nav, "--task", "green", flag, value), why)
+
+
 # ------------------------------------------------------------------ Gymnasium ids
 def test_import_fdo_alone_registers_the_worlds_with_gymnasium():
     code = "import fdo, gymnasium; env = gymnasium.make('fdo/Letter-v0'); env.reset(seed=0)"

@@ -35,7 +35,8 @@ def test_an_optional_number_is_a_number_or_none_which_unsets_the_presets(tmp_pat
     for value, want in (("none", None), ("2.5", 2.5)):
         run = tmp_path / value
         result = invoke("train", "--env", "nav1-point", "--entropy-std-cap", value, "--quiet",
-                        "--total-steps", 2048, "--eval-every", 10**8, "--out", run)  # fmt: skip
+                        "--total-steps", 2048, "--eval-every", 10**8, "--eval-episodes", 1,
+                        "--eval-tasks", "dnf", "--out", run)  # fmt: skip
         assert result.exit_code == 0, result.output
         config = json.loads((run / "config.json").read_text())
         assert config["ppo"]["entropy_std_cap"] == want

@@ -155,3 +155,34 @@ def test_a_formula_baseline_has_no_planner_to_set(tmp_path):
     assert res.exit_code == 0, res.output
     assert "planner: none (gcn-ltl" in res.output
     assert json.loads(out.read_text())["settings"]["planner"] is None
+
+
+@pytest.mark.parametrize(
+    "flags, named",
+    [
+        (["--no-stochastic", "--shield-horizon", "5"], "stochastic, shield_horizon"),
+        (["--shield-margin", "0.2"], "shield_margin"),
+    ],
+)
+def test_a_grid_agent_refuses_the_continuous_planners_settings(flags, named, tmp_path):
+    out = tmp_path / "e.json"
+    res = invoke("eval", "--checkpoint", LETTER, "--episodes", "2", "--json", out, *flags)
+    refused(res, f"settings {named} are for continuous worlds")
+    assert not out.exists()
+
+
+def test_an_agent_without_v_refuses_the_mean_score(monkeypatch):
+    import fdo.agents
+
+    real = fdo.agents.load_agent
+
+    def no_value(path):
+        agent = real(path)
+        agent.v = None  # as the No-value ablation ships
+        return agent
+
+    monkeypatch.setattr(fdo.agents, "load_agent", no_value)
+    res = invoke("solve", "--checkpoint", LETTER, "--task", "a", "--score", "mean")
+    refused(res, "score='mean'", "has no V")
+    res = invoke("solve", "--checkpoint", LETTER, "--task", "a", "--score", "q")
+    assert res.exit_code == 0 and "planner: score=q" in res.output, res.output

@@ -70,6 +70,11 @@ def test_unknown_fields_are_named():
         (dict(avoid_unsafe=1), "avoid_unsafe must be true or false"),
         (dict(seed=-1), "seed must be >= 0"),
         (dict(seed=1.5), "seed must be an integer"),
+        (dict(shield_margin=-100), "shield_margin must be >= 0"),
+        (dict(shield_margin=-0.01), "shield_margin must be >= 0"),
+        (dict(shield_horizon=1_000_000_000), "shield_horizon must be <= 1000, got 1000000000"),
+        (dict(shield_samples=1_000_000_000), "shield_samples must be <= 10000, got 1000000000"),
+        (dict(shield_horizon=0), "shield_horizon must be an integer >= 1"),
     ],
 )
 def test_bad_values_are_refused(bad, why):
@@ -106,3 +111,28 @@ def test_the_planner_takes_a_config_only():
     assert OptionPlanner(agent).kappa == pytest.approx(0.9801, abs=1e-4)  # analytic: no fit
     with pytest.raises(TypeError, match="PlannerConfig"):
         OptionPlanner(agent, {"score": "q"})
+
+
+@pytest.mark.parametrize(
+    "given, named",
+    [
+        (dict(stochastic=False), "stochastic"),
+        (dict(stochastic=False, shield_horizon=5), "stochastic, shield_horizon"),
+        (dict(shield_margin=0.2), "shield_margin"),
+        (dict(shield_samples=8), "shield_samples"),
+    ],
+)
+def test_a_grid_planner_refuses_the_continuous_worlds_settings(given, named):
+    with pytest.raises(ValueError, match=f"settings {named} are for continuous worlds"):
+        OptionPlanner(StubAgent(), PlannerConfig(**given))
+    OptionPlanner(StubAgent(), PlannerConfig(stochastic=True, shield_horizon=20))  # the defaults
+
+
+def test_an_agent_without_v_refuses_the_mean_score_and_ranks_by_q():
+    agent = StubAgent()
+    OptionPlanner(agent, PlannerConfig(score="mean"))  # V and Q: their mean
+    agent.v = None  # the No-value ablation
+    with pytest.raises(ValueError, match="score='mean' .* has no V"):
+        OptionPlanner(agent, PlannerConfig(score="mean"))
+    for score in ("v", "q"):
+        OptionPlanner(agent, PlannerConfig(score=score))

@@ -234,15 +234,17 @@ def test_the_planner_ranks_by_v_by_the_first_options_critic_or_by_their_mean(use
     first = agent.first_option_value(obs, seqs).numpy()
     # the first option's critic under the rest of the sequence, V_{xi[0]}(s; xi[1:])
     np.testing.assert_allclose(first, agent.option_value(obs, seqs).numpy(), rtol=1e-6)
-    np.testing.assert_allclose(scores["q"], first, rtol=1e-6)
+    # the planner computes each row as alone (fdo.nets.rows): the same sums in another order
+    close = dict(rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(scores["q"], first, **close)
     if use_value:  # V and the option critic are different nets: the three rankings differ
         v = agent.sequence_value(obs, seqs).numpy()
-        np.testing.assert_allclose(scores["v"], v, rtol=1e-6)
+        np.testing.assert_allclose(scores["v"], v, **close)
         assert not np.allclose(v, first)
         np.testing.assert_allclose(scores["mean"], 0.5 * (v + first), rtol=1e-5, atol=1e-6)
     else:  # without V every score is the first option's critic
-        np.testing.assert_allclose(scores["v"], first, rtol=1e-6)
-        np.testing.assert_allclose(scores["mean"], first, rtol=1e-6)
+        np.testing.assert_allclose(scores["v"], first, **close)
+        np.testing.assert_allclose(scores["mean"], first, **close)
 
 
 @pytest.mark.parametrize("squash", ["clip", "tanh"])
