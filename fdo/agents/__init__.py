@@ -20,6 +20,7 @@ from fdo.agents.formula.ppo_agent import FormulaPPOAgent
 from fdo.agents.ppo.agent import FORMAT as PPO_AGENT_FORMAT
 from fdo.agents.ppo.agent import PPOAgent
 from fdo.agents.presets import TRAIN_PRESETS, preset
+from fdo.nets.device import resolve_device
 
 AnyAgent = Agent | FormulaAgent | PPOAgent | FormulaPPOAgent
 
@@ -31,18 +32,26 @@ AGENT_CLASSES = {
 """The agent class of each ``agent.pt`` format tag (any other: the option agent, ``Agent``)."""
 
 
-def agent_from_export(data) -> AnyAgent:
-    """The agent of an exported dict (``agent.pt``'s content), of whichever kind it is."""
+def agent_from_export(data, device=None) -> AnyAgent:
+    """The agent of an exported dict (``agent.pt``'s content), of whichever kind it is, on
+    ``device`` (``auto``, ``cpu``, ``cuda``, ``cuda:N``; None, the CPU): built on the CPU, then
+    moved."""
+    device = resolve_device(device)
     kind = data.get("format") if isinstance(data, dict) else None
     newer = newer_format(kind, (*AGENT_CLASSES, *Agent.formats()))
     if newer:
         raise ValueError(newer)
-    return AGENT_CLASSES.get(kind, Agent).from_export(data)
+    return AGENT_CLASSES.get(kind, Agent).from_export(data).to(device)
 
 
-def load_agent(path) -> AnyAgent:
+def load_agent(path, device=None) -> AnyAgent:
     """An agent from ``agent.pt`` (weights only) or a resumable ``checkpoint.pt``. Files are
-    read weights-only (they cannot run code); anything else is a ValueError naming the file."""
+    read weights-only (they cannot run code); anything else is a ValueError naming the file.
+    ``device`` (``auto``, ``cpu``, ``cuda``, ``cuda:N``; None, the CPU) is where its nets go,
+    whatever device wrote the file (it is read onto the CPU, then moved); evaluating it
+    (`fdo.evaluate.evaluate`) runs the nets there. A GPU that is not here is a ValueError
+    (`fdo.nets.device.DeviceError`)."""
+    device = resolve_device(device)  # refused before the file is read
     data = read_safely(path)
     tag = data.get("format") if isinstance(data, dict) else None
     newer = newer_format(tag, (CHECKPOINT_FORMAT,))
@@ -52,7 +61,7 @@ def load_agent(path) -> AnyAgent:
         state = data.get("state")
         data = state.get("agent") if isinstance(state, dict) else None
     try:
-        agent = agent_from_export(data)
+        agent = agent_from_export(data, device)
     except ValueError as err:
         raise CheckpointError(f"{path}: {err}") from None
     agent.source = str(path)  # named when its output is not finite

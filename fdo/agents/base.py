@@ -18,6 +18,11 @@ lagged copies: the DQN learners) and ``fdo.agents.on_policy`` (a rollout, a Gaus
 The world is any batch with the world protocol of ``fdo.envs`` (``reset(seed)``,
 ``reset_where(mask)``, ``step(actions) -> (obs, labels)``, ``state_dict``); nothing here
 knows grids or robots.
+
+The ``device`` (`fdo.nets.device`: the CPU unless asked) is where the agent's nets and the
+optimiser's state live; the worlds, the replay and the rollout stay NumPy on the CPU, and a
+learner moves a batch to the device where it enters a net (``self.tensor``). It is a run option,
+not part of the config: a run resumes on any device.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ import torch
 from fdo.agents.config import TrainConfig
 from fdo.agents.curriculum import Curriculum
 from fdo.envs import BatchedWorld, make_batch, resolve_env_id
+from fdo.nets.device import resolve_device, to_cpu
 
 
 class TrainingError(RuntimeError):
@@ -70,13 +76,14 @@ def to_tensor(x: np.ndarray) -> torch.Tensor:
 class BaseTrainer(abc.ABC):
     """All the state of one training run; ``fdo.agents.checkpoint`` saves it as plain data."""
 
-    def __init__(self, config: TrainConfig):
+    def __init__(self, config: TrainConfig, device: str | torch.device | None = None):
         self.config = c = config
+        self.device = resolve_device(device)
         torch.manual_seed(c.seed)
         self.rng = np.random.default_rng(c.seed)
         self.world = make_world(c, c.num_envs)
         self.n_actions = self.action_size()
-        self.agent = self.make_agent()
+        self.agent = self.make_agent().to(self.device)  # initialised on the CPU, then moved
         self.optimizer = torch.optim.Adam(
             self.parameters(), lr=c.lr, eps=c.adam_eps, betas=c.adam_betas, fused=True
         )
@@ -189,6 +196,11 @@ class BaseTrainer(abc.ABC):
         st.recent = (st.recent + [(success, n)])[-self.config.level_window :]
         self.store_episode(b, n, success, terminal)
 
+    def tensor(self, a: np.ndarray) -> torch.Tensor:
+        """A NumPy array of the learner's memory as a tensor on the run's device (on the CPU
+        the array itself, no copy)."""
+        return torch.from_numpy(a).to(self.device)
+
     def optimizer_step(self, loss: torch.Tensor) -> None:
         """Backpropagate ``loss``, clip the gradient norm, step Adam; a non-finite loss or
         gradient stops the run (the last checkpoint stays the last good one)."""
@@ -219,7 +231,9 @@ class BaseTrainer(abc.ABC):
 
     # ------------------------------------------------------------------ checkpoint state
     def state_dict(self) -> dict:
-        """Everything a bit-identical resume needs, as tensors and plain containers."""
+        """Everything a bit-identical resume needs, as tensors and plain containers, all on the
+        CPU (the agent's export and the optimiser's state too: a resume may be on any device;
+        the optimiser's state moves to its weights' device when it is loaded)."""
         n = int(self.ep_len.max()) + 1  # frames in flight; the rest of ep_obs is stale
         return {
             "stats": asdict(self.stats),
@@ -228,7 +242,7 @@ class BaseTrainer(abc.ABC):
             "world": self.world.state_dict(),
             "obs": to_tensor(self.obs),
             "agent": self.agent.export(),
-            "optimizer": self.optimizer.state_dict(),
+            "optimizer": to_cpu(self.optimizer.state_dict()),
             "buffer": self.buffer.state_dict(),
             "curriculum": self.curriculum.state_dict(),
             "episodes": {

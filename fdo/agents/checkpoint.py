@@ -2,8 +2,10 @@
 
 ``checkpoint.pt`` (resumable) holds a trainer's ``state_dict``: tensors and plain containers
 only (nets, optimiser, replay rows, episodes in flight, world layouts, RNG states), read back
-with ``torch.load(weights_only=True)`` into a trainer rebuilt from the saved config. Older
-checkpoints pickled the whole trainer; they are refused with a message, and
+with ``torch.load(weights_only=True)`` into a trainer rebuilt from the saved config. Every
+tensor is saved on the CPU and read onto it, so a file written on a GPU resumes on a CPU and the
+other way round (the device is the caller's, not the config's). Older checkpoints pickled the
+whole trainer; they are refused with a message, and
 `convert_legacy_checkpoint` (``fdo convert``) rewrites one, reading only the classes such a
 trainer is made of.
 """
@@ -22,6 +24,7 @@ import torch
 
 from fdo.agents.config import TrainConfig
 from fdo.envs.registry import clip
+from fdo.nets.device import resolve_device
 
 CHECKPOINT_FORMAT = "fdo-trainer-v2"
 LEGACY_FORMAT = "fdo-trainer-v1"  # a pickled Trainer object
@@ -251,14 +254,18 @@ def read_trainer_file(path) -> dict:
     return data
 
 
-def load_trainer(path, config: TrainConfig | None = None):
+def load_trainer(path, config: TrainConfig | None = None, device=None):
     """Load a resumable checkpoint; if ``config`` is given it must equal the saved one, except
     for the fields that say how the run executes (``RUNTIME_FIELDS``) and its budget
     ``total_steps``, which may grow or shrink to no less than the steps already taken (extending
     a finished run). Epsilon's schedule is a fraction of ``total_steps``: a new budget re-times
-    it from the resume on (no change once both schedules have reached ``eps_final``)."""
+    it from the resume on (no change once both schedules have reached ``eps_final``).
+    ``device`` (``auto``, ``cpu``, ``cuda``, ``cuda:N``; None, the CPU) is where the trainer
+    goes on, whatever device wrote the file: it is read onto the CPU, then the weights and the
+    optimiser's state move there."""
     from fdo.agents.run import make_trainer
 
+    device = resolve_device(device)  # a GPU that is not here: refused before the file is read
     data = read_trainer_file(path)
     try:
         check_world(data["config"].get("env"))
@@ -281,7 +288,7 @@ def load_trainer(path, config: TrainConfig | None = None):
             )
         for name in RUNTIME_FIELDS | EXTENDABLE_FIELDS:
             setattr(saved, name, getattr(config, name))
-    trainer = make_trainer(saved)
+    trainer = make_trainer(saved, device)
     try:
         trainer.load_state_dict(data["state"])
     except (KeyError, TypeError, ValueError, IndexError, RuntimeError) as err:

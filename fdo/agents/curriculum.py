@@ -58,6 +58,6 @@ def choose_sequences(agent, obs: np.ndarray, candidates: np.ndarray, n_s: int) -
     n = len(obs)
     pick = np.zeros(n, dtype=np.int64)
     if n_s > 1:
-        values = agent.sequence_value(np.repeat(obs, n_s, axis=0), candidates).numpy()
+        values = agent.sequence_value(np.repeat(obs, n_s, axis=0), candidates).cpu().numpy()
         pick = values.reshape(n, n_s).argmin(1)
     return candidates.reshape(n, n_s, -1)[np.arange(n), pick]

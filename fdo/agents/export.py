@@ -4,6 +4,8 @@ A file is a dict of tensors and plain data (no pickled objects), read with
 ``torch.load(weights_only=True)`` so that opening one can never run code. Besides the weights it
 holds the training config, the shapes the nets were built for and plain extras such as the
 calibrated unsafe-action threshold ``kappa`` and the planner settings the agent ships with.
+The weights are saved on the CPU, whatever device the agent is on, and an agent is built on the
+CPU from a file (``fdo.agents.load_agent`` then moves it to the device asked for).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import torch
 
 from fdo.agents.checkpoint import check_world
 from fdo.agents.config import TrainConfig
+from fdo.nets.device import resolve_device
 
 
 class Exportable:
@@ -26,13 +29,16 @@ class Exportable:
     EXTRA: tuple[str, ...] = ()
 
     def export(self) -> dict:
+        weights = self.state_dict()
+        for name, value in weights.items():  # on the CPU: a file loads on any device
+            weights[name] = value.cpu()  # (the tensor itself if it is there already)
         return {
             "format": self.FORMAT,
             "config": self.config.to_dict(),
             "obs_shape": list(self.obs_shape),
             "n_actions": self.n_actions,
             "propositions": list(self.propositions),
-            "state_dict": self.state_dict(),
+            "state_dict": weights,
             **{name: getattr(self, name) for name in self.EXTRA},
             **self.build_extras(),
         }
@@ -112,8 +118,9 @@ def _check_extra(name: str, value):
 
 class AgentBase(Exportable, torch.nn.Module):
     """What every agent is built from: ``cls(config, obs_shape, n_actions, propositions,
-    **extras)``; a kind of agent says what it is for (``OPTIONS``, ``VECTOR_OBS``) and builds
-    its nets in `build` (``extras``: what its ``build_kwargs`` reads from a file). Option
+    device=None, **extras)``; a kind of agent says what it is for (``OPTIONS``, ``VECTOR_OBS``)
+    and builds its nets in `build` (``extras``: what its ``build_kwargs`` reads from a file),
+    on the CPU, then moved to ``device`` if one is given (``auto``, ``cpu``, ``cuda``). Option
     agents also get the subgoal set G of the propositions (``space``,
     `fdo.agents.subgoals.SubgoalSpace`); the formula baselines read formulas."""
 
@@ -122,7 +129,9 @@ class AgentBase(Exportable, torch.nn.Module):
     VECTOR_OBS = False
     """Its nets read vector observations (the continuous worlds)."""
 
-    def __init__(self, config: TrainConfig, obs_shape, n_actions: int, propositions, **extras):
+    def __init__(
+        self, config: TrainConfig, obs_shape, n_actions: int, propositions, *, device=None, **extras
+    ):
         from fdo.agents.config import FORMULA_METHODS
         from fdo.agents.subgoals import SubgoalSpace
 
@@ -139,11 +148,29 @@ class AgentBase(Exportable, torch.nn.Module):
         self._propositions = tuple(propositions)
         if self.OPTIONS:
             self.space = SubgoalSpace(self._propositions)
-        self.build(**extras)
+        self.build(**extras)  # on the CPU (its initial weights are the same on every device)
+        if device is not None:
+            self.to(resolve_device(device))
 
     def build(self, **extras) -> None:
         """The agent's nets, from ``self.config`` and the shapes."""
         raise NotImplementedError
+
+    @property
+    def device(self) -> torch.device:
+        """Where the agent's nets are: the CPU, unless moved (``agent.to(device)``,
+        ``fdo.agents.load_agent(path, device=...)``, a trainer's ``device``). Its methods take
+        NumPy arrays or tensors anywhere and move them here; what they return as tensors is
+        here too (``.cpu().numpy()`` brings it back)."""
+        device = self.__dict__.get("_device")
+        if device is None:  # looked up once: next(parameters()) costs ~15 us per call
+            params = next(self.parameters(), None)
+            device = self._device = torch.device("cpu") if params is None else params.device
+        return device
+
+    def _apply(self, fn, recurse=True):
+        self.__dict__.pop("_device", None)  # .to() and the like: look it up again
+        return super()._apply(fn, recurse)
 
     @property
     def propositions(self) -> tuple[str, ...]:

@@ -4,11 +4,11 @@
 
 from __future__ import annotations
 
-import numpy as np
 import torch
 
 from fdo.agents.export import AgentBase
 from fdo.nets.continuous import to_world
+from fdo.nets.device import as_device_tensor
 
 
 class GaussianAgent(AgentBase):
@@ -19,8 +19,9 @@ class GaussianAgent(AgentBase):
     norm: torch.nn.Module
 
     def features(self, obs) -> torch.Tensor:
-        """The observations as the nets read them (normalised if ``obs_norm``)."""
-        obs = as_tensor(obs, torch.float32)
+        """The observations as the nets read them (normalised if ``obs_norm``), on the agent's
+        device."""
+        obs = as_tensor(obs, torch.float32, self.device)
         return self.norm(obs) if self.config.ppo.obs_norm else obs
 
     def to_world(self, u):
@@ -31,10 +32,9 @@ class GaussianAgent(AgentBase):
         """No lagged copies: an on-policy update reads the nets as they were at collection."""
 
 
-def as_tensor(x, dtype: torch.dtype) -> torch.Tensor:
-    if isinstance(x, torch.Tensor):
-        return x.to(dtype)
-    return torch.as_tensor(np.asarray(x), dtype=dtype)
+def as_tensor(x, dtype: torch.dtype, device: torch.device | None = None) -> torch.Tensor:
+    """``x`` (NumPy or a tensor) as a tensor of ``dtype`` on ``device`` (None: the CPU)."""
+    return as_device_tensor(x, device, dtype)
 
 
 __all__ = ["GaussianAgent", "as_tensor"]

@@ -49,7 +49,7 @@ class OffPolicyTrainer(BaseTrainer):
 
     @torch.no_grad()
     def act(self, obs: np.ndarray, conditions) -> np.ndarray:
-        greedy = self.agent.q_values(obs, conditions).argmax(1).numpy()
+        greedy = self.agent.q_values(obs, conditions).argmax(1).cpu().numpy()
         explore = self.rng.random(len(obs)) < self.epsilon()
         random = self.rng.integers(0, self.n_actions, size=len(obs))
         return np.where(explore, random, greedy)

@@ -105,9 +105,11 @@ def columns(lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return t, col
 
 
-def entropy_noise(rng: np.random.Generator, rows: int, dim: int, squash: str):
+def entropy_noise(rng: np.random.Generator, rows: int, dim: int, squash: str, device=None):
     """Standard normal noise for the squashed action's entropy estimate of ``rows`` minibatch
-    rows (`fdo.nets.continuous.action_entropy`); None where the entropy is exact (``clip``)."""
+    rows (`fdo.nets.continuous.action_entropy`), drawn on the CPU and put on ``device``; None
+    where the entropy is exact (``clip``)."""
     if squash != "tanh":
         return None
-    return torch.from_numpy(rng.standard_normal((rows, dim)).astype(np.float32))
+    noise = torch.from_numpy(rng.standard_normal((rows, dim)).astype(np.float32))
+    return noise if device is None else noise.to(device)

@@ -102,5 +102,7 @@ def stack_episodes(episodes: list[dict]) -> dict[str, np.ndarray]:
     return out
 
 
-def as_tensor(x: np.ndarray) -> torch.Tensor:
-    return torch.from_numpy(np.ascontiguousarray(x))
+def as_tensor(x: np.ndarray, device: torch.device | None = None) -> torch.Tensor:
+    """Rows of the rollout as a tensor on ``device`` (None: the CPU, the array itself)."""
+    t = torch.from_numpy(np.ascontiguousarray(x))
+    return t if device is None else t.to(device)

@@ -33,6 +33,7 @@ from fdo.agents.checkpoint import load_trainer, remove_stale_temporaries, save_a
 from fdo.agents.config import TrainConfig
 from fdo.agents.off_policy import OffPolicyTrainer
 from fdo.logic.sampling import family_sampler
+from fdo.nets.device import resolve_device
 
 Evaluator = Callable[[BaseTrainer, int], dict]
 """``evaluator(trainer, episodes)``: one summary (success, episode_return, steps, optimality as
@@ -101,22 +102,24 @@ def _truncate(path: Path, env_steps: int) -> None:
     os.replace(tmp, path)
 
 
-def make_trainer(config: TrainConfig) -> BaseTrainer:
+def make_trainer(config: TrainConfig, device: str | torch.device | None = None) -> BaseTrainer:
     """Algorithm 1 for the option methods; the formula-conditioned DQN for GCN-LTL / GRU-LTL;
     in a world with continuous actions, PPO options (`fdo.agents.ppo.trainer.PPOTrainer`) or the
-    formula-conditioned PPO (`fdo.agents.formula.ppo.FormulaPPOTrainer`)."""
+    formula-conditioned PPO (`fdo.agents.formula.ppo.FormulaPPOTrainer`). ``device``: where
+    the nets train (`fdo.nets.device.resolve_device`: ``auto``, ``cpu``, ``cuda``, ``cuda:N``;
+    None, the CPU)."""
     from fdo.agents.dqn.trainer import Trainer
     from fdo.agents.formula.dqn import FormulaTrainer
 
     if config.on_policy and config.is_formula:  # Box actions, GCN-LTL / GRU-LTL: PPO on phi
         from fdo.agents.formula.ppo import FormulaPPOTrainer
 
-        return FormulaPPOTrainer(config)
+        return FormulaPPOTrainer(config, device)
     if config.on_policy:  # Box actions (the Navigation worlds): options trained with PPO
         from fdo.agents.ppo.trainer import PPOTrainer
 
-        return PPOTrainer(config)
-    return FormulaTrainer(config) if config.is_formula else Trainer(config)
+        return PPOTrainer(config, device)
+    return FormulaTrainer(config, device) if config.is_formula else Trainer(config, device)
 
 
 @contextmanager
@@ -168,23 +171,27 @@ def train(
     log_every: int | None = None,
     evaluator: Evaluator | None = None,
     locked: bool = False,
+    device: str | torch.device | None = None,
 ) -> BaseTrainer:
     """Train into ``out_dir`` under its lock (``locked``: the caller holds ``run_lock(out_dir)``
-    already, having taken it before touching anything in the directory)."""
+    already, having taken it before touching anything in the directory). ``device``: where the
+    nets train and are evaluated (``auto``, ``cpu``, ``cuda``, ``cuda:N``; None, the CPU); a
+    run option, not in ``config``: a run started on one device resumes on any."""
+    device = resolve_device(device)  # a GPU that is not here: refused before anything is done
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     with nullcontext() if locked else run_lock(out_dir):
         remove_stale_temporaries(out_dir)  # of a save killed midway: no save is in flight now
-        trainer = _open_run(config, out_dir, resume)
+        trainer = _open_run(config, out_dir, resume, device)
         _run(trainer, out_dir, progress, log_every, evaluator)
     return trainer
 
 
-def _open_run(config: TrainConfig, out_dir: Path, resume: bool) -> BaseTrainer:
+def _open_run(config: TrainConfig, out_dir: Path, resume: bool, device=None) -> BaseTrainer:
     ckpt = out_dir / "checkpoint.pt"
     logs = [n for n in ("progress.csv", "evals.csv") if (out_dir / n).exists()]
     if resume and ckpt.exists():
-        trainer = load_trainer(ckpt, config)
+        trainer = load_trainer(ckpt, config, device)
         _truncate(out_dir / "progress.csv", trainer.stats.env_steps)  # logged after the save
         _truncate(out_dir / "evals.csv", trainer.stats.last_eval)
         trainer.config.save(out_dir / "config.json")  # an extended budget is recorded too
@@ -196,7 +203,7 @@ def _open_run(config: TrainConfig, out_dir: Path, resume: bool) -> BaseTrainer:
         )
     if logs:
         raise FileExistsError(f"{out_dir} already holds a run; pass --resume or another --out")
-    trainer = make_trainer(config)
+    trainer = make_trainer(config, device)
     for family in config.eval_tasks:  # e.g. long:9 on 8 letters: fail now, not at 1st eval
         family_sampler(family)(np.random.default_rng(0), trainer.world.propositions)
     config.save(out_dir / "config.json")

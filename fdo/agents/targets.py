@@ -64,7 +64,7 @@ def no_value_continuation(
     """The No-value ablation's stand-in for V^-(s'; xi[1:]) in eq. 4: the next option's own
     greedy estimate max_a Q^-_{xi[1]}(s', a; xi[2:]) (``next_option_q``, already maximised) on
     the ``reached_rows`` of a batch of ``n``, whose subgoal was reached; 0 elsewhere."""
-    out = torch.zeros(n)
+    out = torch.zeros(n, device=next_option_q.device)
     out[reached_rows] = next_option_q
     return out
 
@@ -116,4 +116,5 @@ def return_bound(
         ret = -step_cost * (1 - gamma**k) / (1 - gamma) + gamma ** (k - 1) * reward_final
     else:
         ret = return_to_subgoal
-    return torch.where(reached, ret, torch.tensor(lowest_return(gamma, step_cost)))
+    lowest = torch.tensor(lowest_return(gamma, step_cost), device=ret.device)
+    return torch.where(reached, ret, lowest)

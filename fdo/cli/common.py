@@ -1,6 +1,6 @@
 """What every command shares: how it refuses bad input (``error: ...`` on stderr, exit status 2,
-no traceback), the check that an output path can be written, made before any work starts, and
-the write of an output whole or not at all."""
+no traceback), the check that an output path can be written, made before any work starts, the
+write of an output whole or not at all, and the ``--device`` the nets run on."""
 
 from __future__ import annotations
 
@@ -17,6 +17,32 @@ def fail(message: str) -> NoReturn:
     """Print ``error: message`` to stderr and exit with status 2 (bad input)."""
     typer.echo(f"error: {message}", err=True)
     raise typer.Exit(2)
+
+
+DEVICE_HELP = (
+    "where the nets run: auto (a CUDA GPU if torch sees one, else the CPU), cpu, cuda or "
+    "cuda:N; the results of this project were measured on the CPU"
+)
+
+
+def device_option():
+    """The ``--device`` option of the commands that run nets (default
+    `fdo.nets.device.DEFAULT_DEVICE`, the CPU)."""
+    from fdo.nets.device import DEFAULT_DEVICE
+
+    return typer.Option(DEFAULT_DEVICE, "--device", help=DEVICE_HELP)
+
+
+def resolve_device_option(spec: str):
+    """The ``torch.device`` of ``--device``; a device that is not here is refused (``fail``)
+    before any work starts: ``--device cuda: no CUDA device here (torch ..., built without
+    CUDA)``."""
+    from fdo.nets.device import DeviceError, resolve_device
+
+    try:
+        return resolve_device(spec)
+    except DeviceError as err:
+        fail(f"--device {spec.strip()}: {err.reason}")
 
 
 def _probe_directory(folder: Path) -> None:

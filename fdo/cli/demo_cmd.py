@@ -8,7 +8,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from fdo.cli.common import check_writable, fail
+from fdo.cli.common import check_writable, device_option, fail, resolve_device_option
 from fdo.cli.planner_options import describe_planner, resolve_planner, with_planner_options
 
 
@@ -20,6 +20,7 @@ def demo(
     seed: int = typer.Option(2024, min=0, help="seed of the layouts and tasks"),
     env: str | None = typer.Option(None, help="world (default: the one trained on)"),
     out: Path = typer.Option(Path("demo"), help="folder for the picture and animation"),
+    device: str = device_option(),
     planner: dict | None = None,
 ) -> None:
     """Solve unseen tasks zero-shot; print agent steps vs. optimal steps; draw one episode."""
@@ -43,9 +44,10 @@ def demo(
     from fdo.viz import draw_path, episode_figure
 
     check_writable(out, directory=True)
+    torch_device = resolve_device_option(device)
     seeds = [episode_seed(seed, i) for i in range(episodes)]
     try:
-        agent = load_agent(checkpoint)
+        agent = load_agent(checkpoint, torch_device)
         env_id = resolve_world(agent, env, str(checkpoint))
         config = resolve_planner(agent, planner or {})
         policy = make_policy(agent, config, env_id)

@@ -10,7 +10,7 @@ from rich.console import Console
 from rich.table import Table
 
 from fdo.agents.config import MAX_EVAL_EPISODES
-from fdo.cli.common import check_writable, fail
+from fdo.cli.common import check_writable, device_option, fail, resolve_device_option
 from fdo.cli.planner_options import describe_planner, resolve_planner, with_planner_options
 
 
@@ -38,6 +38,7 @@ def eval(
         help="write the settings and every episode as JSON ({settings, episodes}); "
         "fdo solve --replay runs any of its episodes again",
     ),
+    device: str = device_option(),
     planner: dict | None = None,
 ) -> None:
     """Evaluate with the MPC option planner; print success, return, steps and optimality."""
@@ -53,11 +54,12 @@ def eval(
     from fdo.logic import TASK_SETS, FormulaError
 
     check_writable(json_out)
+    torch_device = resolve_device_option(device)
     members = TASK_SETS.get(tasks, (tasks,))
     per_task: list = []
     interrupted = False
     try:
-        agent = load_agent(checkpoint)
+        agent = load_agent(checkpoint, torch_device)
         env_id = resolve_world(agent, env, str(checkpoint))
         config = resolve_planner(agent, planner or {})
         with _progress(len(members) * episodes) as advance:

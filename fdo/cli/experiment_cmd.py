@@ -8,7 +8,7 @@ from pathlib import Path
 
 import typer
 
-from fdo.cli.common import check_writable, fail_write
+from fdo.cli.common import check_writable, device_option, fail_write, resolve_device_option
 from fdo.cli.config_options import comma_names
 
 
@@ -80,13 +80,15 @@ def experiment(
     ),
     checkpoint: Path | None = typer.Option(None, help="fig10: the trained agent to draw"),
     seed: int = typer.Option(0, min=0, help="fig10: seed of the layout draw"),
+    device: str = device_option(),
 ) -> None:
     """Run a grid; finished runs are skipped, interrupted ones resume from their checkpoint.
     'fig10' instead draws heat maps of one option's value under different futures from
     --checkpoint (fig10.png, fig10.svg, fig10.json in OUT)."""
+    torch_device = resolve_device_option(device)
     if name == "fig10":
         check_writable(out or Path("runs/fig10"), directory=True)
-        _fig10(checkpoint, out or Path("runs/fig10"), seed)
+        _fig10(checkpoint, out or Path("runs/fig10"), seed, torch_device)
         return
     from fdo.evaluate.experiments import GRIDS, RunsKilled, Terminated, run_grid
 
@@ -121,6 +123,7 @@ def experiment(
             comma_names(envs),
             comma_names(methods),
             on_result=report,
+            device=torch_device,
         )
     except (RuntimeError, ValueError, TypeError) as err:
         typer.echo(f"error: {err}", err=True)
@@ -152,14 +155,14 @@ def experiment(
         raise typer.Exit(1)
 
 
-def _fig10(checkpoint: Path | None, out: Path, seed: int) -> None:
+def _fig10(checkpoint: Path | None, out: Path, seed: int, device=None) -> None:
     if checkpoint is None:
         raise typer.BadParameter("fig10 draws a trained agent: give --checkpoint PATH")
     from fdo.agents import load_agent
     from fdo.evaluate.fig10 import figure10
 
     try:
-        agent = load_agent(checkpoint)
+        agent = load_agent(checkpoint, device)
         written = figure10(agent, out, seed=seed, checkpoint=str(checkpoint))
     except (FileNotFoundError, ValueError) as err:
         typer.echo(f"error: {err}", err=True)

@@ -7,7 +7,13 @@ from pathlib import Path
 
 import typer
 
-from fdo.cli.common import check_writable, fail, write_output
+from fdo.cli.common import (
+    check_writable,
+    device_option,
+    fail,
+    resolve_device_option,
+    write_output,
+)
 from fdo.cli.planner_options import describe_planner, with_planner_options
 
 
@@ -48,6 +54,7 @@ def solve(
         "and planner settings it ran with (flags given here win)",
     ),
     record: int = typer.Option(0, min=0, help="with --replay: which episode (0 = the first)"),
+    device: str = device_option(),
     planner: dict | None = None,
 ) -> None:
     """Solve one task zero-shot and show how (subgoal sequence chosen at each re-plan)."""
@@ -68,6 +75,7 @@ def solve(
     from fdo.planner import PlannerConfig
 
     check_writable(gif)
+    torch_device = resolve_device_option(device)
     settings, episode = _replayed(replay, record) if replay is not None else ({}, None)
     if checkpoint is None:
         if not settings.get("checkpoint"):
@@ -81,7 +89,7 @@ def solve(
     if seed is None:
         seed = int(episode["seed"]) if episode is not None else 0
     try:
-        agent = load_agent(checkpoint)
+        agent = load_agent(checkpoint, torch_device)
         env_id = resolve_world(agent, env or settings.get("env"), str(checkpoint))
         stored = PlannerConfig.for_agent(agent).to_dict()
         config = PlannerConfig.from_dict(

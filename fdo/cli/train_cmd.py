@@ -10,7 +10,7 @@ import typer
 
 from fdo.agents.config import DQNConfig, PPOConfig, TrainConfig
 from fdo.agents.presets import TRAIN_PRESETS, preset
-from fdo.cli.common import check_writable, fail, fail_write
+from fdo.cli.common import check_writable, device_option, fail, fail_write, resolve_device_option
 from fdo.cli.config_options import config_parameters, overrides
 
 CONFIG_CLASSES = (TrainConfig, DQNConfig, PPOConfig)
@@ -67,6 +67,7 @@ def _train(
     quiet: bool,
     no_her: bool,
     no_value: bool,
+    device: str,
     **fields,
 ) -> None:
     from fdo.agents import TrainingError
@@ -78,6 +79,7 @@ def _train(
         values = overrides(CONFIG_CLASSES, fields)
     except ValueError as err:
         fail(str(err))
+    torch_device = resolve_device_option(device)  # a run option: not in the config
     if config_file is not None:
         base = _load_config_file(config_file)
     else:
@@ -108,11 +110,19 @@ def _train(
     check_writable(out, directory=True)
     if resume and not (Path(out) / "checkpoint.pt").exists():
         fail(f"nothing to resume in {out} (no checkpoint.pt there); drop --resume to start a run")
+    where = "" if torch_device.type == "cpu" else f" on {torch_device}"
     typer.echo(
-        f"training {config.method} on {config.env} for {config.total_steps:,} steps -> {out}"
+        f"training {config.method} on {config.env} for {config.total_steps:,} steps{where} -> {out}"
     )
     try:
-        train(config, out, resume=resume, progress=not quiet, evaluator=evaluate_trainer)
+        train(
+            config,
+            out,
+            resume=resume,
+            progress=not quiet,
+            evaluator=evaluate_trainer,
+            device=torch_device,
+        )
     except (
         FileExistsError,
         FileNotFoundError,
@@ -228,6 +238,12 @@ def _build():
             inspect.Parameter.KEYWORD_ONLY,
             annotation=bool,
             default=typer.Option(False, "--no-value", help="ablation: no multi-step value V"),
+        ),
+        inspect.Parameter(
+            "device",
+            inspect.Parameter.KEYWORD_ONLY,
+            annotation=str,
+            default=device_option(),
         ),
     ]
     train_command.__signature__ = inspect.Signature(

@@ -13,7 +13,9 @@ Backends: ``local`` runs jobs in a ``ProcessPoolExecutor`` (spawned processes: n
 state); ``ray`` submits each as a ``ray.remote(num_cpus=1)`` task with one torch thread, on a
 local instance that it starts and stops (``workers`` CPUs, default all) or, with ``address`` (or
 ``$RAY_ADDRESS``), on a running cluster (``fdo`` must then be installed on every node and the
-output folder must be on a shared filesystem).
+output folder must be on a shared filesystem). The ``device`` (``cpu`` unless asked) is every
+local job's: with ``cuda`` the pool's runs share the GPU; a Ray task reserves no GPU, so a Ray
+grid takes the CPU only.
 """
 
 from __future__ import annotations
@@ -126,6 +128,8 @@ class Job:
     seed: int
     config: dict
     out: str
+    device: str = "cpu"
+    """Where its nets train (``cpu``, ``cuda``, ``cuda:N``): a run option, not in ``config``."""
 
     @property
     def label(self) -> str:
@@ -218,7 +222,13 @@ def run_job(job: Job) -> JobResult:
                     elif path.exists():
                         path.unlink()
             trainer = train(
-                config, out, resume=True, progress=False, evaluator=evaluate_trainer, locked=True
+                config,
+                out,
+                resume=True,
+                progress=False,
+                evaluator=evaluate_trainer,
+                locked=True,
+                device=job.device,
             )
             seconds = time.time() - t0
             done = {"env_steps": trainer.stats.env_steps, "seconds": round(seconds, 1)}
@@ -474,18 +484,30 @@ def run_grid(
     envs: list[str] | None = None,
     variants: list[str] | None = None,
     on_result: Callable[[JobResult], None] | None = None,
+    device=None,
 ) -> list[JobResult]:
     """Run a named grid (``GRIDS``) or a custom one. On the local backend each job gets
     ``cores // workers`` torch threads; on Ray, one (it reserves one CPU per task), and
-    ``workers`` is the CPU count of the local instance it starts (ignored with ``address``)."""
+    ``workers`` is the CPU count of the local instance it starts (ignored with ``address``).
+    ``device`` (``auto``, ``cpu``, ``cuda``, ``cuda:N``; None, the CPU): where every local
+    job trains (a GPU is shared by the pool's runs)."""
+    from fdo.nets.device import resolve_device
+
     if isinstance(grid, str):
         if grid not in GRIDS:
             raise ValueError(f"unknown experiment {grid!r}; known: {', '.join(GRIDS)}")
         grid = GRIDS[grid]
+    device = resolve_device(device)  # a GPU that is not here: refused before any job starts
+    if backend == "ray" and device.type != "cpu":
+        raise ValueError(
+            f"device {str(device)!r}: a Ray task reserves one CPU and no GPU; train on a GPU "
+            "with the local backend"
+        )
     if backend == "ray":
         _import_ray()  # fail before any work
         threads = 1
     else:
         threads = max(1, (os.cpu_count() or 1) // (workers or os.cpu_count() or 1))
     jobs = grid_jobs(grid, out, seeds, steps, overrides, envs, variants, threads)
+    jobs = [replace(job, device=str(device)) for job in jobs]
     return run_jobs(jobs, backend, workers, address, on_result)

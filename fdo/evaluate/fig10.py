@@ -103,9 +103,9 @@ def option_heatmaps(
     for i, future in enumerate(futures):
         seq = np.tile(space.encode((goal, *future), width), (S, 1))
         with torch.no_grad():
-            q_all = agent.q_values(obs, seq).numpy()
+            q_all = agent.q_values(obs, seq).cpu().numpy()
             if v is not None:
-                v[i][valid] = agent.sequence_value(obs[cell_of], seq[cell_of]).numpy()
+                v[i][valid] = agent.sequence_value(obs[cell_of], seq[cell_of]).cpu().numpy()
         q[i][valid] = q_all[cell_of].max(1)
         matches = _matches(space, model, (goal, *future))
         through = sequence_through(model.next_state, matches, entry)[cell_of]  # (cells, S)

@@ -168,7 +168,7 @@ def _sensitivity(agent, states: np.ndarray, width: int):
     x = agent.features(states)
     means, stds, values = [], [], []
     for g in range(k):
-        seq = torch.full((m, width), space.pad, dtype=torch.long)
+        seq = torch.full((m, width), space.pad, dtype=torch.long, device=x.device)
         seq[:, 0] = g
         mean, std = agent.distribution(x, seq)
         means.append(mean)
@@ -183,7 +183,7 @@ def _sensitivity(agent, states: np.ndarray, width: int):
     if getattr(agent, "v", None) is not None and k >= 2:
         gaps = []
         for a, b in itertools.combinations(range(k), 2):
-            ab = torch.full((m, width), space.pad, dtype=torch.long)
+            ab = torch.full((m, width), space.pad, dtype=torch.long, device=x.device)
             ab[:, 0], ab[:, 1] = a, b
             ba = ab.clone()
             ba[:, 0], ba[:, 1] = b, a

@@ -70,8 +70,9 @@ class RunningNorm(nn.Module):
 
     @torch.no_grad()
     def update(self, x: torch.Tensor) -> None:
-        """Merge the mean and variance of the rows of ``x`` (Chan et al.'s parallel formula)."""
-        x = x.reshape(-1, x.shape[-1]).double()
+        """Merge the mean and variance of the rows of ``x`` (Chan et al.'s parallel formula);
+        ``x`` is moved to the statistics' device (a rollout's observations are on the CPU)."""
+        x = x.to(self.mean.device).reshape(-1, x.shape[-1]).double()
         n = x.shape[0]
         mean, var = x.mean(0), x.var(0, unbiased=False)
         total = self.count + n
@@ -85,6 +86,12 @@ class RunningNorm(nn.Module):
     def _load_from_state_dict(self, *args, **kwargs) -> None:
         super()._load_from_state_dict(*args, **kwargs)
         self._cache()
+
+    def _apply(self, fn, recurse=True):
+        """``.to(device)`` and the like move the buffers; the map cached from them follows."""
+        out = super()._apply(fn, recurse)
+        self._cache()
+        return out
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         y = (x - self._shift) * self._scale
@@ -120,7 +127,9 @@ class GoalRings(nn.Module):
         rings = x[:, self.start : self.start + self.k * self.bins].reshape(B, 1, self.k, self.bins)
         head = seq[:, : self.n]
         if head.shape[1] < self.n:  # a narrower batch: pad it
-            pad = torch.full((B, self.n - head.shape[1]), 2 * self.k, dtype=seq.dtype)
+            pad = torch.full(
+                (B, self.n - head.shape[1]), 2 * self.k, dtype=seq.dtype, device=seq.device
+            )
             head = torch.cat([head, pad], dim=1)
         mask = self.allowed[head].unsqueeze(-1)  # (B, n, k, 1)
         best = rings.masked_fill(~mask, -torch.inf).amax(2)  # (B, n, bins)

@@ -48,7 +48,8 @@ def _leading(seq: torch.Tensor, h: int, pad: int) -> torch.Tensor:
     """The first ``h`` columns of a padded sequence batch, padded further if it is narrower."""
     if seq.shape[1] >= h:
         return seq[:, :h]
-    return torch.cat([seq, torch.full((len(seq), h - seq.shape[1]), pad)], dim=1)
+    fill = torch.full((len(seq), h - seq.shape[1]), pad, device=seq.device)
+    return torch.cat([seq, fill], dim=1)
 
 
 def _with_planes(obs_shape, planes: int):

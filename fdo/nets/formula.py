@@ -130,11 +130,11 @@ def formula_graph(formula: Formula, propositions: tuple[str, ...]) -> FormulaGra
     return FormulaGraph(np.array(types, dtype=np.int64), e[:, 0], e[:, 1], e[:, 2])
 
 
-def _unique(formulas: Sequence[Formula]) -> tuple[list[Formula], torch.Tensor]:
-    """The distinct formulas of a batch and, per row, which of them it is."""
+def _unique(formulas: Sequence[Formula], device=None) -> tuple[list[Formula], torch.Tensor]:
+    """The distinct formulas of a batch and, per row, which of them it is (on ``device``)."""
     slot: dict[Formula, int] = {}
     rows = [slot.setdefault(f, len(slot)) for f in formulas]
-    return list(slot), torch.tensor(rows, dtype=torch.long)
+    return list(slot), torch.tensor(rows, dtype=torch.long, device=device)
 
 
 class RGCNFormulaEncoder(nn.Module):
@@ -175,7 +175,8 @@ class RGCNFormulaEncoder(nn.Module):
 
     def batch(self, formulas: Sequence[Formula]):
         """Node types, root positions, and the edges sorted by relation: operand and operator
-        positions, and per relation present its id and number of edges."""
+        positions (on the encoder's device), and per relation present its id and number of
+        edges."""
         graphs = [formula_graph(f, self.propositions) for f in formulas]
         sizes = np.array([g.n_nodes for g in graphs])
         roots = np.concatenate([[0], np.cumsum(sizes)[:-1]])
@@ -186,8 +187,10 @@ class RGCNFormulaEncoder(nn.Module):
         order = np.argsort(rel, kind="stable")
         rels, counts = np.unique(rel, return_counts=True)
         blocks = list(zip(rels.tolist(), counts.tolist()))
-        src, dst = torch.from_numpy(src[order]), torch.from_numpy(dst[order])
-        return torch.from_numpy(types), torch.from_numpy(roots), src, dst, blocks
+        device = self.embed.weight.device
+        src, dst = torch.from_numpy(src[order]).to(device), torch.from_numpy(dst[order]).to(device)
+        types, roots = torch.from_numpy(types).to(device), torch.from_numpy(roots).to(device)
+        return types, roots, src, dst, blocks
 
     def encode(self, types, roots, src, dst, blocks) -> torch.Tensor:
         d, w = self.dim, self.weight
@@ -210,7 +213,7 @@ class RGCNFormulaEncoder(nn.Module):
         return self.readout(h[roots])
 
     def forward(self, formulas: Sequence[Formula]) -> torch.Tensor:
-        distinct, rows = _unique(formulas)
+        distinct, rows = _unique(formulas, self.embed.weight.device)
         return self.encode(*self.batch(distinct))[rows]
 
 
@@ -274,13 +277,14 @@ class GRUFormulaEncoder(nn.Module):
         self.out_dim = dim
 
     def batch(self, formulas: Sequence[Formula]) -> tuple[torch.Tensor, torch.Tensor]:
-        """Padded token ids (G, L) and lengths (G,)."""
+        """Padded token ids (G, L), on the encoder's device, and lengths (G,), on the CPU (where
+        ``pack_padded_sequence`` reads them)."""
         ids = [token_ids(f, self.propositions) for f in formulas]
         lengths = np.array([len(x) for x in ids], dtype=np.int64)
         out = np.full((len(ids), lengths.max()), self.pad, dtype=np.int64)
         for b, x in enumerate(ids):
             out[b, : len(x)] = x
-        return torch.from_numpy(out), torch.from_numpy(lengths)
+        return torch.from_numpy(out).to(self.embed.weight.device), torch.from_numpy(lengths)
 
     def encode(self, ids: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
         packed = nn.utils.rnn.pack_padded_sequence(
@@ -290,7 +294,7 @@ class GRUFormulaEncoder(nn.Module):
         return self.proj(torch.cat([h[-2], h[-1]], dim=1))
 
     def forward(self, formulas: Sequence[Formula]) -> torch.Tensor:
-        distinct, rows = _unique(formulas)
+        distinct, rows = _unique(formulas, self.embed.weight.device)
         return self.encode(*self.batch(distinct))[rows]
 
 

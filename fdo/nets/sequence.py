@@ -53,7 +53,7 @@ class ChainGCN(nn.Module):
         distinct, slot = self._distinct(seq, lengths > 0)
         if invariant():  # each length apart: a row's rounds have its own size (fdo.nets.rows)
             own = (distinct != self.pad).sum(1)
-            h = torch.zeros(len(distinct), d)
+            h = torch.zeros(len(distinct), d, device=seq.device)
             for size in own.unique().tolist():
                 rows = own == size
                 h[rows] = self._rounds(distinct[rows, :size], size)

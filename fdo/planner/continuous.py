@@ -209,7 +209,7 @@ class ContinuousOptionPlanner(OptionPlanner):
         mean, std = padded(
             lambda o, q: self.agent.distribution(self.agent.features(o), q), obs[envs], seqs
         )  # every row as it would be alone (fdo.nets.rows): an episode acts as it would alone
-        mean, std = mean.numpy().astype(np.float64), std.numpy().astype(np.float64)
+        mean, std = mean.cpu().numpy().astype(np.float64), std.cpu().numpy().astype(np.float64)
         if self.config.stochastic:  # the option's Gaussian, as in training
             noise = np.stack([self.rngs[e].standard_normal(mean.shape[1]) for e in envs])
             mean = mean + std * noise

@@ -103,11 +103,11 @@ class OptionPlanner:
         """The planner's score of each sequence (``config.score``); sequences are non-empty."""
         score = self.config.score
         if score == "v" or self.agent.v is None:
-            return self.critic.sequence_value(obs, seqs).numpy()
+            return self.critic.sequence_value(obs, seqs).cpu().numpy()
         q = self._first_option_values(obs, seqs)
         if score == "q":  # V would go unused: skip its forward pass
-            return q.numpy()
-        return (0.5 * (self.critic.sequence_value(obs, seqs) + q)).numpy()
+            return q.cpu().numpy()
+        return (0.5 * (self.critic.sequence_value(obs, seqs) + q)).cpu().numpy()
 
     def _first_option_values(self, obs: np.ndarray, seqs: np.ndarray) -> torch.Tensor:
         """``score q``: the first option's own critic, max_a Q(s, a; xi[1:])."""
@@ -157,14 +157,14 @@ class OptionPlanner:
         if not envs:
             return actions
         plans = [self.option_sequence(self.plans[b]) for b in envs]
-        q = self.critic.q_values(obs[envs], self._encode(plans)).numpy()
+        q = self.critic.q_values(obs[envs], self._encode(plans)).cpu().numpy()
         if self.config.avoid_unsafe:
             pairs = [(i, g) for i, b in enumerate(envs) for g in self.unsafe[b]]
             if pairs:
                 rows = np.array([i for i, _ in pairs])
                 goals = np.full((len(pairs), 1), self.space.pad)
                 goals[:, 0] = [g for _, g in pairs]
-                unsafe_q = self.critic.q_values(obs[np.array(envs)[rows]], goals).numpy()
+                unsafe_q = self.critic.q_values(obs[np.array(envs)[rows]], goals).cpu().numpy()
                 for i in range(len(envs)):
                     allowed, danger = safe_actions(unsafe_q[rows == i], self.kappa)
                     if allowed.any():

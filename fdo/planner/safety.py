@@ -87,7 +87,7 @@ def calibrate_kappa(
         for q in range(agent.space.k):
             seq = np.full((len(states), 2), agent.space.pad)
             seq[:, 0] = q
-            values.append(agent.q_values(obs, seq).numpy())
+            values.append(agent.q_values(obs, seq).cpu().numpy())
             truth.append(model.label[model.next_state[states]] == q)
     v, t = np.concatenate(values).ravel(), np.concatenate(truth).ravel()
     best = (

@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from fdo.envs.core import view_symmetries
+from fdo.nets.device import as_device_tensor
 
 
 def turned(obs: torch.Tensor, k: int, flip: bool) -> torch.Tensor:
@@ -35,7 +36,8 @@ class SymmetricCritic:
         return getattr(self.agent, name)
 
     def _views(self, obs) -> torch.Tensor:
-        obs = torch.as_tensor(np.asarray(obs))
+        # turned where the critic runs (a critic that names no device: the CPU)
+        obs = as_device_tensor(obs, getattr(self.agent, "device", None))
         if obs.ndim != 4 or obs.shape[-1] != obs.shape[-2]:
             raise ValueError(f"symmetric critics need square image views, got {tuple(obs.shape)}")
         return torch.cat([turned(obs, k, flip) for k, flip, _ in self.symmetries])
@@ -48,7 +50,7 @@ class SymmetricCritic:
         q = self.agent.q_values(self._views(obs), self._repeat(sequences), target)
         q = q.reshape(len(self.symmetries), n, -1)
         # Q(s, a) ~ Q(T s, perm_T[a]): gather each view's values back into the original actions
-        index = self._perms[:, None, :].expand(-1, n, -1)
+        index = self._perms.to(q.device)[:, None, :].expand(-1, n, -1)
         return torch.gather(q, 2, index).mean(0)
 
     def sequence_value(self, obs, sequences, target: bool = False) -> torch.Tensor:

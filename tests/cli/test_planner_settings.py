@@ -22,8 +22,8 @@ def stored(monkeypatch):
     real = fdo.agents.load_agent
 
     def with_settings(settings):
-        def load(path):
-            agent = real(path)
+        def load(path, *args, **kwargs):  # the commands pass their --device on
+            agent = real(path, *args, **kwargs)
             agent.planner = settings
             return agent
 
@@ -176,8 +176,8 @@ def test_an_agent_without_v_refuses_the_mean_score(monkeypatch):
 
     real = fdo.agents.load_agent
 
-    def no_value(path):
-        agent = real(path)
+    def no_value(path, *args, **kwargs):
+        agent = real(path, *args, **kwargs)
         agent.v = None  # as the No-value ablation ships
         return agent
 

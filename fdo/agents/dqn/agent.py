@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import copy
 
-import numpy as np
 import torch
 
 from fdo.agents.export import AgentBase
 from fdo.envs import make_batch, resolve_env_id
 from fdo.nets import OptionCritic, SequenceValue
+from fdo.nets.device import as_device_tensor
 
 
 class Agent(AgentBase):
@@ -66,9 +66,9 @@ class Agent(AgentBase):
         if self.v is not None:
             self.v_target.load_state_dict(self.v.state_dict())
 
-    @staticmethod
-    def tensor(x, dtype=None) -> torch.Tensor:
-        return torch.as_tensor(np.asarray(x), dtype=dtype)
+    def tensor(self, x, dtype=None) -> torch.Tensor:
+        """An input (NumPy or a tensor) on the agent's device."""
+        return as_device_tensor(x, self.device, dtype)
 
     def q_values(self, obs, sequences, target: bool = False) -> torch.Tensor:
         """Q_{xi[0]}(s, .; xi[1:]) for remaining sequences xi (padded; xi[0] must exist)."""

@@ -79,19 +79,19 @@ class Trainer(OptionEpisodes, OffPolicyTrainer):
     def update(self, with_q: bool = True, with_v: bool = True) -> None:
         c, agent = self.config, self.agent
         batch = self.buffer.sample(c.dqn.batch_size, self.rng)
-        obs = torch.from_numpy(batch["obs"])
-        seq = torch.from_numpy(batch["sequences"])
+        obs = self.tensor(batch["obs"])
+        seq = self.tensor(batch["sequences"])
         goal, future = seq[:, 0], seq[:, 1:]
-        beta = torch.from_numpy(batch["beta"])
+        beta = self.tensor(batch["beta"])
         with torch.no_grad():  # every V^- of eq. 2 and eq. 4, in one pass of the lagged V
             v_at_subgoal, v_unreached, v_next = self._lagged_values(
                 batch, obs, seq, future, beta, with_q and c.has_value, with_v
             )
-        loss = torch.zeros(())
+        loss = torch.zeros((), device=self.device)
         if with_q:
             with torch.no_grad():
                 target = self._q_target(batch, goal, future, beta, v_next)
-            q = agent.q(obs, goal, future).gather(1, torch.from_numpy(batch["actions"])[:, None])
+            q = agent.q(obs, goal, future).gather(1, self.tensor(batch["actions"])[:, None])
             q_loss = F.smooth_l1_loss(q.squeeze(1), target)  # eq. 5
             loss = loss + q_loss
             self.stats.q_loss = float(q_loss.detach())
@@ -107,7 +107,7 @@ class Trainer(OptionEpisodes, OffPolicyTrainer):
     def _q_target(self, batch, goal, future, beta, v_next) -> torch.Tensor:
         """Eq. 4, with what each method pays at a reached subgoal, then the switches."""
         c = self.config
-        rewards = torch.from_numpy(batch["rewards"])
+        rewards = self.tensor(batch["rewards"])
         if c.myopic:  # A.4: paid for its own subgoal only; nothing after it
             rewards = myopic_reward(beta, c.reward_final, c.step_cost)
             at_subgoal = torch.zeros_like(rewards)
@@ -118,13 +118,13 @@ class Trainer(OptionEpisodes, OffPolicyTrainer):
         q_next = self._next_option_value(batch, goal, future)
         target = q_target(rewards, beta, at_subgoal, q_next, c.gamma)  # eq. 4
         if c.dqn.q_return_bound:
-            reached = torch.from_numpy(batch["has_boot"])
+            reached = self.tensor(batch["has_boot"])
             if not c.myopic:  # only the last subgoal's return is exact
                 reached = reached & (future[:, 0] == self.space.pad)
             bound = return_bound(
                 reached,
-                torch.from_numpy(batch["boot_offset"]),
-                torch.from_numpy(batch["mc_sub"]),
+                self.tensor(batch["boot_offset"]),
+                self.tensor(batch["mc_sub"]),
                 c.myopic,
                 c.gamma,
                 c.reward_final,
@@ -138,12 +138,12 @@ class Trainer(OptionEpisodes, OffPolicyTrainer):
         floor if ``v_q_floor``, clipped."""
         m = len(obs)
         target = v_target(
-            torch.from_numpy(batch["mc_sub"][:m]),
-            torch.from_numpy(batch["boot_offset"][:m]),
+            self.tensor(batch["mc_sub"][:m]),
+            self.tensor(batch["boot_offset"][:m]),
             v_at_subgoal,
-            torch.from_numpy(batch["has_boot"][:m]),
+            self.tensor(batch["has_boot"][:m]),
             v_unreached,
-            torch.from_numpy(batch["mc_end"][:m]),
+            self.tensor(batch["mc_end"][:m]),
             self.config.gamma,
         )  # eq. 2
         if self.config.dqn.v_q_floor:
@@ -159,11 +159,11 @@ class Trainer(OptionEpisodes, OffPolicyTrainer):
     def _next_option_value(self, batch, goal, future) -> torch.Tensor:
         """max_a' Q_g^-(s', a'; xi), double-DQN style if configured, on the rows whose subgoal
         is not reached at s' (eq. 4 weighs it by 1 - beta; about a third of a batch needs none)."""
-        out = torch.zeros(len(goal))
-        rows = torch.from_numpy(np.flatnonzero(batch["beta"] == 0))
+        out = torch.zeros(len(goal), device=self.device)
+        rows = self.tensor(np.flatnonzero(batch["beta"] == 0))
         if len(rows) == 0:
             return out
-        next_obs = torch.from_numpy(batch["next_obs"])[rows]
+        next_obs = self.tensor(batch["next_obs"])[rows]
         goal, future = goal[rows], future[rows]
         q_next = self.agent.q_target(next_obs, goal, future)
         if self.config.dqn.double_q:
@@ -180,9 +180,11 @@ class Trainer(OptionEpisodes, OffPolicyTrainer):
         V^-(s'; xi[1:]) for eq. 4 (on the Q rows whose subgoal is reached at s'). Rows that need
         no value stay out of the pass (they get 0)."""
         m, pad = self.config.v_batch_size, self.space.pad
-        v_at_subgoal, v_unreached, v_next = torch.zeros(m), torch.zeros(m), torch.zeros(len(beta))
-        none = torch.zeros(0, dtype=torch.long)
-        has_boot = torch.from_numpy(batch["has_boot"][:m])
+        dev = self.device
+        v_at_subgoal, v_unreached = torch.zeros(m, device=dev), torch.zeros(m, device=dev)
+        v_next = torch.zeros(len(beta), device=dev)
+        none = torch.zeros(0, dtype=torch.long, device=dev)
+        has_boot = self.tensor(batch["has_boot"][:m])
         reached, unreached = none, none
         if for_v:
             reached, unreached = has_boot.nonzero().squeeze(1), (~has_boot).nonzero().squeeze(1)
@@ -190,11 +192,11 @@ class Trainer(OptionEpisodes, OffPolicyTrainer):
         if for_q:
             at_subgoal = ((beta > 0) & (future[:, 0] != pad)).nonzero().squeeze(1)
         # the remaining sequence xi[1:], padded back to the stored width
-        rest = torch.cat([future, torch.full((len(future), 1), pad)], dim=1)
+        rest = torch.cat([future, torch.full((len(future), 1), pad, device=dev)], dim=1)
         parts = [
-            (torch.from_numpy(batch["boot_obs"][:m])[reached], rest[:m][reached]),
+            (self.tensor(batch["boot_obs"][:m])[reached], rest[:m][reached]),
             (obs[:m][unreached], seq[:m][unreached]),
-            (torch.from_numpy(batch["next_obs"])[at_subgoal], rest[at_subgoal]),
+            (self.tensor(batch["next_obs"])[at_subgoal], rest[at_subgoal]),
         ]
         sizes = [len(o) for o, _ in parts]
         if sum(sizes) == 0:
@@ -209,8 +211,8 @@ class Trainer(OptionEpisodes, OffPolicyTrainer):
     def _next_option_estimate(self, batch, future, beta) -> torch.Tensor:
         """The No-value ablation's continuation: the next option's greedy lagged estimate."""
         rows = ((beta > 0) & (future[:, 0] != self.space.pad)).nonzero().squeeze(1)
-        next_obs = torch.from_numpy(batch["next_obs"])[rows]
-        estimate = torch.zeros(0)
+        next_obs = self.tensor(batch["next_obs"])[rows]
+        estimate = torch.zeros(0, device=self.device)
         if len(rows):
             estimate = self.agent.sequence_value(next_obs, future[rows], target=True)
         return no_value_continuation(len(beta), rows, estimate)

@@ -19,6 +19,7 @@ from fdo.agents.config import TrainConfig
 from fdo.agents.export import AgentBase
 from fdo.logic import FALSE, TRUE, Formula, progress
 from fdo.nets import FormulaCritic
+from fdo.nets.device import as_device_tensor
 
 FORMAT = "fdo-formula-agent-v1"
 
@@ -58,7 +59,7 @@ class FormulaAgent(TaskConditioned, AgentBase):
 
     def q_values(self, obs, formulas: Sequence[Formula], target: bool = False) -> torch.Tensor:
         net = self.q_target if target else self.q
-        return net(torch.as_tensor(np.asarray(obs)), list(formulas))
+        return net(as_device_tensor(obs, self.device), list(formulas))
 
 
 class TaskExecution:
@@ -104,5 +105,5 @@ class FormulaPolicy(TaskExecution):
         actions = np.zeros(len(obs), dtype=np.int64)
         live, phi = self.live_conditions()
         if len(live):
-            actions[live] = self.agent.q_values(obs[live], phi).argmax(1).numpy()
+            actions[live] = self.agent.q_values(obs[live], phi).argmax(1).cpu().numpy()
         return actions

@@ -50,10 +50,10 @@ class FormulaTrainer(FormulaTasks, OffPolicyTrainer):
     def update(self) -> None:
         c, agent = self.config, self.agent
         batch = self.buffer.sample(c.dqn.batch_size, self.rng)
-        obs = torch.from_numpy(batch["obs"])
-        next_obs = torch.from_numpy(batch["next_obs"])
-        rewards = torch.from_numpy(batch["rewards"])
-        live = 1.0 - torch.from_numpy(batch["terminal"]).float()
+        obs = self.tensor(batch["obs"])
+        next_obs = self.tensor(batch["next_obs"])
+        rewards = self.tensor(batch["rewards"])
+        live = 1.0 - self.tensor(batch["terminal"]).float()
         with torch.no_grad():
             next_q = agent.q_target(next_obs, batch["next_formulas"])
             if c.dqn.double_q:
@@ -62,7 +62,7 @@ class FormulaTrainer(FormulaTasks, OffPolicyTrainer):
             else:
                 next_v = next_q.max(1).values
             target = rewards + c.gamma * live * next_v
-        actions = torch.from_numpy(batch["actions"])[:, None]
+        actions = self.tensor(batch["actions"])[:, None]
         q = agent.q(obs, batch["formulas"]).gather(1, actions).squeeze(1)
         loss = F.smooth_l1_loss(q, target)
         self.stats.q_loss = float(loss.detach())

@@ -128,12 +128,13 @@ class FormulaPPOTrainer(FormulaTasks, OnPolicyTrainer):
 
     def update(self, data: dict, x: torch.Tensor, rows: np.ndarray) -> None:
         """One minibatch: PPO's clipped loss and the critic's regression, one Adam step."""
-        c, idx = self.config, torch.from_numpy(rows)
+        c, idx = self.config, self.tensor(rows)
         formulas = [data["formulas"][i] for i in rows]
-        noise = entropy_noise(self.rng, len(rows), self.n_actions, c.ppo.action_squash)
+        noise = entropy_noise(self.rng, len(rows), self.n_actions, c.ppo.action_squash, idx.device)
         logp, entropy, value = self.agent.evaluate(x[idx], formulas, data["actions"][idx], noise)
         batch = {k: data[k][idx] for k in ("logp", "adv", "ret")}  # V -> GAE return
-        self.ppo_step(logp, entropy, value, {**batch, "weight": torch.ones(len(rows))})
+        weight = torch.ones(len(rows), device=self.device)
+        self.ppo_step(logp, entropy, value, {**batch, "weight": weight})
 
     @torch.no_grad()
     def _rollout_rows(self) -> dict:
@@ -147,12 +148,14 @@ class FormulaPPOTrainer(FormulaTasks, OnPolicyTrainer):
         boot = np.zeros(T * B, dtype=np.float32)  # 0 once the task is true or false
         if len(cut):
             following = r.flat("next_formulas")
-            boot[cut] = self.agent.value(
-                r.next_obs.reshape(T * B, -1)[cut], [following[i] for i in cut]
-            ).numpy()
+            boot[cut] = (
+                self.agent.value(r.next_obs.reshape(T * B, -1)[cut], [following[i] for i in cut])
+                .cpu()
+                .numpy()
+            )
         next_values = bootstrap_values(r.value, cont, boot.reshape(T, B))
         adv, ret = option_gae(r.reward, r.value, next_values, cont, c.gamma, c.ppo.gae_lambda)
-        flat = lambda a: as_tensor(a.reshape(T * B, *a.shape[2:]))  # noqa: E731
+        flat = lambda a: as_tensor(a.reshape(T * B, *a.shape[2:]), self.device)  # noqa: E731
         return dict(
             obs=r.obs.reshape(T * B, -1),
             formulas=r.flat("formulas"),

@@ -131,9 +131,13 @@ class FormulaPPOAgent(TaskConditioned, GaussianAgent):
         normal, the caller's generator) samples the Gaussian; None acts with its mean."""
         x = self.features(obs)
         mean, std = self.actor(x, formulas)
-        actions = mean if noise is None else mean + std * torch.from_numpy(noise).float()
+        if noise is not None:  # drawn on the CPU (the caller's generator), whatever the device
+            actions = mean + std * torch.from_numpy(noise).to(mean.device, torch.float32)
+        else:
+            actions = mean
         logp = gaussian_log_prob(mean, std, actions)
-        return actions.numpy(), logp.numpy(), self.critic(x, formulas).numpy()
+        value = self.critic(x, formulas)
+        return actions.cpu().numpy(), logp.cpu().numpy(), value.cpu().numpy()
 
     @torch.no_grad()
     def value(self, obs, formulas) -> torch.Tensor:
@@ -167,7 +171,7 @@ class FormulaGaussianPolicy(TaskExecution):
         if len(live) == 0:
             return actions
         mean, std = self.agent.distribution(self.agent.features(obs[live]), phi)
-        mean, std = mean.numpy().astype(np.float64), std.numpy().astype(np.float64)
+        mean, std = mean.cpu().numpy().astype(np.float64), std.cpu().numpy().astype(np.float64)
         if self.stochastic:  # a ~ pi(. | s; phi), as in training
             noise = np.stack([self.rngs[b].standard_normal(mean.shape[1]) for b in live])
             mean = mean + std * noise

@@ -35,7 +35,7 @@ class FormulaTasks:
     """The episodes of a formula baseline's learner (a mixin before its learner layer:
     ``class X(FormulaTasks, OffPolicyTrainer)``): tasks drawn, progressed and rewarded."""
 
-    def __init__(self, config):
+    def __init__(self, config, device=None):
         if not config.is_formula:
             raise ValueError(
                 f"{type(self).__name__} trains gcn-ltl / gru-ltl, not {config.method!r}"
@@ -47,7 +47,7 @@ class FormulaTasks:
         self.tasks: list[Formula] = [TRUE] * B  # the task as drawn
         self.live: list[Formula] = [TRUE] * B  # the task progressed so far
         self.ep_phi: list[list[Formula]] = [[] for _ in range(B)]  # what the nets saw per frame
-        super().__init__(config)
+        super().__init__(config, device)
 
     def make_episode_arrays(self) -> None:
         self.ep_rewards = np.zeros((self.config.num_envs, self.limit), dtype=np.float32)

@@ -74,10 +74,10 @@ class PPOAgent(GaussianAgent):
         return {"rings": tuple(int(v) for v in rings)}
 
     # ------------------------------------------------------------------ the nets' inputs
-    @staticmethod
-    def split(sequences) -> tuple[torch.Tensor, torch.Tensor]:
-        """(goal xi[0], future xi[1:]) of remaining sequences (padded; xi[0] must exist)."""
-        seq = as_tensor(sequences, torch.long)
+    def split(self, sequences) -> tuple[torch.Tensor, torch.Tensor]:
+        """(goal xi[0], future xi[1:]) of remaining sequences (padded; xi[0] must exist), on
+        the agent's device."""
+        seq = as_tensor(sequences, torch.long, self.device)
         return seq[:, 0], seq[:, 1:]
 
     # ------------------------------------------------------------------ the option's policy
@@ -124,10 +124,13 @@ class PPOAgent(GaussianAgent):
         goal, future = self.split(sequences)
         mean, std = self.actor(x, goal, future)
         self._check_finite(mean, std)
-        actions = mean if noise is None else mean + std * torch.from_numpy(noise).float()
+        if noise is not None:  # drawn on the CPU (the caller's generator), whatever the device
+            actions = mean + std * torch.from_numpy(noise).to(mean.device, torch.float32)
+        else:
+            actions = mean
         logp = gaussian_log_prob(mean, std, actions)
         value = self.critic(x, goal, future)
-        return actions.numpy(), logp.numpy(), value.numpy()
+        return actions.cpu().numpy(), logp.cpu().numpy(), value.cpu().numpy()
 
     @torch.no_grad()
     def option_value(self, obs, sequences) -> torch.Tensor:
@@ -142,7 +145,7 @@ class PPOAgent(GaussianAgent):
         `fdo.agents.Agent.sequence_value`. Empty sequences are worth 0. (``target`` is accepted
         for the planner's signature; an on-policy learner has no lagged nets.)"""
         if self.v is not None:
-            return self.v(self.features(obs), as_tensor(sequences, torch.long))
+            return self.v(self.features(obs), as_tensor(sequences, torch.long, self.device))
         return self.first_option_value(obs, sequences)
 
     @torch.no_grad()
@@ -151,7 +154,7 @@ class PPOAgent(GaussianAgent):
         No-value ablation's ranking; the myopic Option baseline's critic discounted a step per
         further subgoal); empty sequences are worth 0. An FDO agent has it too: the planner's
         ``score q`` ranks by it, to measure what V adds at planning time."""
-        seq = as_tensor(sequences, torch.long)
+        seq = as_tensor(sequences, torch.long, self.device)
         x = self.features(obs)
         empty = seq[:, 0] == self.space.pad
         goal = seq[:, 0].clamp(max=self.space.n - 1)

@@ -119,7 +119,7 @@ class PPOTrainer(OptionEpisodes, OnPolicyTrainer):
         c = self.config
         on_policy = self._rollout_rows()  # GAE of the rollout, cut at option boundaries
         hindsight = self._hindsight_rows()  # the relabelled episodes, under xi'
-        data = _concat(on_policy, hindsight)
+        data = _concat(on_policy, hindsight, self.device)
         data["x"] = self.agent.features(data.pop("obs"))  # normalised once for all epochs
         values = None
         if c.has_value:  # eq. 2's targets, or the sequence's TD(lambda) returns
@@ -140,14 +140,14 @@ class PPOTrainer(OptionEpisodes, OnPolicyTrainer):
     def update(self, data: dict, rows: np.ndarray, values: dict | None, v_rows) -> None:
         """One minibatch: PPO's clipped loss, the option critic's and V's regressions, one
         Adam step on their sum (as the grid learner sums Q's and V's losses)."""
-        c, agent, idx = self.config, self.agent, torch.from_numpy(rows)
-        noise = entropy_noise(self.rng, len(rows), self.n_actions, c.ppo.action_squash)
+        c, agent, idx = self.config, self.agent, self.tensor(rows)
+        noise = entropy_noise(self.rng, len(rows), self.n_actions, c.ppo.action_squash, idx.device)
         logp, entropy, value = agent.evaluate(  # pi_g and V_g of the minibatch (V_g -> GAE)
             data["x"][idx], data["seq"][idx], data["actions"][idx], noise
         )
         v_loss = None
         if v_rows is not None:  # eq. 3 on eq. 2's targets
-            v = torch.from_numpy(v_rows)
+            v = self.tensor(v_rows)
             error = agent.v(values["x"][v], values["seq"][v]) - values["target"][v]
             v_loss = 0.5 * error.pow(2).mean()
             self.stats.v_loss = float(v_loss.detach())
@@ -162,8 +162,8 @@ class PPOTrainer(OptionEpisodes, OnPolicyTrainer):
         nothing for the myopic Option baseline (and nothing after the last subgoal)."""
         c = self.config
         if c.myopic or len(rest) == 0:
-            return torch.zeros(len(rest))
-        rest_t = torch.from_numpy(rest)
+            return torch.zeros(len(rest), device=self.device)
+        rest_t = self.tensor(rest)
         if c.has_value:
             return self.agent.v(x_next, rest_t)
         empty = rest_t[:, 0] == self.space.pad
@@ -180,9 +180,9 @@ class PPOTrainer(OptionEpisodes, OnPolicyTrainer):
         switch = np.flatnonzero(beta & ~last)
         own = np.flatnonzero(own)
         x = self.agent.features(next_obs[switch])
-        boot[switch] = self._continuation(x, remaining(seq[switch], self.space.pad))
+        boot[switch] = self._continuation(x, remaining(seq[switch], self.space.pad)).cpu().numpy()
         if len(own):
-            boot[own] = self.agent.option_value(next_obs[own], seq[own]).numpy()
+            boot[own] = self.agent.option_value(next_obs[own], seq[own]).cpu().numpy()
         return boot
 
     def _rollout_rows(self) -> dict:
@@ -220,21 +220,21 @@ class PPOTrainer(OptionEpisodes, OnPolicyTrainer):
         seq, beta = ep["sequences"], ep["beta"].astype(bool)
         last = beta & (remaining(seq, self.space.pad)[:, 0] == self.space.pad)
         x = self.agent.features(ep["obs"])
-        logp_old, _, value = self.agent.evaluate(x, seq, torch.from_numpy(ep["actions"]))
+        logp_old, _, value = self.agent.evaluate(x, seq, self.tensor(ep["actions"]))
         reward = ep["rewards"]
         if c.myopic:
             reward = myopic_reward(ep["beta"], c.reward_final, c.step_cost)
         boot = self._boot(ep["next_obs"], seq, beta, last, np.zeros(len(seq), bool))
         t, col = columns(ep["lengths"])
         grid = lambda a, fill=0: _grid(a, t, col, len(ep["lengths"]), fill)  # noqa: E731
-        value = value.numpy()
+        value = value.cpu().numpy()
         cont = grid(~beta, False)  # a relabelled episode ends at its last subgoal (beta)
         next_values = bootstrap_values(grid(value), cont, grid(boot))
         adv, ret = option_gae(
             grid(reward), grid(value), next_values, cont, c.gamma, c.ppo.gae_lambda
         )
         ret = self._clip_returns(ret)
-        logp_old = logp_old.numpy()
+        logp_old = logp_old.cpu().numpy()
         rows = dict(
             obs=ep["obs"],
             seq=seq,
@@ -258,19 +258,20 @@ class PPOTrainer(OptionEpisodes, OnPolicyTrainer):
         # one pass of V: V(s_t'; xi[1:]) where xi[0] is reached, V(s_t; xi) where it is not
         x = np.where(has_boot[:, None], ep["boot_obs"], ep["obs"])
         s = np.where(has_boot[:, None], remaining(seq, self.space.pad), seq)
-        lagged = self.agent.v(self.agent.features(x), torch.from_numpy(s))
+        lagged = self.agent.v(self.agent.features(x), self.tensor(s))
+        dev = self.device
         target = v_target(
-            as_tensor(ep["mc_sub"]),
-            as_tensor(ep["boot_offset"]),
+            as_tensor(ep["mc_sub"], dev),
+            as_tensor(ep["boot_offset"], dev),
             lagged,
-            as_tensor(has_boot),
+            as_tensor(has_boot, dev),
             lagged,
-            as_tensor(ep["mc_end"]),
+            as_tensor(ep["mc_end"], dev),
             c.gamma,
         )  # eq. 2
         if c.clip_targets:
             target = clip_target(target, c.gamma, c.reward_final, c.step_cost)
-        return dict(x=self.agent.features(ep["obs"]), seq=torch.from_numpy(seq), target=target)
+        return dict(x=self.agent.features(ep["obs"]), seq=self.tensor(seq), target=target)
 
     @torch.no_grad()
     def _value_lambda_rows(self) -> dict:
@@ -284,16 +285,16 @@ class PPOTrainer(OptionEpisodes, OnPolicyTrainer):
         T, B = r.steps, r.num_envs
         seq, beta, last = _flat(r.seq), _flat(r.beta), _flat(r.last)
         x = agent.features(_flat(r.obs))
-        values = agent.v(x, torch.from_numpy(seq)).numpy().reshape(T, B)
+        values = agent.v(x, self.tensor(seq)).cpu().numpy().reshape(T, B)
         after = np.where(beta[:, None], remaining(seq, self.space.pad), seq)  # xi_{t+1}
-        boot = agent.v(agent.features(_flat(r.next_obs)), torch.from_numpy(after)).numpy()
+        boot = agent.v(agent.features(_flat(r.next_obs)), self.tensor(after)).cpu().numpy()
         boot = np.where(last, 0.0, boot).astype(np.float32).reshape(T, B)
         cont = ~r.last & ~r.truncated
         cont[-1] = False
         next_values = bootstrap_values(values, cont, boot)
         _, ret = option_gae(r.reward, values, next_values, cont, c.gamma, c.ppo.gae_lambda)
-        target = torch.from_numpy(self._clip_returns(ret).reshape(T * B))
-        return dict(x=x, seq=torch.from_numpy(seq), target=target)
+        target = self.tensor(self._clip_returns(ret).reshape(T * B))
+        return dict(x=x, seq=self.tensor(seq), target=target)
 
     def _clip_returns(self, ret: np.ndarray) -> np.ndarray:
         """``clip_targets``: the option critic's GAE returns within the returns an option can
@@ -336,7 +337,7 @@ def _grid(a: np.ndarray, t: np.ndarray, col: np.ndarray, n_cols: int, fill=0) ->
     return out
 
 
-def _concat(a: dict, b: dict | None) -> dict:
-    """Rows of both parts, as tensors."""
+def _concat(a: dict, b: dict | None, device: torch.device | None = None) -> dict:
+    """Rows of both parts, as tensors on ``device``."""
     rows = a if b is None else {k: np.concatenate([a[k], b[k]]) for k in a}
-    return {k: as_tensor(v) for k, v in rows.items()}
+    return {k: as_tensor(v, device) for k, v in rows.items()}
