@@ -19,8 +19,8 @@ import numpy as np
 import torch
 
 from fdo.agents import preset
-from fdo.agents.buffer import EpisodeReplay
-from fdo.agents.dqn.trainer import Trainer
+from fdo.agents.off_policy.replay import EpisodeReplay
+from fdo.agents.options.dqn.trainer import Trainer
 
 
 def timed(obj, name, bucket):

@@ -25,7 +25,7 @@ import torch
 from fdo.agents import load_agent
 from fdo.agents.formula.agent import FormulaPolicy
 from fdo.evaluate import summarize, zero_shot
-from fdo.logic.sampling import sample_dnf, sample_long_horizon, sample_recursive
+from fdo.logic.ttl.sampling import sample_dnf, sample_long_horizon, sample_recursive
 from fdo.nets.formula import GRUFormulaEncoder, RGCNFormulaEncoder
 
 

@@ -19,7 +19,7 @@ import torch
 
 from fdo.agents import load_agent
 from fdo.envs import make_batch, resolve_env_id
-from fdo.envs.core import reachable
+from fdo.envs.grid.core import reachable
 
 
 def distances_to(next_state: np.ndarray, goal: np.ndarray) -> np.ndarray:

@@ -20,8 +20,8 @@ import torch
 
 from fdo.agents import load_agent
 from fdo.envs import Layout, make_batch, resolve_env_id
-from fdo.envs.oracle import myopic_steps, optimal_steps
-from fdo.envs.scenarios import SCENARIOS
+from fdo.envs.grid.oracle import myopic_steps, optimal_steps
+from fdo.envs.grid.scenarios import SCENARIOS
 from fdo.evaluate import evaluate, summarize
 from fdo.evaluate import zero_shot as zero_shot_module
 from fdo.evaluate.zero_shot import eval_settings, make_policy, run_episodes, write_records

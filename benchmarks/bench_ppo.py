@@ -34,8 +34,8 @@ from pathlib import Path
 
 import torch
 
-from fdo.agents.checkpoint import load_trainer
-from fdo.agents.ppo.trainer import PPOTrainer
+from fdo.agents import load_trainer
+from fdo.agents.options.ppo.trainer import PPOTrainer
 from fdo.agents.presets import preset
 
 

@@ -14,7 +14,7 @@ import time
 
 import torch
 
-from fdo.agents.checkpoint import load_trainer
+from fdo.agents import load_trainer
 
 
 def main(checkpoint: str, reps: int) -> None:

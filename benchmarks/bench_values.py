@@ -4,7 +4,7 @@
 
 For random layouts of the checkpoint's world, random reachable states s and random sequences xi
 of ``--length`` distinct letters, compares three numbers: the exact optimal return of "xi[0] ;
-xi[1] ; ..." from s (breadth-first search, fdo.envs.oracle; -c a step and R_F at the last
+xi[1] ; ..." from s (breadth-first search, fdo.envs.grid.oracle; -c a step and R_F at the last
 subgoal, discounted), V(s; xi) (FDO's multi-step value, if the agent has one) and
 max_a Q_{xi[0]}(s, a; xi[1:]) (the option critic's greedy value, which eq. 4 builds on V at the
 subgoal). Prints the mean error (value - exact) with its standard error and the rank correlation
@@ -21,8 +21,8 @@ import torch
 
 from fdo.agents import load_agent
 from fdo.envs import make_batch, resolve_env_id
-from fdo.envs.core import reachable
-from fdo.envs.oracle import optimal_steps, sequence_return
+from fdo.envs.grid.core import reachable
+from fdo.envs.grid.oracle import optimal_steps, sequence_return
 
 
 def spearman(a: np.ndarray, b: np.ndarray) -> float:

@@ -176,7 +176,7 @@ def cmd_curve(args) -> None:
 def cmd_automata(args) -> None:
     """Automaton size and build time: the five tasks, and ``--n`` draws of each family."""
     from fdo.logic import clear_caches, family_sampler, parse_task
-    from fdo.logic.automaton import _build
+    from fdo.logic.ltl.automaton import _build
 
     props = tuple("abcdefghijkl")
 

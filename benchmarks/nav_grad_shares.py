@@ -18,7 +18,7 @@ import argparse
 import numpy as np
 import torch
 
-from fdo.agents.checkpoint import load_trainer
+from fdo.agents import load_trainer
 
 
 def shares(path: str, rollouts: int) -> tuple[dict[str, np.ndarray], float]:

@@ -21,7 +21,7 @@ import numpy as np
 import torch
 
 from fdo.agents import load_agent
-from fdo.agents.subgoals import remaining
+from fdo.agents.options.subgoals import remaining
 from fdo.envs import make_batch, resolve_env_id
 
 

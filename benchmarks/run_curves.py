@@ -13,7 +13,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from fdo.viz.curves import plot_runs, read_evals
+from fdo.viz.curves import plot_runs
+from fdo.viz.evals import read_evals
 
 
 def main(folder: Path) -> None:

@@ -13,8 +13,8 @@ one loop, the learning per algorithm):
   store_episode              what a finished episode leaves behind (replay rows, HER)
   ready / run_updates        when learning starts, and the learning due after a step
 
-Two layers fill in the learning: ``fdo.agents.off_policy`` (a replay, epsilon-greedy Q,
-lagged copies: the DQN learners) and ``fdo.agents.on_policy`` (a rollout, a Gaussian, PPO).
+Two layers fill in the learning: ``fdo.agents.off_policy.layer`` (a replay, epsilon-greedy Q,
+lagged copies: the DQN learners) and ``fdo.agents.on_policy.layer`` (a rollout, a Gaussian, PPO).
 The world is any batch with the world protocol of ``fdo.envs`` (``reset(seed)``,
 ``reset_where(mask)``, ``step(actions) -> (obs, labels)``, ``state_dict``); nothing here
 knows grids or robots.
@@ -28,14 +28,20 @@ not part of the config: a run resumes on any device.
 from __future__ import annotations
 
 import abc
+import fcntl
+import os
+import signal
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 import torch
 
 from fdo.agents.config import TrainConfig
-from fdo.agents.curriculum import Curriculum
+from fdo.agents.options.curriculum import Curriculum
 from fdo.envs import BatchedWorld, make_batch, resolve_env_id
 from fdo.nets.device import resolve_device, to_cpu
 
@@ -280,3 +286,94 @@ class BaseTrainer(abc.ABC):
 
     def load_episode_state(self, state: dict) -> None:  # noqa: B027 (optional hook)
         """The inverse of `episode_state`."""
+
+
+# ---------------------------------------------------------------------- a run's process
+@contextmanager
+def run_lock(out_dir: Path):
+    """Hold ``out_dir/.lock`` for the run: two trainers in one directory would corrupt each
+    other's logs and checkpoints. The lock is the kernel's (flock): a killed run releases it.
+    The holder removes the file on release (no stale lock naming a finished run's pid), so a
+    process that opened it just before may lock a file no longer at ``.lock``: after the flock
+    it checks that ``.lock`` still names the file it locked, and else starts again."""
+    path = out_dir / ".lock"
+    while True:
+        fh = path.open("a+")
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.seek(0)
+            owner = fh.read().strip() or "another process"
+            fh.close()
+            raise TrainingError(
+                f"{out_dir} is in use by another fdo train ({owner}); wait for it or use "
+                "another --out"
+            ) from None
+        except BaseException:
+            fh.close()
+            raise
+        try:
+            same = os.path.samestat(os.fstat(fh.fileno()), os.stat(path))
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        fh.close()  # the holder removed it after this open: lock the file at .lock now
+    try:
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"pid {os.getpid()}\n")
+        fh.flush()
+        yield
+    finally:
+        path.unlink(missing_ok=True)  # while still holding it: see above
+        fh.close()
+
+
+SECOND_SIGNAL_INTERRUPTS = True
+"""Whether a second SIGINT / SIGTERM during a training step interrupts it at once (a user's
+second Ctrl-C), losing what the run did since its last checkpoint. An experiment grid's pool
+worker turns it off: the grid asks it once to stop, and a signal to the whole process group (a
+scheduler's SIGTERM) may reach it too, so any number of signals means one stop; the grid kills
+a worker that must stop at once."""
+
+
+class _DeferredInterrupt:
+    """SIGINT / SIGTERM that arrive inside a training step wait for the step to finish, so the
+    run saves a whole state on the way out instead of losing everything since its last
+    checkpoint (a PPO update is most of a run's time). A second signal during the same step
+    interrupts at once, unless ``SECOND_SIGNAL_INTERRUPTS`` is off: then every signal after the
+    first is ignored, and the run stops after its step and saves. Installed only in the main
+    thread (where Python delivers signals)."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self.stepping, self.pending, self.stopping, self._old = False, None, False, {}
+
+    def install(self) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for sig in self.SIGNALS:
+            if signal.getsignal(sig) is signal.SIG_IGN:
+                continue  # a background job ignores Ctrl-C: keep it so
+            self._old[sig] = signal.signal(sig, self._handle)
+
+    def uninstall(self) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old = {}
+
+    def _handle(self, signum, frame) -> None:
+        if not SECOND_SIGNAL_INTERRUPTS and (self.stopping or self.pending is not None):
+            return  # on its way out already: let it finish the step and save
+        if self.stepping and self.pending is None:
+            self.pending = signum
+            return
+        self.stopping = True
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    def deliver(self) -> None:
+        if self.pending is not None:
+            signum, self.pending, self.stopping = self.pending, None, True
+            raise KeyboardInterrupt(signal.Signals(signum).name)

@@ -24,7 +24,6 @@ import torch
 
 from fdo.agents.config import TrainConfig
 from fdo.envs.registry import clip
-from fdo.nets.device import resolve_device
 
 CHECKPOINT_FORMAT = "fdo-trainer-v2"
 LEGACY_FORMAT = "fdo-trainer-v1"  # a pickled Trainer object
@@ -39,6 +38,14 @@ class CheckpointError(ValueError):
 
 
 def config_diff(a: TrainConfig, b: TrainConfig, ignore=frozenset()) -> list[str]:
+    """The fields in which two configs differ, as ``"name: a != b"``; a learner's section
+    that only one has (a grid run against a Navigation one) is named once as such."""
+    if a.on_policy != b.on_policy:
+        learners = {True: "PPO (Box actions)", False: "DQN (discrete actions)"}
+        return [
+            f"env: {a.env!r} != {b.env!r}, worlds of different learners "
+            f"({learners[a.on_policy]} against {learners[b.on_policy]})"
+        ]
     da, db = a.flat(), b.flat()
     skip = RUNTIME_FIELDS | set(ignore)
     return [f"{k}: {da[k]!r} != {db[k]!r}" for k in da if da[k] != db[k] and k not in skip]
@@ -254,69 +261,25 @@ def read_trainer_file(path) -> dict:
     return data
 
 
-def load_trainer(path, config: TrainConfig | None = None, device=None):
-    """Load a resumable checkpoint; if ``config`` is given it must equal the saved one, except
-    for the fields that say how the run executes (``RUNTIME_FIELDS``) and its budget
-    ``total_steps``, which may grow or shrink to no less than the steps already taken (extending
-    a finished run). Epsilon's schedule is a fraction of ``total_steps``: a new budget re-times
-    it from the resume on (no change once both schedules have reached ``eps_final``).
-    ``device`` (``auto``, ``cpu``, ``cuda``, ``cuda:N``; None, the CPU) is where the trainer
-    goes on, whatever device wrote the file: it is read onto the CPU, then the weights and the
-    optimiser's state move there."""
-    from fdo.agents.run import make_trainer
-
-    device = resolve_device(device)  # a GPU that is not here: refused before the file is read
-    data = read_trainer_file(path)
-    try:
-        check_world(data["config"].get("env"))
-    except CheckpointError as err:
-        raise CheckpointError(f"{path}: {err}") from None
-    try:
-        saved = TrainConfig.from_dict(data["config"])
-    except (TypeError, ValueError) as err:
-        raise CheckpointError(f"{path}: corrupt fdo training checkpoint ({err})") from None
-    steps = int(data["state"].get("stats", {}).get("env_steps", 0))
-    if config is not None:
-        diff = config_diff(saved, config, ignore=EXTENDABLE_FIELDS)
-        if diff:
-            raise CheckpointError(f"{path} was written by another config: " + "; ".join(diff))
-        reach = -(-config.total_steps // config.num_envs) * config.num_envs  # a run's end
-        if reach < steps:  # (a budget no multiple of the worlds ends at the next multiple)
-            raise CheckpointError(
-                f"{path} has already taken {steps:,} steps: "
-                f"total_steps {config.total_steps:,} is less"
-            )
-        for name in RUNTIME_FIELDS | EXTENDABLE_FIELDS:
-            setattr(saved, name, getattr(config, name))
-    trainer = make_trainer(saved, device)
-    try:
-        trainer.load_state_dict(data["state"])
-    except (KeyError, TypeError, ValueError, IndexError, RuntimeError) as err:
-        raise CheckpointError(
-            f"{path}: corrupt fdo training checkpoint ({type(err).__name__}: {err})"
-        ) from None
-    return trainer
-
-
 # The classes an older fdo's pickled trainer holds, and nothing else: a legacy file is read with
 # the weights-only unpickler widened by exactly these, so converting one never runs other code.
 # (name in the file, where it lives today); read by `convert_legacy_checkpoint`.
 _LEGACY_CLASSES = (
-    ("fdo.agents.train.Trainer", "fdo.agents.dqn.trainer.Trainer"),
+    ("fdo.agents.train.Trainer", "fdo.agents.options.dqn.trainer.Trainer"),
     ("fdo.agents.train.Stats", "fdo.agents.base.Stats"),
     ("fdo.agents.ltl_dqn.FormulaTrainer", "fdo.agents.formula.dqn.FormulaTrainer"),
-    ("fdo.agents.agent.Agent", "fdo.agents.dqn.agent.Agent"),
+    ("fdo.agents.agent.Agent", "fdo.agents.options.dqn.agent.Agent"),
     ("fdo.agents.formula_agent.FormulaAgent", "fdo.agents.formula.agent.FormulaAgent"),
-    ("fdo.agents.buffer.EpisodeReplay", "fdo.agents.buffer.EpisodeReplay"),
-    ("fdo.agents.buffer.FormulaReplay", "fdo.agents.buffer.FormulaReplay"),
+    ("fdo.agents.buffer.EpisodeReplay", "fdo.agents.off_policy.replay.EpisodeReplay"),
+    ("fdo.agents.buffer.FormulaReplay", "fdo.agents.off_policy.replay.FormulaReplay"),
     ("fdo.agents.config.TrainConfig", "fdo.agents.config.TrainConfig"),
-    ("fdo.agents.curriculum.Curriculum", "fdo.agents.curriculum.Curriculum"),
-    ("fdo.agents.subgoals.SubgoalSpace", "fdo.agents.subgoals.SubgoalSpace"),
-    ("fdo.envs.core.Layout", "fdo.envs.core.Layout"),
-    ("fdo.envs.letter.BatchedLetterWorld", "fdo.envs.letter.BatchedLetterWorld"),
-    ("fdo.envs.room.BatchedRoomWorld", "fdo.envs.room.BatchedRoomWorld"),
+    ("fdo.agents.curriculum.Curriculum", "fdo.agents.options.curriculum.Curriculum"),
+    ("fdo.agents.subgoals.SubgoalSpace", "fdo.agents.options.subgoals.SubgoalSpace"),
+    ("fdo.envs.core.Layout", "fdo.envs.grid.core.Layout"),
+    ("fdo.envs.letter.BatchedLetterWorld", "fdo.envs.grid.letter.BatchedLetterWorld"),
+    ("fdo.envs.room.BatchedRoomWorld", "fdo.envs.grid.room.BatchedRoomWorld"),
     *(
-        (f"fdo.logic.formula.{n}", f"fdo.logic.formula.{n}")
+        (f"fdo.logic.formula.{n}", f"fdo.logic.ttl.formula.{n}")
         for n in ("AnyOf", "Choice", "Constant", "Literal", "Reach", "Sequence", "Until")
     ),
     *(

@@ -13,16 +13,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from fdo.agents.sections import (
-    DQN_FIELDS,
-    PPO_FIELDS,
-    SECTIONS,
-    DQNConfig,
-    PPOConfig,
-    widths_check,
-)
-from fdo.agents.typecheck import has_type as _has_type
-from fdo.logic.sampling import family_sampler
+from fdo.agents.fields import has_type as _has_type
+from fdo.agents.fields import widths_check
+from fdo.agents.off_policy.config import DQN_FIELDS, DQNConfig
+from fdo.agents.on_policy.config import PPO_FIELDS, PPOConfig
+from fdo.logic.ttl.sampling import family_sampler
+
+SECTIONS = {"dqn": DQNConfig, "ppo": PPOConfig}
+"""The learners' sections of a config, by name."""
 
 Method = Literal["fdo", "option", "gcn-ltl", "gru-ltl"]
 FORMULA_METHODS = ("gcn-ltl", "gru-ltl")
@@ -253,8 +251,8 @@ class TrainConfig:
             self._check_on_policy()
 
     def _check_on_policy(self) -> None:
-        """A continuous world trains with PPO (options: ``fdo.agents.ppo``; GCN-LTL / GRU-LTL:
-        ``fdo.agents.formula.ppo``): its rollout must split evenly over the worlds."""
+        """A continuous world trains with PPO (options: ``fdo.agents.options.ppo``; GCN-LTL /
+        GRU-LTL: ``fdo.agents.formula.ppo``): its rollout must split evenly over the worlds."""
         if self.ppo.ppo_steps % self.num_envs:
             raise ValueError(
                 f"invalid training config: ppo_steps={self.ppo.ppo_steps} is not a multiple of "
@@ -321,8 +319,8 @@ class TrainConfig:
 
     @property
     def on_policy(self) -> bool:
-        """The world has continuous (Box) actions (a ``ROBOT_SPECS`` id of ``fdo.envs``), so a
-        PPO learner trains it (``fdo.agents.ppo``, ``fdo.agents.formula.ppo``), not the DQN."""
+        """The world has continuous (Box) actions (its ``action_kind``), so a PPO learner trains
+        it (the rows of `fdo.agents.LEARNERS` for ``box``), not the DQN."""
         return _on_policy(self.env)
 
     @property
@@ -426,13 +424,14 @@ def _episode_limit(env) -> int | None:
 
 
 def _on_policy(env) -> bool:
-    """Whether the world ``env`` has Box actions (a ``ROBOT_SPECS`` id), so PPO trains it."""
-    from fdo.envs.registry import NAV_MISSING, ROBOT_SPECS, resolve_env_id
+    """Whether the world ``env`` has Box actions (its class's ``action_kind``), so PPO trains
+    it; False for a world that is not registered (the config's checks name it)."""
+    from fdo.envs.registry import action_kind
 
     try:
-        return isinstance(env, str) and resolve_env_id(env) in ROBOT_SPECS
-    except ValueError:  # a Navigation world without MuJoCo is still one (it fails when built)
-        return isinstance(env, str) and env.lower() in NAV_MISSING
+        return isinstance(env, str) and action_kind(env) == "box"
+    except ValueError:
+        return False
 
 
 _WHY = {
@@ -442,12 +441,5 @@ _WHY = {
 }
 
 
-__all__ = [
-    "DQN_FIELDS",
-    "EVAL_FIELDS",
-    "FORMULA_METHODS",
-    "PPO_FIELDS",
-    "DQNConfig",
-    "PPOConfig",
-    "TrainConfig",
-]
+__all__ = ["DQN_FIELDS", "EVAL_FIELDS", "FORMULA_METHODS", "PPO_FIELDS", "DQNConfig", "PPOConfig",
+           "TrainConfig"]  # fmt: skip

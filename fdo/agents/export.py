@@ -122,7 +122,7 @@ class AgentBase(Exportable, torch.nn.Module):
     and builds its nets in `build` (``extras``: what its ``build_kwargs`` reads from a file),
     on the CPU, then moved to ``device`` if one is given (``auto``, ``cpu``, ``cuda``). Option
     agents also get the subgoal set G of the propositions (``space``,
-    `fdo.agents.subgoals.SubgoalSpace`); the formula baselines read formulas."""
+    `fdo.agents.options.subgoals.SubgoalSpace`); the formula baselines read formulas."""
 
     OPTIONS = True
     """An agent of options (methods fdo / option); False: a formula baseline (gcn-ltl, gru-ltl)."""
@@ -133,7 +133,7 @@ class AgentBase(Exportable, torch.nn.Module):
         self, config: TrainConfig, obs_shape, n_actions: int, propositions, *, device=None, **extras
     ):
         from fdo.agents.config import FORMULA_METHODS
-        from fdo.agents.subgoals import SubgoalSpace
+        from fdo.agents.options.subgoals import SubgoalSpace
 
         name = type(self).__name__
         if config.is_formula == self.OPTIONS:

@@ -1,5 +1,5 @@
-"""A training run: a learner (Algorithm 1, ``fdo.agents.dqn.trainer``, or a baseline) with what a
-user wants around it.
+"""A training run: a learner (Algorithm 1, ``fdo.agents.options.dqn.trainer``, or a baseline)
+with what a user wants around it.
 
 The run directory holds ``config.json`` (the full config), ``progress.csv`` and TensorBoard
 events (training statistics), ``evals.csv`` (the zero-shot learning curve: x = env steps),
@@ -15,11 +15,8 @@ run logs no evaluations.
 from __future__ import annotations
 
 import csv
-import fcntl
 import json
 import os
-import signal
-import threading
 import time
 from collections.abc import Callable
 from contextlib import contextmanager, nullcontext
@@ -28,11 +25,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from fdo.agents.base import BaseTrainer, TrainingError
-from fdo.agents.checkpoint import load_trainer, remove_stale_temporaries, save_atomic, save_trainer
+from fdo.agents import load_trainer
+from fdo.agents.base import BaseTrainer, TrainingError, _DeferredInterrupt, run_lock
+from fdo.agents.checkpoint import remove_stale_temporaries, save_atomic, save_trainer
 from fdo.agents.config import TrainConfig
-from fdo.agents.off_policy import OffPolicyTrainer
-from fdo.logic.sampling import family_sampler
+from fdo.agents.off_policy.layer import OffPolicyTrainer
+from fdo.logic.ttl.sampling import family_sampler
 from fdo.nets.device import resolve_device
 
 Evaluator = Callable[[BaseTrainer, int], dict]
@@ -103,64 +101,12 @@ def _truncate(path: Path, env_steps: int) -> None:
 
 
 def make_trainer(config: TrainConfig, device: str | torch.device | None = None) -> BaseTrainer:
-    """Algorithm 1 for the option methods; the formula-conditioned DQN for GCN-LTL / GRU-LTL;
-    in a world with continuous actions, PPO options (`fdo.agents.ppo.trainer.PPOTrainer`) or the
-    formula-conditioned PPO (`fdo.agents.formula.ppo.FormulaPPOTrainer`). ``device``: where
-    the nets train (`fdo.nets.device.resolve_device`: ``auto``, ``cpu``, ``cuda``, ``cuda:N``;
-    None, the CPU)."""
-    from fdo.agents.dqn.trainer import Trainer
-    from fdo.agents.formula.dqn import FormulaTrainer
+    """The learner of ``config`` (its row of `fdo.agents.LEARNERS`: the method's family on the
+    world's actions) on ``device`` (`fdo.nets.device.resolve_device`: ``auto``, ``cpu``,
+    ``cuda``, ``cuda:N``; None, the CPU)."""
+    from fdo.agents import learner_for
 
-    if config.on_policy and config.is_formula:  # Box actions, GCN-LTL / GRU-LTL: PPO on phi
-        from fdo.agents.formula.ppo import FormulaPPOTrainer
-
-        return FormulaPPOTrainer(config, device)
-    if config.on_policy:  # Box actions (the Navigation worlds): options trained with PPO
-        from fdo.agents.ppo.trainer import PPOTrainer
-
-        return PPOTrainer(config, device)
-    return FormulaTrainer(config, device) if config.is_formula else Trainer(config, device)
-
-
-@contextmanager
-def run_lock(out_dir: Path):
-    """Hold ``out_dir/.lock`` for the run: two trainers in one directory would corrupt each
-    other's logs and checkpoints. The lock is the kernel's (flock): a killed run releases it.
-    The holder removes the file on release (no stale lock naming a finished run's pid), so a
-    process that opened it just before may lock a file no longer at ``.lock``: after the flock
-    it checks that ``.lock`` still names the file it locked, and else starts again."""
-    path = out_dir / ".lock"
-    while True:
-        fh = path.open("a+")
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            fh.seek(0)
-            owner = fh.read().strip() or "another process"
-            fh.close()
-            raise TrainingError(
-                f"{out_dir} is in use by another fdo train ({owner}); wait for it or use "
-                "another --out"
-            ) from None
-        except BaseException:
-            fh.close()
-            raise
-        try:
-            same = os.path.samestat(os.fstat(fh.fileno()), os.stat(path))
-        except FileNotFoundError:
-            same = False
-        if same:
-            break
-        fh.close()  # the holder removed it after this open: lock the file at .lock now
-    try:
-        fh.seek(0)
-        fh.truncate()
-        fh.write(f"pid {os.getpid()}\n")
-        fh.flush()
-        yield
-    finally:
-        path.unlink(missing_ok=True)  # while still holding it: see above
-        fh.close()
+    return learner_for(config).trainer(config, device)
 
 
 def train(
@@ -293,55 +239,6 @@ def _run(trainer, out_dir: Path, progress: bool, log_every, evaluator) -> None:
             writer.close()
     _save(trainer, out_dir)
     (out_dir / "curriculum.json").write_text(json.dumps(trainer.curriculum.history))
-
-
-SECOND_SIGNAL_INTERRUPTS = True
-"""Whether a second SIGINT / SIGTERM during a training step interrupts it at once (a user's
-second Ctrl-C), losing what the run did since its last checkpoint. An experiment grid's pool
-worker turns it off: the grid asks it once to stop, and a signal to the whole process group (a
-scheduler's SIGTERM) may reach it too, so any number of signals means one stop; the grid kills
-a worker that must stop at once."""
-
-
-class _DeferredInterrupt:
-    """SIGINT / SIGTERM that arrive inside a training step wait for the step to finish, so the
-    run saves a whole state on the way out instead of losing everything since its last
-    checkpoint (a PPO update is most of a run's time). A second signal during the same step
-    interrupts at once, unless ``SECOND_SIGNAL_INTERRUPTS`` is off: then every signal after the
-    first is ignored, and the run stops after its step and saves. Installed only in the main
-    thread (where Python delivers signals)."""
-
-    SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-    def __init__(self):
-        self.stepping, self.pending, self.stopping, self._old = False, None, False, {}
-
-    def install(self) -> None:
-        if threading.current_thread() is not threading.main_thread():
-            return
-        for sig in self.SIGNALS:
-            if signal.getsignal(sig) is signal.SIG_IGN:
-                continue  # a background job ignores Ctrl-C: keep it so
-            self._old[sig] = signal.signal(sig, self._handle)
-
-    def uninstall(self) -> None:
-        for sig, old in self._old.items():
-            signal.signal(sig, old)
-        self._old = {}
-
-    def _handle(self, signum, frame) -> None:
-        if not SECOND_SIGNAL_INTERRUPTS and (self.stopping or self.pending is not None):
-            return  # on its way out already: let it finish the step and save
-        if self.stepping and self.pending is None:
-            self.pending = signum
-            return
-        self.stopping = True
-        raise KeyboardInterrupt(signal.Signals(signum).name)
-
-    def deliver(self) -> None:
-        if self.pending is not None:
-            signum, self.pending, self.stopping = self.pending, None, True
-            raise KeyboardInterrupt(signal.Signals(signum).name)
 
 
 def _save(trainer: BaseTrainer, out_dir: Path) -> None:

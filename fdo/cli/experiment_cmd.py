@@ -90,7 +90,8 @@ def experiment(
         check_writable(out or Path("runs/fig10"), directory=True)
         _fig10(checkpoint, out or Path("runs/fig10"), seed, torch_device)
         return
-    from fdo.evaluate.experiments import GRIDS, RunsKilled, Terminated, run_grid
+    from fdo.evaluate.experiments import GRIDS, run_grid
+    from fdo.evaluate.pool import RunsKilled, Terminated
 
     if name not in GRIDS:
         known = ", ".join([*GRIDS, "fig10"])

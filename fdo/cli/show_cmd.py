@@ -23,8 +23,8 @@ def show(
 ) -> None:
     """Render a layout to a PNG and print it as text, with the optimum for a scenario."""
     from fdo.envs import make_batch
+    from fdo.envs.grid.scenarios import SCENARIOS
     from fdo.envs.registry import clip
-    from fdo.envs.scenarios import SCENARIOS
 
     check_writable(out)
     if out.suffix.lower() != ".png":

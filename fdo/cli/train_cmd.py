@@ -147,7 +147,7 @@ def _train(
 def run_summary(out: Path, config: TrainConfig) -> list[str]:
     """What a finished run tells: its last zero-shot evaluation per family (from
     ``OUT/evals.csv``), where its TensorBoard logs are, and how to plot its learning curves."""
-    from fdo.viz.curves import exact_optimum, read_evals
+    from fdo.viz.evals import exact_optimum, read_evals
 
     lines = []
     path = Path(out) / "evals.csv"

@@ -5,7 +5,7 @@ single env of any id in `ENV_SPECS`; the continuous Navigation worlds (`ROBOT_SP
 ``make_batch("fdo/Nav1-Point-v0", 64)``) are in `fdo.envs.nav`. See docs/envs.md, docs/nav.md.
 """
 
-from fdo.envs.core import (
+from fdo.envs.grid.core import (
     ACTION_NAMES,
     DOWN,
     LEFT,
@@ -15,24 +15,26 @@ from fdo.envs.core import (
     Layout,
     TabularModel,
 )
-from fdo.envs.letter import BatchedLetterWorld, LetterEnv, letter_layout
-from fdo.envs.oracle import OracleResult, myopic_steps, optimal_steps, optimal_steps_batch
+from fdo.envs.grid.letter import BatchedLetterWorld, LetterEnv, letter_layout
+from fdo.envs.grid.oracle import OracleResult, myopic_steps, optimal_steps, optimal_steps_batch
+from fdo.envs.grid.room import BatchedRoomWorld, RoomEnv, room_layout
 from fdo.envs.protocol import BatchedWorld, ExactWorld
 from fdo.envs.registry import (
     ENV_ALIASES,
     ENV_SPECS,
     ROBOT_SPECS,
+    action_kind,
     make_batch,
     register_envs,
     resolve_env_id,
 )
-from fdo.envs.room import BatchedRoomWorld, RoomEnv, room_layout
 from fdo.envs.task import TaskEnv, make_task_env
 
 register_envs()
 
 __all__ = [
     "ACTION_NAMES",
+    "action_kind",
     "DOWN",
     "ENV_SPECS",
     "LEFT",

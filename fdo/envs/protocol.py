@@ -13,7 +13,7 @@ the grid worlds and the peers' zone worlds). See docs/envs.md, "Adding a world".
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Protocol, runtime_checkable
+from typing import ClassVar, Protocol, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
@@ -21,6 +21,9 @@ import numpy as np
 
 @runtime_checkable
 class BatchedWorld(Protocol):
+    action_kind: ClassVar[str]
+    """``"discrete"`` (a ``Discrete`` action per env) or ``"box"`` (a vector): which learner of
+    `fdo.agents.LEARNERS` trains in it."""
     num_envs: int
     propositions: tuple[str, ...]
     """The world's symbols; a task formula may use these names only."""
@@ -75,4 +78,4 @@ class ExactWorld(BatchedWorld, Protocol):
         """What fixes env ``b``'s instance, to re-create an episode exactly."""
 
     def tabular(self, b: int):
-        """Env ``b``'s MDP as a `fdo.envs.core.TabularModel`, for the exact oracle."""
+        """Env ``b``'s MDP as a `fdo.envs.grid.core.TabularModel`, for the exact oracle."""

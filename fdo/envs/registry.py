@@ -15,7 +15,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from fdo.envs.letter import BatchedLetterWorld
+from fdo.envs.grid.letter import BatchedLetterWorld
 from fdo.envs.protocol import BatchedWorld
 
 
@@ -31,7 +31,7 @@ class EnvSpec:
     max_episode_steps: int = 75
 
 
-_LETTER = "fdo.envs.letter:LetterEnv"
+_LETTER = "fdo.envs.grid.letter:LetterEnv"
 
 ENV_SPECS: dict[str, EnvSpec] = {
     "fdo/Letter-v0": EnvSpec(BatchedLetterWorld, _LETTER, dict(n=7, m=10), 75),
@@ -61,16 +61,16 @@ ENV_ALIASES: dict[str, str] = {
 
 def _add_room() -> None:
     try:
-        from fdo.envs.room import BatchedRoomWorld
+        from fdo.envs.grid.room import BatchedRoomWorld
     except ImportError:
         return
     ENV_SPECS["fdo/Room-v0"] = EnvSpec(
-        BatchedRoomWorld, "fdo.envs.room:RoomEnv", dict(size=9, m=8), 100
+        BatchedRoomWorld, "fdo.envs.grid.room:RoomEnv", dict(size=9, m=8), 100
     )
     ENV_ALIASES["room"] = "fdo/Room-v0"
     # The same world seen from the agent (centred canvas, off-map = wall), as Letter is seen.
     ENV_SPECS["fdo/RoomEgo-v0"] = EnvSpec(
-        BatchedRoomWorld, "fdo.envs.room:RoomEnv", dict(size=9, m=8, egocentric=True), 100
+        BatchedRoomWorld, "fdo.envs.grid.room:RoomEnv", dict(size=9, m=8, egocentric=True), 100
     )
     ENV_ALIASES["room-ego"] = "fdo/RoomEgo-v0"
 
@@ -146,6 +146,20 @@ def resolve_env_id(name_or_id: str) -> str:
     hint = f"did you mean {cased[close[0]]!r}? " if close else ""
     known = ", ".join(names)
     raise ValueError(f"unknown environment {clip(name_or_id)!r}; {hint}known: {known}")
+
+
+def action_kind(env: str) -> str:
+    """``"discrete"`` or ``"box"``: the actions of the world ``env`` (an id or preset name), as its
+    class declares them (``action_kind``), which decide the learner that trains in it. A
+    Navigation world is ``"box"`` also where MuJoCo is missing (building it then fails)."""
+    try:
+        env_id = resolve_env_id(env)
+    except ValueError:
+        if isinstance(env, str) and env.lower() in NAV_MISSING:
+            return "box"
+        raise
+    spec = ENV_SPECS[env_id] if env_id in ENV_SPECS else ROBOT_SPECS[env_id]
+    return spec.world_cls.action_kind
 
 
 def clip(text: str, limit: int = 80) -> str:

@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from fdo.envs.core import BatchedGridWorld
+from fdo.envs.grid.core import BatchedGridWorld
 
 
 class OneWorldEnv(gym.Env):

@@ -3,7 +3,7 @@
 For a trained agent, a layout, a subgoal ``g`` and futures ``xi``, `option_heatmaps` evaluates
 ``max_a Q_g(s, a; xi)`` (and ``V(s; g xi)``) on the observation of every cell the agent could
 stand on, taken from the world's exact tabular model, and beside it the exact optimum on the
-same model (`fdo.envs.oracle`): ``sequence_return`` of the fewest steps that complete
+same model (`fdo.envs.grid.oracle`): ``sequence_return`` of the fewest steps that complete
 ``g, xi[0], xi[1], ...`` in order, ``R_0`` of the subgoal recursion
 ``R_i(s) = min_{t in M_i} E[s, t] + R_{i+1}(t)``.
 
@@ -25,11 +25,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from fdo.agents.dqn.agent import Agent
-from fdo.envs.core import BatchedGridWorld, Layout, TabularModel, reachable
-from fdo.envs.oracle import entry_steps, sequence_return, sequence_steps, sequence_through
+from fdo.agents.options.dqn.agent import Agent
+from fdo.envs.grid.core import BatchedGridWorld, Layout, TabularModel, reachable
+from fdo.envs.grid.oracle import entry_steps, sequence_return, sequence_steps, sequence_through
+from fdo.envs.grid.room import BatchedRoomWorld
 from fdo.envs.registry import make_batch
-from fdo.envs.room import BatchedRoomWorld
 from fdo.evaluate.zero_shot import write_atomically
 from fdo.logic import Literal
 from fdo.viz.heatmap import Future, HeatMaps, draw_heatmaps, parse_future

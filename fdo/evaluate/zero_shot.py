@@ -1,7 +1,7 @@
 """Zero-shot evaluation: unseen DNF / Recursive tasks (A.3) or long-horizon DNF tasks (A.6,
 ``long:D``) on fresh layouts, run by the MPC option planner (or, for the GCN-LTL / GRU-LTL
 baselines, their formula-conditioned policy: greedy Q on the grids, the Gaussian actor in a
-continuous world), each episode scored against the exact optimum (``fdo.envs.oracle``; in a
+continuous world), each episode scored against the exact optimum (``fdo.envs.grid.oracle``; in a
 continuous world, against the yardstick's lower bound, `yardstick_steps`).
 
 Every episode has its own seed, from which both its layout and (for sampled families) its task
@@ -22,12 +22,12 @@ from pathlib import Path
 
 import numpy as np
 
-from fdo.agents.dqn.agent import Agent
 from fdo.agents.formula.agent import FormulaAgent, FormulaPolicy
 from fdo.agents.formula.ppo_agent import FormulaGaussianPolicy, FormulaPPOAgent
-from fdo.agents.ppo.agent import PPOAgent
+from fdo.agents.options.dqn.agent import Agent
+from fdo.agents.options.ppo.agent import PPOAgent
 from fdo.envs import ExactWorld, make_batch, resolve_env_id
-from fdo.envs.oracle import optimal_steps
+from fdo.envs.grid.oracle import optimal_steps
 from fdo.logic import (
     FALSE,
     TRUE,
@@ -41,8 +41,8 @@ from fdo.logic import (
     parse_task,
     propositions,
 )
-from fdo.logic.ltl import atoms
-from fdo.logic.ltl_tasks import ltl_of
+from fdo.logic.ltl.syntax import atoms
+from fdo.logic.ltl.tasks import ltl_of
 from fdo.planner import OptionPlanner, PlannerConfig
 from fdo.planner.continuous import ContinuousOptionPlanner
 

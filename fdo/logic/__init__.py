@@ -7,9 +7,20 @@ where it is silent. Everything here is pure Python over immutable, hashable valu
 `progress`, `decompose`, `depth`, `unsafe_symbols` and `propositions` take either.
 """
 
-from fdo.logic.automaton import Automaton, AutomatonTask, ReachAvoid, task_of, to_automaton
-from fdo.logic.decomposition import decompose, depth
-from fdo.logic.formula import (
+from fdo.logic.ltl.automaton import Automaton, AutomatonTask, ReachAvoid, task_of, to_automaton
+from fdo.logic.ltl.syntax import LTL, nnf, parse_ltl
+from fdo.logic.ltl.tasks import (
+    DEEPLTL_LETTER,
+    DEEPLTL_ZONES,
+    LTL_FAMILIES,
+    TASK_SETS,
+    is_ltl,
+    parse_task,
+    sample_ltl2action_eventually,
+    sample_ltl2action_until,
+)
+from fdo.logic.ttl.decomposition import decompose, depth
+from fdo.logic.ttl.formula import (
     FALSE,
     MAX_NESTING,
     TRUE,
@@ -31,21 +42,10 @@ from fdo.logic.formula import (
     seq,
     size,
 )
-from fdo.logic.ltl import LTL, nnf, parse_ltl
-from fdo.logic.ltl_tasks import (
-    DEEPLTL_LETTER,
-    DEEPLTL_ZONES,
-    LTL_FAMILIES,
-    TASK_SETS,
-    is_ltl,
-    parse_task,
-    sample_ltl2action_eventually,
-    sample_ltl2action_until,
-)
-from fdo.logic.ltlf import to_ltlf
-from fdo.logic.parser import parse
-from fdo.logic.progression import implies, progress, simplify, unsafe_symbols
-from fdo.logic.sampling import (
+from fdo.logic.ttl.ltlf import to_ltlf
+from fdo.logic.ttl.parser import parse
+from fdo.logic.ttl.progression import implies, progress, simplify, unsafe_symbols
+from fdo.logic.ttl.sampling import (
     P_NEGATED,
     family_sampler,
     is_family,
@@ -54,12 +54,14 @@ from fdo.logic.sampling import (
     sample_recursive,
     sample_sequence,
 )
-from fdo.logic.semantics import satisfies
+from fdo.logic.ttl.semantics import satisfies
 
 
 def clear_caches() -> None:
     """Empty the memo tables of progression and decomposition (for benchmarks and long runs)."""
-    from fdo.logic import automaton, decomposition, formula, ltl_progress, progression
+    from fdo.logic.ltl import automaton
+    from fdo.logic.ltl import progress as ltl_progress
+    from fdo.logic.ttl import decomposition, formula, progression
 
     for cached in (
         progression._progress,

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from fdo.agents.dqn.agent import Agent
+from fdo.agents.options.dqn.agent import Agent
 from fdo.logic import FALSE, TRUE, Formula, Literal, decompose, progress
 from fdo.planner.config import CONTINUOUS_ONLY, PlannerConfig
 from fdo.planner.safety import avoided_symbols, default_kappa, safe_actions

@@ -3,7 +3,7 @@
 In the grid worlds every move is the same in all four directions and a turned or mirrored layout
 is as likely as the original, so the optimal ``Q_g(s, a; xi)`` equals ``Q_g(T s, T a; xi)`` and
 ``V(s; xi)`` equals ``V(T s; xi)`` for each of the 8 symmetries ``T`` of the square view
-(`fdo.envs.core.view_symmetries`). A learned critic satisfies this only up to its errors; the
+(`fdo.envs.grid.core.view_symmetries`). A learned critic satisfies this only up to its errors; the
 mean over the 8 views is another estimate of the same values with a smaller error. One batched
 forward pass of 8N rows replaces N.
 """
@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from fdo.envs.core import view_symmetries
+from fdo.envs.grid.core import view_symmetries
 from fdo.nets.device import as_device_tensor
 
 

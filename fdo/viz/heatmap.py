@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fdo.envs.core import KEY_COLOURS, Layout
-from fdo.envs.render import text_rows
+from fdo.envs.grid.core import KEY_COLOURS, Layout
+from fdo.envs.grid.render import text_rows
 from fdo.logic import Literal
 
 Future = tuple[Literal, ...]

@@ -6,8 +6,8 @@ import pickle
 import numpy as np
 import pytest
 
-from fdo.agents.buffer import EpisodeReplay, FormulaReplay
-from fdo.agents.episode import Rows
+from fdo.agents.off_policy.replay import EpisodeReplay, FormulaReplay
+from fdo.agents.options.rows import Rows
 
 
 def _episode(rng, n, shape, width=3, pad=4):

@@ -11,8 +11,8 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from fdo.agents import Agent, load_agent, preset
-from fdo.agents.checkpoint import load_trainer, read_safely, save_trainer
+from fdo.agents import Agent, load_agent, load_trainer, preset
+from fdo.agents.checkpoint import read_safely, save_trainer
 from fdo.agents.run import make_trainer, train
 from fdo.envs import make_batch, resolve_env_id
 from fdo.evaluate import evaluate

@@ -13,16 +13,15 @@ import numpy as np
 import pytest
 import torch
 
-from fdo.agents import CheckpointError, TrainConfig, TrainingError, load_agent
+from fdo.agents import CheckpointError, TrainConfig, TrainingError, load_agent, load_trainer
 from fdo.agents.checkpoint import (
     CHECKPOINT_FORMAT,
     LEGACY_FORMAT,
     convert_legacy_checkpoint,
-    load_trainer,
     save_trainer,
 )
-from fdo.agents.dqn.trainer import Trainer
 from fdo.agents.formula.dqn import FormulaTrainer
+from fdo.agents.options.dqn.trainer import Trainer
 from fdo.agents.run import run_lock, train
 from tests.agents.test_training import run, tiny
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import torch
 
-from fdo.agents import FormulaPPOAgent, load_agent, preset
-from fdo.agents.checkpoint import load_trainer, read_safely, save_trainer
+from fdo.agents import FormulaPPOAgent, load_agent, load_trainer, preset
+from fdo.agents.checkpoint import read_safely, save_trainer
 from fdo.agents.formula.ppo import FormulaPPOTrainer
 from fdo.agents.formula.ppo_agent import FormulaGaussianPolicy
 from fdo.agents.run import make_trainer, train

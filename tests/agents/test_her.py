@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from fdo.agents.episode import episode_rows, hindsight_sequence, walk
-from fdo.agents.subgoals import SubgoalSpace
+from fdo.agents.options.rows import episode_rows, hindsight_sequence, walk
+from fdo.agents.options.subgoals import SubgoalSpace
 
 SPACE = SubgoalSpace(("a", "b", "c"))
 PAD = SPACE.pad

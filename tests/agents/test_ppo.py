@@ -14,16 +14,12 @@ import numpy as np
 import pytest
 import torch
 
-from fdo.agents import PPOAgent, TrainConfig, load_agent, preset
+from fdo.agents import PPOAgent, TrainConfig, load_agent, load_trainer, preset
 from fdo.agents import base as base_module
-from fdo.agents.checkpoint import load_trainer, read_safely, save_trainer
-from fdo.agents.ppo.trainer import PPOTrainer
-from fdo.agents.ppo_targets import (
-    bootstrap_values,
-    clipped_surrogate,
-    hindsight_weight,
-    option_gae,
-)
+from fdo.agents.checkpoint import read_safely, save_trainer
+from fdo.agents.on_policy.gae import bootstrap_values, hindsight_weight, option_gae
+from fdo.agents.on_policy.ppo import clipped_surrogate
+from fdo.agents.options.ppo.trainer import PPOTrainer
 from fdo.agents.run import make_trainer, train
 
 
@@ -321,7 +317,7 @@ def test_a_failed_episode_is_relabelled_with_what_it_reached():
     assert ep["beta"].tolist() == [0, 0, 1] and len(ep["obs"]) == 4
     rows = trainer._hindsight_rows()
     x = trainer.agent.features(ep["obs"][:3])
-    logp, _, value = trainer.agent.evaluate(x, ep["sequences"], torch.from_numpy(ep["actions"]))
+    logp, value = trainer.agent.evaluate(x, ep["sequences"], torch.from_numpy(ep["actions"]))
     # PPO's 'old' log-probabilities are recomputed under xi'; each row weighs
     # min(1, pi_old(a | s; xi') / mu(a | s; xi))
     np.testing.assert_allclose(rows["logp"], logp.detach().numpy(), rtol=1e-6)
@@ -527,30 +523,41 @@ def test_bad_action_squash_is_refused():
         tiny(action_squash="sigmoid")
 
 
-def test_the_on_policy_layer_s_loss_is_ppo_s_written_out():
-    """`OnPolicyTrainer.ppo_step` against the loss assembled by hand from the same pieces: the
-    same weights after one update, bit for bit."""
-    from fdo.agents.ppo_targets import clipped_surrogate, entropy_noise, normalise
+def test_the_one_ppo_update_is_ppo_s_loss_written_out():
+    """`fdo.agents.on_policy.ppo.ppo_update` (one epoch, one minibatch) against the loss
+    assembled by hand from the same pieces: the same weights after the step, bit for bit."""
+    from fdo.agents.on_policy.ppo import entropy_noise, normalise, ppo_update
+    from fdo.nets.continuous import action_entropy, gaussian_log_prob
 
-    a, b = PPOTrainer(tiny(seed=3)), PPOTrainer(tiny(seed=3))
+    a, b = (PPOTrainer(tiny(seed=3, ppo_epochs=1, ppo_minibatch=32)) for _ in range(2))
     run(a, 256)
     run(b, 256)  # both collected one rollout and updated on it, identically
-    rows = np.arange(32)
     x = torch.randn(32, 6)
     seq = torch.tensor([[0, a.space.pad]] * 16 + [[1, a.space.pad]] * 16)
-    batch = dict(x=x, seq=seq, actions=torch.randn(32, 2), logp=torch.randn(32) - 2,
-                 adv=torch.randn(32), ret=torch.randn(32), weight=torch.rand(32))  # fmt: skip
+    rows = dict(actions=torch.randn(32, 2), logp=torch.randn(32) - 2, adv=torch.randn(32),
+                ret=torch.randn(32), weight=torch.rand(32))  # fmt: skip
+
+    def nets(agent):
+        def evaluate(idx):
+            goal, future = agent.split(seq[idx])
+            return (*agent.actor(x[idx], goal, future), agent.critic(x[idx], goal, future))
+
+        return evaluate
+
     state = a.rng.bit_generator.state
-    a.update(batch, rows, None, None)
+    ppo_update(a, rows, nets(a.agent))
     b.rng.bit_generator.state = state
-    c = b.config
-    noise = entropy_noise(b.rng, 32, b.n_actions, c.ppo.action_squash)
-    logp, entropy, value = b.agent.evaluate(x, seq, batch["actions"], noise)
+    c = b.config.ppo
+    idx = torch.from_numpy(b.rng.permutation(32))
+    noise = entropy_noise(b.rng, 32, b.n_actions, c.action_squash)
+    mean, std, value = nets(b.agent)(idx)
+    logp = gaussian_log_prob(mean, std, rows["actions"][idx])
+    entropy = action_entropy(mean, std, c.action_squash, noise, c.entropy_std_cap)
     policy_loss, _, _ = clipped_surrogate(
-        logp, batch["logp"], normalise(batch["adv"]), batch["weight"], c.ppo.clip_eps
+        logp, rows["logp"][idx], normalise(rows["adv"][idx]), rows["weight"][idx], c.clip_eps
     )
-    loss = policy_loss + c.ppo.vf_coef * 0.5 * (value - batch["ret"]).pow(2).mean()
-    b.optimizer_step(loss - c.ppo.ent_coef * entropy.mean())
+    loss = policy_loss + c.vf_coef * 0.5 * (value - rows["ret"][idx]).pow(2).mean()
+    b.optimizer_step(loss - c.ent_coef * entropy.mean())
     for p, q in zip(a.agent.parameters(), b.agent.parameters()):
         assert torch.equal(p, q)
 

@@ -109,7 +109,7 @@ def test_a_log_row_cut_short_is_dropped_on_resume_and_ignored_when_read(tmp_path
     import csv
 
     from fdo.agents.run import EVAL_FIELDS, train
-    from fdo.viz.curves import read_evals
+    from fdo.viz.evals import read_evals
     from tests.agents.test_training import tiny
 
     cfg = tiny(total_steps=400, eval_every=200, checkpoint_every=10_000)
@@ -214,7 +214,7 @@ def test_ctrl_c_on_a_grid_during_a_ppo_update_saves_the_run_and_the_rerun_resume
     import subprocess
     import time
 
-    from fdo.agents.checkpoint import load_trainer
+    from fdo.agents import load_trainer
 
     out = tmp_path / "grid"
     run_dir = out / "nav1-point" / "fdo" / "seed0"
@@ -262,7 +262,7 @@ def test_a_grid_killed_outright_leaves_no_worker_behind_and_the_rerun_resumes(tm
     import sys
     import time
 
-    from fdo.agents.checkpoint import load_trainer
+    from fdo.agents import load_trainer
 
     out = tmp_path / "grid"
     cmd = [sys.executable, "-m", "fdo.cli.main", "experiment", "fig5", "--out", str(out)]
@@ -307,9 +307,8 @@ def test_in_a_grid_worker_any_number_of_signals_in_a_step_still_save_it(tmp_path
     SIGTERM in one step: each is one stop, and the run saves after the step."""
     import signal
 
-    from fdo.agents import run
-    from fdo.agents.checkpoint import load_trainer
-    from fdo.agents.dqn.trainer import Trainer
+    from fdo.agents import base, load_trainer, run
+    from fdo.agents.options.dqn.trainer import Trainer
     from tests.agents.test_training import tiny
 
     real_step, seen = Trainer.step, []
@@ -324,7 +323,7 @@ def test_in_a_grid_worker_any_number_of_signals_in_a_step_still_save_it(tmp_path
             seen.append(self.stats.env_steps)
 
     monkeypatch.setattr(Trainer, "step", step)
-    monkeypatch.setattr(run, "SECOND_SIGNAL_INTERRUPTS", False)
+    monkeypatch.setattr(base, "SECOND_SIGNAL_INTERRUPTS", False)
     out = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):
         run.train(tiny(total_steps=5000, checkpoint_every=100_000), out, progress=False)
@@ -332,11 +331,27 @@ def test_in_a_grid_worker_any_number_of_signals_in_a_step_still_save_it(tmp_path
 
 
 def test_a_stopped_worker_starts_no_further_run(tmp_path, monkeypatch):
-    from fdo.evaluate import experiments
+    from fdo.evaluate import experiments, pool
 
     (job,) = experiments.grid_jobs(
         experiments.GRIDS["fig5"], tmp_path, 1, 400, TINY, ["letter"], ["fdo"]
     )
-    monkeypatch.setattr(experiments._worker, "stopping", True)
-    assert experiments.run_job(job).status == "stopped"
+    monkeypatch.setattr(pool._worker, "stopping", True)
+    assert pool.run_job(job).status == "stopped"
     assert not (tmp_path / "letter").exists(), "nothing written for a run not started"
+
+
+def test_resuming_a_run_with_another_learners_config_names_the_worlds(tmp_path):
+    """A grid run's checkpoint resumed with a Navigation config (and the reverse) is refused
+    naming both worlds and learners, not a KeyError on the section only one of them has."""
+    from fdo.agents import load_trainer, preset
+    from fdo.agents.checkpoint import save_trainer
+    from fdo.agents.run import make_trainer
+
+    grid = preset("letter", **TINY, total_steps=400)
+    nav = preset("nav1-point", num_envs=2, ppo_steps=64, ppo_minibatch=64, total_steps=128)
+    for saved, other in ((grid, nav), (nav, grid)):
+        path = tmp_path / f"{saved.env}.pt"
+        save_trainer(make_trainer(saved), path)
+        with pytest.raises(CheckpointError, match="worlds of different learners"):
+            load_trainer(path, other)

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from fdo.agents.subgoals import SubgoalSpace
+from fdo.agents.options.subgoals import SubgoalSpace
 from fdo.logic import sample_sequence
 
 PROPS = ("a", "b", "c", "d", "e")

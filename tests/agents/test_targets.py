@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import torch
 
-from fdo.agents.episode import episode_rows
-from fdo.agents.subgoals import SubgoalSpace
-from fdo.agents.targets import q_target, v_target
+from fdo.agents.options.rows import episode_rows
+from fdo.agents.options.subgoals import SubgoalSpace
+from fdo.agents.options.targets import q_target, v_target
 
 SPACE = SubgoalSpace(("a", "b", "c"))
 A, B, C = 0, 1, 2

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 import torch
 
-from fdo.agents import Agent, TrainConfig, load_agent, preset
-from fdo.agents.checkpoint import load_trainer, save_trainer
-from fdo.agents.dqn.trainer import Trainer
-from fdo.agents.targets import return_bound
+from fdo.agents import TRAIN_PRESETS, Agent, TrainConfig, load_agent, load_trainer, preset
+from fdo.agents.checkpoint import save_trainer
+from fdo.agents.options.dqn.trainer import Trainer
+from fdo.agents.options.targets import return_bound
 
 
 def tiny(**kw) -> TrainConfig:
@@ -344,3 +344,18 @@ def test_an_older_flat_config_file_still_loads():
     assert TrainConfig.from_dict(flat) == grid
     with pytest.raises(ValueError, match="ppo_epochs belongs"):
         TrainConfig.from_dict({**flat, "ppo_epochs": 10})
+
+
+@pytest.mark.parametrize("name", sorted(TRAIN_PRESETS))
+def test_every_training_preset_builds_its_learner(name):
+    """Each preset is a valid config for every method, and its row of `fdo.agents.LEARNERS`
+    builds a trainer of its agent, reading its section."""
+    from fdo.agents import learner_for
+
+    small = dict(num_envs=2, ppo_steps=64, ppo_minibatch=64) if preset(name).on_policy else {}
+    for method in ("fdo", "option", "gcn-ltl"):
+        config = preset(name, method=method, **small)
+        row = learner_for(config)
+        assert getattr(config, row.section) is not None
+        assert row.actions == ("box" if config.on_policy else "discrete")
+        assert isinstance(row.trainer(config).agent, row.agent)

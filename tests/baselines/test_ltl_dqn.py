@@ -5,8 +5,8 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from fdo.agents import FormulaAgent, TrainConfig, load_agent, preset
-from fdo.agents.checkpoint import load_trainer, save_trainer
+from fdo.agents import FormulaAgent, TrainConfig, load_agent, load_trainer, preset
+from fdo.agents.checkpoint import save_trainer
 from fdo.agents.formula.dqn import FormulaTrainer
 from fdo.cli.main import app
 from fdo.evaluate import evaluate, summarize

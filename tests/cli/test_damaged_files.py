@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 import torch
 
-from fdo.agents import CheckpointError, load_agent
-from fdo.agents.checkpoint import convert_legacy_checkpoint, load_trainer
+from fdo.agents import CheckpointError, load_agent, load_trainer
+from fdo.agents.checkpoint import convert_legacy_checkpoint
 
 from .helpers import LETTER, ROOT, invoke, refused
 
@@ -42,7 +42,7 @@ def test_an_agent_of_a_world_not_registered_here_names_the_world_not_corruption(
 
 def test_a_resumable_checkpoint_of_an_unregistered_world_names_it(tmp_path):
     from fdo.agents.checkpoint import save_trainer
-    from fdo.agents.dqn.trainer import Trainer
+    from fdo.agents.options.dqn.trainer import Trainer
     from tests.agents.test_training import tiny
 
     path = tmp_path / "checkpoint.pt"

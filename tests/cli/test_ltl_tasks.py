@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fdo.envs import make_batch, make_task_env
-from fdo.envs.oracle import optimal_steps
+from fdo.envs.grid.oracle import optimal_steps
 from fdo.logic import TRUE, parse, parse_task
 
 from .helpers import LETTER, invoke, refused

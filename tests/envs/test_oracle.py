@@ -6,10 +6,10 @@ import itertools
 import numpy as np
 import pytest
 
-import fdo.envs.oracle as oracle
+import fdo.envs.grid.oracle as oracle
 from fdo.envs import BatchedLetterWorld, BatchedRoomWorld, Layout, make_batch
-from fdo.envs.core import reachable
-from fdo.envs.oracle import myopic_steps, optimal_steps, optimal_steps_batch
+from fdo.envs.grid.core import reachable
+from fdo.envs.grid.oracle import myopic_steps, optimal_steps, optimal_steps_batch
 from fdo.logic import TRUE, parse, progress, sample_dnf, satisfies
 
 

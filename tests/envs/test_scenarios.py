@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from fdo.envs.oracle import myopic_steps, optimal_steps
-from fdo.envs.scenarios import SCENARIOS
+from fdo.envs.grid.oracle import myopic_steps, optimal_steps
+from fdo.envs.grid.scenarios import SCENARIOS
 from fdo.logic import TRUE, decompose, parse, progress
 
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from fdo.envs import TaskEnv, make_task_env
-from fdo.envs.scenarios import SCENARIOS
+from fdo.envs.grid.scenarios import SCENARIOS
 from fdo.logic import FALSE, TRUE, parse, sample_dnf
 
 

@@ -10,12 +10,13 @@ import pytest
 from matplotlib.figure import Figure
 from typer.testing import CliRunner
 
-from fdo.agents import TrainConfig
-from fdo.agents.checkpoint import load_trainer, save_trainer
+from fdo.agents import TrainConfig, load_trainer
+from fdo.agents.checkpoint import save_trainer
 from fdo.agents.run import EVAL_FIELDS, make_trainer
 from fdo.cli.main import app
 from fdo.evaluate.experiments import FIG9_TASKS, GRIDS, Job, grid_jobs, run_grid, run_job
-from fdo.viz.curves import _families, curve, load_grid, plot_grid, t975
+from fdo.viz.curves import _families, curve, plot_grid, t975
+from fdo.viz.evals import load_grid
 
 runner = CliRunner()
 

@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 
 import fdo
 from fdo.agents import TrainConfig, preset
-from fdo.agents.dqn.trainer import Trainer
+from fdo.agents.options.dqn.trainer import Trainer
 from fdo.agents.run import train as run_training
 from fdo.cli.config_options import overrides
 from fdo.cli.main import app

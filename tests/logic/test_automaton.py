@@ -27,8 +27,8 @@ from fdo.logic import (
     to_ltlf,
     unsafe_symbols,
 )
-from fdo.logic.automaton import MAX_STATES
-from fdo.logic.ltl import LTL, ap
+from fdo.logic.ltl.automaton import MAX_STATES
+from fdo.logic.ltl.syntax import LTL, ap
 
 from .strategies import ALPHABET, formulas, traces
 
@@ -144,7 +144,7 @@ def test_weak_operators_run_until_their_good_prefix():
 
 
 def test_size_limit_is_named(monkeypatch):
-    import fdo.logic.automaton as automaton
+    import fdo.logic.ltl.automaton as automaton
 
     monkeypatch.setattr(automaton, "MAX_STATES", 5)
     automaton._build.cache_clear()

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fdo.logic import FormulaError, parse_ltl, parse_task
-from fdo.logic.ltl import LTL, MAX_LTL_DEPTH, ap, nnf
+from fdo.logic.ltl.syntax import LTL, MAX_LTL_DEPTH, ap, nnf
 
 
 def a(name):

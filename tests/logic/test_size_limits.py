@@ -6,9 +6,9 @@ import time
 import pytest
 
 from fdo.logic import DEEPLTL_LETTER, DEEPLTL_ZONES, FormulaError, parse_task
-from fdo.logic import automaton as A
-from fdo.logic import ltl_progress as P
-from fdo.logic.ltl import parse_ltl
+from fdo.logic.ltl import automaton as A
+from fdo.logic.ltl import progress as P
+from fdo.logic.ltl.syntax import parse_ltl
 
 
 @pytest.mark.parametrize("op", ["&", "|"])

@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from fdo.agents import Agent, load_agent, preset
-from fdo.agents.dqn.trainer import Trainer
+from fdo.agents.options.dqn.trainer import Trainer
 from fdo.envs import make_batch
 from fdo.nets.critics import GoalPlanes, OptionCritic, SequenceValue
 

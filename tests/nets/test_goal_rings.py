@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from fdo.agents import PPOAgent, load_agent, preset
-from fdo.agents.ppo.agent import check_rings, ring_layout
+from fdo.agents.options.ppo.agent import check_rings, ring_layout
 from fdo.envs import make_batch
 from fdo.nets.continuous import GaussianActor, GoalRings, OptionValue, VectorSequenceValue
 

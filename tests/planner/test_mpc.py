@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from fdo.agents import preset
-from fdo.agents.dqn.agent import Agent
+from fdo.agents.options.dqn.agent import Agent
 from fdo.logic import FALSE, TRUE, Literal, parse
 from fdo.planner import OptionPlanner, PlannerConfig, default_kappa
 from fdo.planner.safety import safe_actions

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from fdo.envs.core import MOVES, view_symmetries
+from fdo.envs.grid.core import MOVES, view_symmetries
 from fdo.planner.symmetry import SymmetricCritic, turned
 
 

@@ -1,6 +1,6 @@
 """Option value heat maps (Figure 10), the data and the drawing: futures, JSON, PNG and SVG."""
 
-from fdo.envs.render import text_rows
+from fdo.envs.grid.render import text_rows
 from fdo.evaluate.fig10 import option_heatmaps
 from fdo.logic import Literal
 from fdo.viz.heatmap import draw_heatmaps, future_name, parse_future

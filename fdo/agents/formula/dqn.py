@@ -2,7 +2,7 @@
 A.4, A.12): a DQN ``Q(s, a; phi)`` on the task MDP of ``fdo.agents.formula.tasks``, trained with
 the option agent's perception, MLP, DQN hyperparameters, epsilon schedule and update intervals
 (A.12: "the same RL algorithms ... and hyperparameters"; the off-policy layer,
-``fdo.agents.off_policy``):
+``fdo.agents.off_policy.layer``):
 
   act          epsilon-greedy on Q(s, .; phi)
   update       every ``q_update_every`` env steps, one minibatch through the DQN target
@@ -16,10 +16,10 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from fdo.agents.buffer import FormulaReplay
 from fdo.agents.formula.agent import FormulaAgent
 from fdo.agents.formula.tasks import TASK_STREAM, FormulaTasks
-from fdo.agents.off_policy import OffPolicyTrainer
+from fdo.agents.off_policy.layer import OffPolicyTrainer
+from fdo.agents.off_policy.replay import FormulaReplay
 
 
 class FormulaTrainer(FormulaTasks, OffPolicyTrainer):

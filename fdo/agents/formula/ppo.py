@@ -21,7 +21,7 @@ differs. Each env of the batch:
                Adam step each, clipped to ``grad_clip``
 
 No options, HER, V(s; xi) or curriculum (A.4). The PPO pieces are the option learner's
-(``fdo.agents.ppo_targets``, ``fdo.nets.continuous``); docs/agent.md, "Navigation: options
+(``fdo.agents.on_policy.gae``, ``fdo.nets.continuous``); docs/agent.md, "Navigation: options
 trained with PPO".
 """
 
@@ -30,16 +30,16 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from fdo.agents.buffer import decode_formulas, encode_formulas
 from fdo.agents.formula.ppo_agent import FormulaPPOAgent
 from fdo.agents.formula.tasks import FormulaTasks
-from fdo.agents.on_policy import OnPolicyTrainer
-from fdo.agents.ppo_targets import (
+from fdo.agents.off_policy.replay import decode_formulas, encode_formulas
+from fdo.agents.on_policy.gae import (
     bootstrap_values,
-    entropy_noise,
     option_gae,
 )
-from fdo.agents.rollout import Rollout, as_tensor
+from fdo.agents.on_policy.layer import OnPolicyTrainer
+from fdo.agents.on_policy.ppo import ppo_update
+from fdo.agents.on_policy.rollout import Rollout, as_tensor
 
 
 class FormulaRollout(Rollout):
@@ -114,27 +114,20 @@ class FormulaPPOTrainer(FormulaTasks, OnPolicyTrainer):
 
     # ------------------------------------------------------------------ PPO
     def run_updates(self, before: int) -> None:
-        c, r = self.config, self.buffer
+        r = self.buffer
         data = self._rollout_rows()
         x = self.agent.features(data.pop("obs"))  # normalised once for all epochs
-        n, mb = len(data["adv"]), c.ppo.ppo_minibatch
-        for _ in range(c.ppo.ppo_epochs):
-            order = self.rng.permutation(n)
-            for start in range(0, n, mb):
-                self.update(data, x, order[start : start + mb])
+        data["weight"] = torch.ones(len(data["adv"]), device=self.device)  # all on-policy
+        agent = self.agent
+
+        def evaluate(idx):  # pi(. | s; phi) and V(s; phi) of the minibatch (V -> GAE)
+            formulas = [data["formulas"][i] for i in idx.tolist()]
+            return (*agent.actor(x[idx], formulas), agent.critic(x[idx], formulas))
+
+        ppo_update(self, data, evaluate)  # fdo.agents.on_policy.ppo
         # the normaliser moves only now, so the next rollout acts under one fixed map
         self.agent.norm.update(torch.from_numpy(r.obs.reshape(len(r), -1)))
         r.clear()
-
-    def update(self, data: dict, x: torch.Tensor, rows: np.ndarray) -> None:
-        """One minibatch: PPO's clipped loss and the critic's regression, one Adam step."""
-        c, idx = self.config, self.tensor(rows)
-        formulas = [data["formulas"][i] for i in rows]
-        noise = entropy_noise(self.rng, len(rows), self.n_actions, c.ppo.action_squash, idx.device)
-        logp, entropy, value = self.agent.evaluate(x[idx], formulas, data["actions"][idx], noise)
-        batch = {k: data[k][idx] for k in ("logp", "adv", "ret")}  # V -> GAE return
-        weight = torch.ones(len(rows), device=self.device)
-        self.ppo_step(logp, entropy, value, {**batch, "weight": weight})
 
     @torch.no_grad()
     def _rollout_rows(self) -> dict:

@@ -19,13 +19,12 @@ import numpy as np
 import torch
 
 from fdo.agents.formula.agent import TaskConditioned, TaskExecution
-from fdo.agents.gaussian import GaussianAgent
+from fdo.agents.on_policy.gaussian import GaussianAgent
 from fdo.logic import FALSE, Formula
 from fdo.nets.continuous import (
     GaussianActor,
     OptionValue,
     RunningNorm,
-    action_entropy,
     gaussian_log_prob,
 )
 from fdo.nets.formula import make_formula_encoder
@@ -113,17 +112,11 @@ class FormulaPPOAgent(TaskConditioned, GaussianAgent):
         """Mean and std of pi(. | s; phi) for normalised observations ``x``."""
         return self.actor(x, formulas)
 
-    def evaluate(self, x: torch.Tensor, formulas, actions: torch.Tensor, noise=None):
-        """log pi(u | s; phi) of the Gaussian samples ``actions``, the action's entropy and
-        V(s; phi), for a PPO loss (as `fdo.agents.PPOAgent.evaluate`)."""
+    def evaluate(self, x: torch.Tensor, formulas, actions: torch.Tensor):
+        """log pi(u | s; phi) of the Gaussian samples ``actions`` and V(s; phi) (as
+        `fdo.agents.PPOAgent.evaluate`)."""
         mean, std = self.actor(x, formulas)
-        return (
-            gaussian_log_prob(mean, std, actions),
-            action_entropy(
-                mean, std, self.config.ppo.action_squash, noise, self.config.ppo.entropy_std_cap
-            ),
-            self.critic(x, formulas),
-        )
+        return gaussian_log_prob(mean, std, actions), self.critic(x, formulas)
 
     @torch.no_grad()
     def act(self, obs, formulas, noise: np.ndarray | None = None):

@@ -22,10 +22,10 @@ from __future__ import annotations
 import numpy as np
 
 from fdo.agents.base import to_tensor
-from fdo.agents.buffer import decode_formulas, encode_formulas
-from fdo.agents.curriculum import Curriculum
+from fdo.agents.off_policy.replay import decode_formulas, encode_formulas
+from fdo.agents.options.curriculum import Curriculum
 from fdo.logic import FALSE, TRUE, Formula, progress
-from fdo.logic.sampling import family_sampler
+from fdo.logic.ttl.sampling import family_sampler
 
 TASK_STREAM = 1
 """Spawn key of the training-task stream (disjoint from the evaluation seeds)."""

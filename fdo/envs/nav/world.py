@@ -59,6 +59,8 @@ class BatchedNavWorld:
         nthread: MuJoCo rollout threads (0: the calling thread).
     """
 
+    action_kind = "box"  # a vector of actuator commands per env (fdo.envs.protocol)
+
     binary_observations = False
 
     def __init__(
@@ -439,8 +441,7 @@ class BatchedNavWorld:
         obs[:, col : col + n_lidar] = rings.reshape(self.num_envs, n_lidar)
         col += n_lidar
         if self.boundary is not None:
-            bd = self.boundary
-            x, y = xy[:, 0], xy[:, 1]
+            x, y, bd = xy[:, 0], xy[:, 1], self.boundary
             obs[:, col:] = np.exp(-np.abs(np.stack([x - bd, x + bd, y - bd, y + bd], axis=1)))
         inside = ((self._zones - xy[:, None]) ** 2).sum(-1) <= self._radius[:, None] ** 2
         inside &= self._groups >= 0

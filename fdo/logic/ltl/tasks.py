@@ -1,0 +1,163 @@
+"""Task text in either language, and the LTL task sets the peers publish.
+
+``parse_task("ltl:F (a & F b)")`` is an LTL task (`fdo.logic.ltl.automaton.AutomatonTask`), any
+other text a TTL formula (`fdo.logic.parse`). The sets:
+
+* ``deepltl-letter``: DeepLTL's five finite LetterWorld tasks (its
+  ``eval_test_tasks_finite.py``), `DEEPLTL_LETTER`.
+* ``deepltl-zones``: DeepLTL's six finite tasks of its PointLtl2 zone world, `DEEPLTL_ZONES`.
+* ``ltl2action-eventually``: LTL2Action's Eventually family: a conjunction of 1-4 sequences
+  ``F (s1 & F (s2 & ...))`` of 1-5 steps, each step a proposition (p = .75) or a disjunction of
+  two (p = .25), no step repeating a proposition of the step before.
+* ``ltl2action-until``: LTL2Action's Until family: a conjunction of 1-2 chains of 1-3 nested
+  levels ``!p U (q & (...))``, the innermost ``!p U q``, every proposition distinct.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+from fdo.logic.ltl.automaton import AutomatonTask, task_of, to_automaton
+from fdo.logic.ltl.syntax import LTL, parse_ltl
+from fdo.logic.ttl.formula import FormulaError
+from fdo.logic.ttl.parser import parse
+
+LTL_PREFIX = "ltl:"
+
+DEEPLTL_LETTER: tuple[str, ...] = (
+    "F (a & (!b U c)) & F d",
+    "(F d) & (!f U (d & F b))",
+    "F ((a | c | j) & F b) & F (c & F d) & F k",
+    "!a U (b & (!c U (d & (!e U f))))",
+    "((a | b | c | d) => F (e & F (f & F g))) U (h & F i)",
+)
+"""DeepLTL's finite LetterWorld tasks, in its order."""
+
+DEEPLTL_ZONES: tuple[str, ...] = (
+    "F (green & (!blue U yellow)) & F magenta",
+    "(F blue) & (!blue U (green & F yellow))",
+    "F (blue | green) & F yellow & F magenta",
+    "!(magenta | yellow) U (blue & F green)",
+    "!green U ((blue | magenta) & (!green U yellow))",
+    "((green | blue) => (!yellow U magenta)) U yellow",
+)
+"""DeepLTL's six finite tasks of its PointLtl2 zone world (``fdo/PointLtl2-v0``), in its
+order."""
+
+TASK_SETS: dict[str, tuple[str, ...]] = {
+    "deepltl-letter": tuple(LTL_PREFIX + t for t in DEEPLTL_LETTER),
+    "deepltl-zones": tuple(LTL_PREFIX + t for t in DEEPLTL_ZONES),
+}
+"""Named fixed sets of tasks (task text, ``ltl:`` marking LTL)."""
+
+
+def is_ltl(text: str) -> bool:
+    return isinstance(text, str) and text.lstrip().startswith(LTL_PREFIX)
+
+
+def parse_task(text: str, propositions: Iterable[str] | None = None):
+    """A task from text: LTL after the prefix ``ltl:`` (an `AutomatonTask` over the events of
+    ``propositions``, default the ones it mentions; ``TRUE`` if it holds before any step), else
+    TTL (`fdo.logic.parse`). LTL that no finite trace satisfies for good, or whose automaton is
+    too big, is refused with a `FormulaError` saying why; LTL naming a proposition outside
+    ``propositions`` raises ``ValueError``."""
+    if not is_ltl(text):
+        return parse(text)
+    formula = ltl_of(text)
+    automaton = to_automaton(formula, None if propositions is None else tuple(propositions))
+    return task_of(automaton, automaton.initial)
+
+
+def ltl_of(text: str) -> LTL:
+    """The LTL formula of ``ltl:`` text; a `FormulaError`'s position counts the prefix."""
+    body = text.lstrip()[len(LTL_PREFIX) :]
+    try:
+        return parse_ltl(body)
+    except FormulaError as err:
+        offset = len(text) - len(body)  # positions into the whole text, prefix included
+        raise FormulaError(err.message, err.position + offset, text) from None
+
+
+# ----------------------------------------------------------------- LTL2Action's families
+
+
+def _ltl(text: str, props: Sequence[str]) -> AutomatonTask:
+    task = parse_task(LTL_PREFIX + text, props)
+    assert isinstance(task, AutomatonTask), text
+    return task
+
+
+def sample_ltl2action_eventually(
+    rng: np.random.Generator,
+    propositions: Iterable[str],
+    conjuncts: tuple[int, int] = (1, 4),
+    steps: tuple[int, int] = (1, 5),
+    p_or: float = 0.25,
+) -> AutomatonTask:
+    """LTL2Action's Eventually task (module docstring)."""
+    props = tuple(propositions)
+    if len(props) < 3:
+        raise ValueError("ltl2action-eventually needs at least 3 propositions")
+    parts = []
+    for _ in range(int(rng.integers(conjuncts[0], conjuncts[1] + 1))):
+        n, prev, chain = int(rng.integers(steps[0], steps[1] + 1)), set(), []
+        for _ in range(n):
+            width = 2 if rng.random() < p_or else 1
+            pool = [p for p in props if p not in prev]
+            pick = [pool[int(i)] for i in rng.choice(len(pool), size=width, replace=False)]
+            chain.append(pick[0] if width == 1 else f"({pick[0]} | {pick[1]})")
+            prev = set(pick)
+        text = chain[-1]
+        for step in reversed(chain[:-1]):
+            text = f"({step} & F {text})"
+        parts.append(f"F {text}")
+    return _ltl(" & ".join(parts), props)
+
+
+def sample_ltl2action_until(
+    rng: np.random.Generator,
+    propositions: Iterable[str],
+    conjuncts: tuple[int, int] = (1, 2),
+    levels: tuple[int, int] = (1, 3),
+) -> AutomatonTask:
+    """LTL2Action's Until task (module docstring)."""
+    props = tuple(propositions)
+    n_conj = int(rng.integers(conjuncts[0], conjuncts[1] + 1))
+    depths = [int(rng.integers(levels[0], levels[1] + 1)) for _ in range(n_conj)]
+    need = 2 * sum(depths)
+    if need > len(props):
+        raise ValueError(
+            f"ltl2action-until drew {need} distinct propositions, the world has {len(props)}"
+        )
+    drawn = [props[int(i)] for i in rng.choice(len(props), size=need, replace=False)]
+    parts, k = [], 0
+    for d in depths:
+        text = f"!{drawn[k]} U {drawn[k + 1]}"
+        k += 2
+        for _ in range(d - 1):
+            text = f"!{drawn[k]} U ({drawn[k + 1]} & ({text}))"
+            k += 2
+        parts.append(f"({text})")
+    return _ltl(" & ".join(parts), props)
+
+
+LTL_FAMILIES = {
+    "ltl2action-eventually": sample_ltl2action_eventually,
+    "ltl2action-until": sample_ltl2action_until,
+}
+
+
+__all__ = [
+    "DEEPLTL_LETTER",
+    "DEEPLTL_ZONES",
+    "LTL_FAMILIES",
+    "LTL_PREFIX",
+    "TASK_SETS",
+    "is_ltl",
+    "ltl_of",
+    "parse_task",
+    "sample_ltl2action_eventually",
+    "sample_ltl2action_until",
+]
