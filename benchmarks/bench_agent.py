@@ -20,7 +20,7 @@ import torch
 
 from fdo.agents import preset
 from fdo.agents.off_policy.replay import EpisodeReplay
-from fdo.agents.options.dqn.trainer import Trainer
+from fdo.agents.options.dqn.trainer import DQNTrainer
 
 
 def timed(obj, name, bucket):
@@ -44,7 +44,7 @@ def speed(env: str, steps: int, overrides: dict) -> None:
         eval_every=10**12,
         **overrides,
     )
-    trainer = Trainer(cfg)
+    trainer = DQNTrainer(cfg)
     while trainer.stats.env_steps < cfg.dqn.learning_starts:
         trainer.step()
     bucket: dict[str, float] = {}

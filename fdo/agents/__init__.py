@@ -31,14 +31,14 @@ from fdo.agents.formula.agent import FormulaAgent
 from fdo.agents.formula.dqn import FormulaTrainer
 from fdo.agents.formula.ppo import FormulaPPOTrainer
 from fdo.agents.formula.ppo_agent import FormulaPPOAgent
-from fdo.agents.options.dqn.agent import Agent
-from fdo.agents.options.dqn.trainer import Trainer
+from fdo.agents.options.dqn.agent import DQNAgent
+from fdo.agents.options.dqn.trainer import DQNTrainer
 from fdo.agents.options.ppo.agent import PPOAgent
 from fdo.agents.options.ppo.trainer import PPOTrainer
 from fdo.agents.presets import TRAIN_PRESETS, preset
 from fdo.nets.device import resolve_device
 
-AnyAgent = Agent | FormulaAgent | PPOAgent | FormulaPPOAgent
+AnyAgent = DQNAgent | FormulaAgent | PPOAgent | FormulaPPOAgent
 
 
 @dataclass(frozen=True)
@@ -67,7 +67,7 @@ class Learner:
 
 
 LEARNERS = (
-    Learner("options", "discrete", "dqn", Trainer, Agent),
+    Learner("options", "discrete", "dqn", DQNTrainer, DQNAgent),
     Learner("options", "box", "ppo", PPOTrainer, PPOAgent),
     Learner("formula", "discrete", "dqn", FormulaTrainer, FormulaAgent),
     Learner("formula", "box", "ppo", FormulaPPOTrainer, FormulaPPOAgent),
@@ -139,10 +139,10 @@ def agent_from_export(data, device=None) -> AnyAgent:
     moved."""
     device = resolve_device(device)
     kind = data.get("format") if isinstance(data, dict) else None
-    newer = newer_format(kind, (*AGENT_CLASSES, *Agent.formats()))
+    newer = newer_format(kind, (*AGENT_CLASSES, *DQNAgent.formats()))
     if newer:
         raise ValueError(newer)
-    return AGENT_CLASSES.get(kind, Agent).from_export(data).to(device)
+    return AGENT_CLASSES.get(kind, DQNAgent).from_export(data).to(device)
 
 
 def load_agent(path, device=None) -> AnyAgent:
@@ -176,7 +176,7 @@ __all__ = [
     "load_trainer",
     "FORMULA_METHODS",
     "TRAIN_PRESETS",
-    "Agent",
+    "DQNAgent",
     "CheckpointError",
     "FormulaAgent",
     "FormulaPPOAgent",

@@ -26,7 +26,7 @@ from fdo.agents.config import TrainConfig
 from fdo.envs.registry import clip
 
 CHECKPOINT_FORMAT = "fdo-trainer-v2"
-LEGACY_FORMAT = "fdo-trainer-v1"  # a pickled Trainer object
+LEGACY_FORMAT = "fdo-trainer-v1"  # a pickled DQNTrainer object
 
 # how a run executes or is watched, not what it learns: a resume may change them
 RUNTIME_FIELDS = {"threads", "checkpoint_every", "snapshot_every", "eval_every", "eval_episodes"}
@@ -265,10 +265,10 @@ def read_trainer_file(path) -> dict:
 # the weights-only unpickler widened by exactly these, so converting one never runs other code.
 # (name in the file, where it lives today); read by `convert_legacy_checkpoint`.
 _LEGACY_CLASSES = (
-    ("fdo.agents.train.Trainer", "fdo.agents.options.dqn.trainer.Trainer"),
+    ("fdo.agents.train.Trainer", "fdo.agents.options.dqn.trainer.DQNTrainer"),
     ("fdo.agents.train.Stats", "fdo.agents.base.Stats"),
     ("fdo.agents.ltl_dqn.FormulaTrainer", "fdo.agents.formula.dqn.FormulaTrainer"),
-    ("fdo.agents.agent.Agent", "fdo.agents.options.dqn.agent.Agent"),
+    ("fdo.agents.agent.Agent", "fdo.agents.options.dqn.agent.DQNAgent"),
     ("fdo.agents.formula_agent.FormulaAgent", "fdo.agents.formula.agent.FormulaAgent"),
     ("fdo.agents.buffer.EpisodeReplay", "fdo.agents.off_policy.replay.EpisodeReplay"),
     ("fdo.agents.buffer.FormulaReplay", "fdo.agents.off_policy.replay.FormulaReplay"),

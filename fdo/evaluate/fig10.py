@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from fdo.agents.options.dqn.agent import Agent
+from fdo.agents.options.dqn.agent import DQNAgent
 from fdo.envs.grid.core import BatchedGridWorld, Layout, TabularModel, reachable
 from fdo.envs.grid.oracle import entry_steps, sequence_return, sequence_steps, sequence_through
 from fdo.envs.grid.room import BatchedRoomWorld
@@ -68,14 +68,14 @@ def cell_states(
 
 
 def option_heatmaps(
-    agent: Agent,
+    agent: DQNAgent,
     world: BatchedGridWorld,
     goal: str | Literal,
     futures: Sequence[Future | str],
     held: tuple[bool, bool] = (False, False),
 ) -> HeatMaps:
     """The maps of the option of ``goal`` under each future on env 0's current layout."""
-    if not isinstance(agent, Agent):
+    if not isinstance(agent, DQNAgent):
         raise ValueError("this agent has no options (a formula-conditioned baseline)")
     if tuple(world.observation_shape) != tuple(agent.obs_shape):
         raise ValueError(
@@ -214,7 +214,7 @@ def choose_layout(
 
 
 def figure10(
-    agent: Agent,
+    agent: DQNAgent,
     out_dir: Path,
     seed: int = 0,
     goal: str = DEFAULT_GOAL,
@@ -226,7 +226,7 @@ def figure10(
     """Figure 10 for ``agent`` on its own world: a layout chosen by `choose_layout` from
     ``seed``, the maps of ``goal`` under ``futures``; writes ``fig10.png``, ``fig10.svg`` and
     ``fig10.json`` into ``out_dir`` and returns their paths."""
-    if not isinstance(agent, Agent):
+    if not isinstance(agent, DQNAgent):
         raise ValueError("this agent has no options (a formula-conditioned baseline)")
     env = agent.config.env
     world = make_batch(env, 1)

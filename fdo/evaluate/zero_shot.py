@@ -24,7 +24,7 @@ import numpy as np
 
 from fdo.agents.formula.agent import FormulaAgent, FormulaPolicy
 from fdo.agents.formula.ppo_agent import FormulaGaussianPolicy, FormulaPPOAgent
-from fdo.agents.options.dqn.agent import Agent
+from fdo.agents.options.dqn.agent import DQNAgent
 from fdo.agents.options.ppo.agent import PPOAgent
 from fdo.envs import ExactWorld, make_batch, resolve_env_id
 from fdo.envs.grid.oracle import optimal_steps
@@ -175,7 +175,7 @@ def yardstick_steps(world, formula: Formula) -> int | None:
     return world.step_lower_bound(seqs, b=0)
 
 
-AnyAgent = Agent | FormulaAgent | PPOAgent | FormulaPPOAgent
+AnyAgent = DQNAgent | FormulaAgent | PPOAgent | FormulaPPOAgent
 
 GAUSSIAN_SETTINGS = frozenset({"stochastic", "seed"})
 """The planner settings a continuous formula agent takes: sample its Gaussian or act with its

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from fdo.agents.options.dqn.agent import Agent
+from fdo.agents.options.dqn.agent import DQNAgent
 from fdo.logic import FALSE, TRUE, Formula, Literal, decompose, progress
 from fdo.planner.config import CONTINUOUS_ONLY, PlannerConfig
 from fdo.planner.safety import avoided_symbols, default_kappa, safe_actions
@@ -55,7 +55,7 @@ class OptionPlanner:
     """Algorithm 2 for a batch of episodes: ``reset`` with one task per episode, then ``act`` on
     the observations and ``observe`` the labels of every step until ``done``."""
 
-    def __init__(self, agent: Agent, config: PlannerConfig | None = None):
+    def __init__(self, agent: DQNAgent, config: PlannerConfig | None = None):
         config = PlannerConfig() if config is None else config
         if not isinstance(config, PlannerConfig):
             raise TypeError(f"config must be a PlannerConfig, got {type(config).__name__}")

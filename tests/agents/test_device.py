@@ -11,7 +11,7 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from fdo.agents import Agent, load_agent, load_trainer, preset
+from fdo.agents import DQNAgent, load_agent, load_trainer, preset
 from fdo.agents.checkpoint import read_safely, save_trainer
 from fdo.agents.run import make_trainer, train
 from fdo.envs import make_batch, resolve_env_id
@@ -119,7 +119,7 @@ def test_cuda_where_there_is_none_is_a_clear_error(tmp_path):
         make_trainer(letter(), device="cuda")
     world = make_batch(LETTER, 1)
     with pytest.raises(ValueError, match="no CUDA device here"):
-        Agent(letter(), world.observation_shape, 4, world.propositions, device="cuda")
+        DQNAgent(letter(), world.observation_shape, 4, world.propositions, device="cuda")
     with pytest.raises(ValueError, match="no CUDA device here"):
         load_agent(SHIPPED, device="cuda")
     with pytest.raises(ValueError, match="no CUDA device here"):
@@ -155,7 +155,9 @@ def test_cpu_trains_and_evaluates_a_letter_run_as_the_default():
     built = []
     for device in (None, "cpu"):
         torch.manual_seed(0)
-        built.append(Agent(letter(), world.observation_shape, 4, world.propositions, device=device))
+        built.append(
+            DQNAgent(letter(), world.observation_shape, 4, world.propositions, device=device)
+        )
     assert built[1].device.type == "cpu" and same_weights(*built)
     default, cpu = run(make_trainer(letter())), run(make_trainer(letter(), device="cpu"))
     assert default.device == cpu.device == torch.device("cpu") == cpu.agent.device

@@ -21,7 +21,7 @@ from fdo.agents.checkpoint import (
     save_trainer,
 )
 from fdo.agents.formula.dqn import FormulaTrainer
-from fdo.agents.options.dqn.trainer import Trainer
+from fdo.agents.options.dqn.trainer import DQNTrainer
 from fdo.agents.run import run_lock, train
 from tests.agents.test_training import run, tiny
 
@@ -100,7 +100,7 @@ def test_junk_under_the_right_format_tag_is_a_clear_error(tmp_path):
 
 
 def test_an_agent_with_non_finite_weights_is_refused(tmp_path):
-    t = Trainer(tiny())
+    t = DQNTrainer(tiny())
     data = t.agent.export()
     name = next(k for k, v in data["state_dict"].items() if v.is_floating_point())
     data["state_dict"][name] = torch.full_like(data["state_dict"][name], math.nan)
@@ -178,7 +178,7 @@ DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 def test_a_legacy_pickled_checkpoint_is_refused_then_converts_safely(tmp_path):
-    """``legacy-trainer-v1.pt`` was written by fdo at 49b3852 (a pickled Trainer at 300 env
+    """``legacy-trainer-v1.pt`` was written by fdo at 49b3852 (a pickled DQNTrainer at 300 env
     steps); the JSON beside it holds what that fdo's own resume reached at 600 steps."""
     legacy = DATA / "legacy-trainer-v1.pt"
     with pytest.raises(CheckpointError, match="fdo convert"):
@@ -286,7 +286,7 @@ def test_a_signal_inside_a_step_finishes_the_step_saves_and_leaves_no_lock(
     import signal
 
     sig = getattr(signal, signum)
-    real_step, seen = Trainer.step, []
+    real_step, seen = DQNTrainer.step, []
     before = signal.getsignal(signal.SIGINT)
 
     def step(self):
@@ -297,7 +297,7 @@ def test_a_signal_inside_a_step_finishes_the_step_saves_and_leaves_no_lock(
             real_step(self)  # the step goes on to its end before the signal is delivered
             seen.append(self.stats.env_steps)
 
-    monkeypatch.setattr(Trainer, "step", step)
+    monkeypatch.setattr(DQNTrainer, "step", step)
     out = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):
         train(tiny(total_steps=5000, checkpoint_every=100_000), out, progress=False)

@@ -308,10 +308,10 @@ def test_in_a_grid_worker_any_number_of_signals_in_a_step_still_save_it(tmp_path
     import signal
 
     from fdo.agents import base, load_trainer, run
-    from fdo.agents.options.dqn.trainer import Trainer
+    from fdo.agents.options.dqn.trainer import DQNTrainer
     from tests.agents.test_training import tiny
 
-    real_step, seen = Trainer.step, []
+    real_step, seen = DQNTrainer.step, []
 
     def step(self):
         real_step(self)
@@ -322,7 +322,7 @@ def test_in_a_grid_worker_any_number_of_signals_in_a_step_still_save_it(tmp_path
             real_step(self)
             seen.append(self.stats.env_steps)
 
-    monkeypatch.setattr(Trainer, "step", step)
+    monkeypatch.setattr(DQNTrainer, "step", step)
     monkeypatch.setattr(base, "SECOND_SIGNAL_INTERRUPTS", False)
     out = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):

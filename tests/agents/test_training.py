@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import torch
 
-from fdo.agents import TRAIN_PRESETS, Agent, TrainConfig, load_agent, load_trainer, preset
+from fdo.agents import TRAIN_PRESETS, DQNAgent, TrainConfig, load_agent, load_trainer, preset
 from fdo.agents.checkpoint import save_trainer
-from fdo.agents.options.dqn.trainer import Trainer
+from fdo.agents.options.dqn.trainer import DQNTrainer
 from fdo.agents.options.targets import return_bound
 
 
@@ -33,7 +33,7 @@ def tiny(**kw) -> TrainConfig:
     return preset("letter", **base)
 
 
-def run(trainer: Trainer, steps: int) -> None:
+def run(trainer: DQNTrainer, steps: int) -> None:
     while trainer.stats.env_steps < steps:
         trainer.step()
 
@@ -74,7 +74,7 @@ def test_tiny_training_beats_a_random_policy(monkeypatch):
     monkeypatch.setattr(
         train_module, "make_world", lambda c, n: make_batch("fdo/Letter-v0", n, **SMALL)
     )
-    trainer = Trainer(
+    trainer = DQNTrainer(
         tiny(
             max_level=1,
             gcn_steps=1,
@@ -104,13 +104,13 @@ def test_tiny_training_beats_a_random_policy(monkeypatch):
 
 
 def test_seeded_runs_are_identical():
-    a, b = Trainer(tiny(seed=3)), Trainer(tiny(seed=3))
+    a, b = DQNTrainer(tiny(seed=3)), DQNTrainer(tiny(seed=3))
     run(a, 1500)
     run(b, 1500)
     assert a.stats.updates > 0
     for pa, pb in zip(a.agent.parameters(), b.agent.parameters()):
         assert torch.equal(pa, pb)
-    c = Trainer(tiny(seed=4))
+    c = DQNTrainer(tiny(seed=4))
     run(c, 1500)
     assert any(
         not torch.equal(pa, pc) for pa, pc in zip(a.agent.parameters(), c.agent.parameters())
@@ -118,9 +118,9 @@ def test_seeded_runs_are_identical():
 
 
 def test_resume_gives_the_same_result_as_an_uninterrupted_run(tmp_path):
-    straight = Trainer(tiny(seed=5))
+    straight = DQNTrainer(tiny(seed=5))
     run(straight, 2000)
-    first = Trainer(tiny(seed=5))
+    first = DQNTrainer(tiny(seed=5))
     run(first, 1000)
     save_trainer(first, tmp_path / "ckpt.pt")
     resumed = load_trainer(tmp_path / "ckpt.pt", tiny(seed=5))
@@ -131,14 +131,14 @@ def test_resume_gives_the_same_result_as_an_uninterrupted_run(tmp_path):
 
 
 def test_checkpoint_from_another_config_is_refused(tmp_path):
-    t = Trainer(tiny())
+    t = DQNTrainer(tiny())
     save_trainer(t, tmp_path / "c.pt")
     with pytest.raises(ValueError, match="lr"):
         load_trainer(tmp_path / "c.pt", tiny(lr=1e-2))
 
 
 def test_a_resume_may_extend_the_budget_but_not_below_the_steps_taken(tmp_path):
-    t = Trainer(tiny(seed=6, total_steps=3000))
+    t = DQNTrainer(tiny(seed=6, total_steps=3000))
     run(t, 3000)  # finished: epsilon at eps_final
     eps_done = t.epsilon()
     save_trainer(t, tmp_path / "c.pt")
@@ -152,7 +152,7 @@ def test_a_resume_may_extend_the_budget_but_not_below_the_steps_taken(tmp_path):
 
 
 def test_agent_export_predicts_identically_and_keeps_training(tmp_path):
-    t = Trainer(tiny())
+    t = DQNTrainer(tiny())
     run(t, 1000)
     torch.save(t.agent.export(), tmp_path / "agent.pt")
     loaded = load_agent(tmp_path / "agent.pt")
@@ -166,7 +166,7 @@ def test_agent_export_predicts_identically_and_keeps_training(tmp_path):
     before = [p.clone() for p in again.agent.q.parameters()]
     run(again, 1600)
     assert any(not torch.equal(p, q) for p, q in zip(before, again.agent.q.parameters()))
-    assert isinstance(load_agent(tmp_path / "ckpt.pt"), Agent)
+    assert isinstance(load_agent(tmp_path / "ckpt.pt"), DQNAgent)
 
 
 def test_corrupt_checkpoints_fail_clearly(tmp_path):
@@ -177,7 +177,7 @@ def test_corrupt_checkpoints_fail_clearly(tmp_path):
     torch.save({"hello": 1}, tmp_path / "foreign.pt")
     with pytest.raises(ValueError, match="not an fdo"):
         load_agent(tmp_path / "foreign.pt")
-    t = Trainer(tiny())
+    t = DQNTrainer(tiny())
     data = t.agent.export()
     data["state_dict"] = {k: v[..., :1] for k, v in data["state_dict"].items()}
     torch.save(data, tmp_path / "mismatch.pt")
@@ -191,7 +191,7 @@ def test_corrupt_checkpoints_fail_clearly(tmp_path):
     "kw", [dict(method="option"), dict(use_value=False), dict(use_her=False), dict(encoder="gru")]
 )
 def test_baseline_and_ablations_train(kw):
-    t = Trainer(tiny(**kw))
+    t = DQNTrainer(tiny(**kw))
     run(t, 1200)
     assert t.stats.updates > 0 and np.isfinite(t.stats.q_loss)
     if kw.get("use_her") is False:
@@ -200,13 +200,13 @@ def test_baseline_and_ablations_train(kw):
 
 def test_targets_are_clipped_to_the_returns_an_option_can_have():
     t = torch.tensor([-5.0, 0.5, 2.0])
-    clipped = Trainer(tiny())._clip(t)  # gamma 0.99, step cost 0.01, R_F 1
+    clipped = DQNTrainer(tiny())._clip(t)  # gamma 0.99, step cost 0.01, R_F 1
     assert torch.allclose(clipped, torch.tensor([-1.0, 0.5, 0.99]))
-    assert torch.equal(Trainer(tiny(clip_targets=False))._clip(t), t)
+    assert torch.equal(DQNTrainer(tiny(clip_targets=False))._clip(t), t)
 
 
 def test_q_and_v_can_update_on_their_own():
-    trainer = Trainer(tiny(q_update_every=4, v_update_every=12))
+    trainer = DQNTrainer(tiny(q_update_every=4, v_update_every=12))
     run(trainer, 800)
     assert trainer.stats.updates > 0
     before = [p.clone() for p in trainer.agent.v.parameters()]
@@ -220,7 +220,7 @@ def test_q_and_v_can_update_on_their_own():
 
 @pytest.mark.parametrize("method", ["fdo", "option"])
 def test_return_bound_is_what_the_stored_trajectory_got(method):
-    t = Trainer(tiny(method=method, q_return_bound=True))
+    t = DQNTrainer(tiny(method=method, q_return_bound=True))
     run(t, 1200)  # trains with the bound on
     assert t.stats.updates > 0 and np.isfinite(t.stats.q_loss)
     batch = t.buffer.sample(64, t.rng)
@@ -253,7 +253,7 @@ def test_return_bound_is_what_the_stored_trajectory_got(method):
 
 
 def test_v_q_floor_raises_v_targets_to_the_greedy_option_value():
-    t = Trainer(tiny(v_q_floor=True))
+    t = DQNTrainer(tiny(v_q_floor=True))
     run(t, 1200)  # trains with the floor on
     assert t.stats.updates > 0 and np.isfinite(t.stats.v_loss)
     m = t.config.v_batch_size
@@ -279,7 +279,7 @@ def test_v_q_floor_raises_v_targets_to_the_greedy_option_value():
 
 
 def test_checkpoints_keep_only_the_replay_rows_in_use(tmp_path):
-    t = Trainer(tiny(buffer_size=100_000))
+    t = DQNTrainer(tiny(buffer_size=100_000))
     run(t, 800)
     buf = t.buffer
     torch.save(buf.state_dict(), tmp_path / "ring.pt")
@@ -298,7 +298,7 @@ def test_checkpoints_keep_only_the_replay_rows_in_use(tmp_path):
 def test_next_option_value_only_where_eq4_needs_it(double_q):
     """max_a' Q^-(s', a'; xi) is computed on the rows whose subgoal is not reached at s' (eq. 4
     weighs it by 1 - beta) and equals the full-batch value there."""
-    t = Trainer(tiny(double_q=double_q))
+    t = DQNTrainer(tiny(double_q=double_q))
     run(t, 600)
     batch = t.buffer.sample(128, t.rng)
     seq = torch.from_numpy(batch["sequences"])

@@ -42,11 +42,11 @@ def test_an_agent_of_a_world_not_registered_here_names_the_world_not_corruption(
 
 def test_a_resumable_checkpoint_of_an_unregistered_world_names_it(tmp_path):
     from fdo.agents.checkpoint import save_trainer
-    from fdo.agents.options.dqn.trainer import Trainer
+    from fdo.agents.options.dqn.trainer import DQNTrainer
     from tests.agents.test_training import tiny
 
     path = tmp_path / "checkpoint.pt"
-    save_trainer(Trainer(tiny()), path)
+    save_trainer(DQNTrainer(tiny()), path)
     data = torch.load(path, weights_only=True)
     data["config"]["env"] = "xyz/World-v0"
     torch.save(data, path)

@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 
 import fdo
 from fdo.agents import TrainConfig, preset
-from fdo.agents.options.dqn.trainer import Trainer
+from fdo.agents.options.dqn.trainer import DQNTrainer
 from fdo.agents.run import train as run_training
 from fdo.cli.config_options import overrides
 from fdo.cli.main import app
@@ -30,7 +30,7 @@ def train(*args, **kw):
 @pytest.fixture(scope="module")
 def checkpoint(tmp_path_factory):
     path = tmp_path_factory.mktemp("ckpt") / "agent.pt"
-    trainer = Trainer(preset("letter", buffer_size=1000, seed=1))
+    trainer = DQNTrainer(preset("letter", buffer_size=1000, seed=1))
     torch.save(trainer.agent.export(), path)
     return path
 

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import torch
 
-from fdo.agents import Agent, load_agent, preset
-from fdo.agents.options.dqn.trainer import Trainer
+from fdo.agents import DQNAgent, load_agent, preset
+from fdo.agents.options.dqn.trainer import DQNTrainer
 from fdo.envs import make_batch
 from fdo.nets.critics import GoalPlanes, OptionCritic, SequenceValue
 
@@ -56,13 +56,13 @@ def test_goal_plane_agent_trains_and_round_trips(tmp_path):
         buffer_size=3000, batch_size=32, v_batch_size=16, q_update_every=8, v_update_every=8,
         gcn_steps=1, n_candidates=2, max_level=2,
     )  # fmt: skip
-    t = Trainer(c)
+    t = DQNTrainer(c)
     while t.stats.env_steps < 600:
         t.step()
     assert t.stats.updates > 0 and np.isfinite(t.stats.q_loss)
     torch.save(t.agent.export(), tmp_path / "agent.pt")
     back = load_agent(tmp_path / "agent.pt")
-    assert isinstance(back, Agent)
+    assert isinstance(back, DQNAgent)
     seq = np.array([[0, 1, 10], [2, 10, 10]])
     obs = t.obs[:2]
     with torch.no_grad():

@@ -3,7 +3,7 @@
 import pytest
 import torch
 
-from fdo.agents import Agent, preset
+from fdo.agents import DQNAgent, preset
 from fdo.evaluate import evaluate
 from fdo.nets.sequence import make_sequence_encoder
 
@@ -23,7 +23,9 @@ def test_empty_futures_embed_to_zero_and_padding_is_ignored(kind):
 
 def test_a_gru_encoder_agent_plans_around_unsafe_symbols():
     # The unsafe mask asks Q_q(s, a; empty) with a zero-width future (it crashed the GRU once).
-    agent = Agent(preset("letter", encoder="gru", buffer_size=1000), (5, 7, 7), 4, tuple("abcde"))
+    agent = DQNAgent(
+        preset("letter", encoder="gru", buffer_size=1000), (5, 7, 7), 4, tuple("abcde")
+    )
     records = evaluate(agent, "fdo/Letter-v0", "!a U b", episodes=2, seed=0)
     assert len(records) == 2
 

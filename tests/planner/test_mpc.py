@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from fdo.agents import preset
-from fdo.agents.options.dqn.agent import Agent
+from fdo.agents.options.dqn.agent import DQNAgent
 from fdo.logic import FALSE, TRUE, Literal, parse
 from fdo.planner import OptionPlanner, PlannerConfig, default_kappa
 from fdo.planner.safety import safe_actions
@@ -14,7 +14,7 @@ PROPS = ("a", "b", "c", "d", "e")
 OBS = (5, 7, 7)
 
 
-class StubAgent(Agent):
+class StubAgent(DQNAgent):
     """V(s; xi) from a table keyed by the sequence; Q from a fixed function of the goal."""
 
     def __init__(self, values=None, q_fn=None):

@@ -3,7 +3,7 @@
 import pytest
 import torch
 
-from fdo.agents import Agent, preset
+from fdo.agents import DQNAgent, preset
 from fdo.envs import Layout, make_batch
 
 LETTER_PICTURE = [
@@ -28,11 +28,11 @@ ROOM_PICTURE = [  # the bottom-left room has no door; the bottom-right one is be
 ]
 
 
-def make_tiny_agent(env: str, seed: int = 0) -> Agent:
+def make_tiny_agent(env: str, seed: int = 0) -> DQNAgent:
     torch.manual_seed(seed)
     config = preset("letter", env=env, gcn_steps=1, hidden=(16,))
     world = make_batch(env, 1)
-    return Agent(config, world.observation_shape, world.n_actions, world.propositions)
+    return DQNAgent(config, world.observation_shape, world.n_actions, world.propositions)
 
 
 def make_world_on(env: str, picture: list[str]):

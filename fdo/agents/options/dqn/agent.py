@@ -13,7 +13,7 @@ from fdo.nets import OptionCritic, SequenceValue
 from fdo.nets.device import as_device_tensor
 
 
-class Agent(AgentBase):
+class DQNAgent(AgentBase):
     FORMAT = "fdo-agent-v2"
     EXECUTOR = "options"
     """How tasks are executed (`fdo.evaluate.zero_shot.make_policy`): Algorithm 2 on a grid."""

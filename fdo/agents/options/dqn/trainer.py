@@ -21,7 +21,7 @@ import torch.nn.functional as F
 from fdo.agents.base import crossed
 from fdo.agents.off_policy.layer import OffPolicyTrainer
 from fdo.agents.off_policy.replay import EpisodeReplay
-from fdo.agents.options.dqn.agent import Agent
+from fdo.agents.options.dqn.agent import DQNAgent
 from fdo.agents.options.episodes import OptionEpisodes
 from fdo.agents.options.rows import episode_rows
 from fdo.agents.options.targets import (
@@ -35,12 +35,12 @@ from fdo.agents.options.targets import (
 )
 
 
-class Trainer(OptionEpisodes, OffPolicyTrainer):
+class DQNTrainer(OptionEpisodes, OffPolicyTrainer):
     """Algorithm 1: future-dependent options, their multi-step value, curriculum and HER."""
 
-    def make_agent(self) -> Agent:
+    def make_agent(self) -> DQNAgent:
         w = self.world
-        agent = Agent(self.config, w.observation_shape, self.n_actions, w.propositions)
+        agent = DQNAgent(self.config, w.observation_shape, self.n_actions, w.propositions)
         self.space = agent.space
         return agent
 

@@ -29,7 +29,7 @@ class PPOAgent(GaussianAgent):
     """Algorithm 2 with the shield (`fdo.planner.continuous`; `make_policy` picks it)."""
     EXTRA = ("planner",)
     planner: dict | None = None
-    """The planner settings the agent ships with (as `fdo.agents.Agent.planner`)."""
+    """The planner settings the agent ships with (as `fdo.agents.DQNAgent.planner`)."""
 
     def build(self, rings: tuple[int, int, int] | None = None) -> None:
         """``rings`` (with ``goal_planes``): where the observation keeps one block per
@@ -135,7 +135,7 @@ class PPOAgent(GaussianAgent):
         """How good it is to follow xi from s (what the planner maximises and the adversarial
         scheme minimises): V(s; xi) for FDO; V_{xi[0]}(s; xi[1:]) in the No-value ablation;
         for the myopic Option baseline V_{xi[0]}(s) discounted a step per further subgoal, as
-        `fdo.agents.Agent.sequence_value`. Empty sequences are worth 0. (``target`` is accepted
+        `fdo.agents.DQNAgent.sequence_value`. Empty sequences are worth 0. (``target`` is accepted
         for the planner's signature; an on-policy learner has no lagged nets.)"""
         if self.v is not None:
             return self.v(self.features(obs), as_tensor(sequences, torch.long, self.device))
