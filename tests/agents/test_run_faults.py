@@ -10,21 +10,7 @@ import pytest
 
 from fdo.agents import CheckpointError, TrainingError
 from fdo.agents.run import run_lock
-
-TINY = dict(
-    num_envs=8,
-    learning_starts=200,
-    buffer_size=3000,
-    batch_size=32,
-    v_batch_size=16,
-    q_update_every=16,
-    v_update_every=16,
-    gcn_steps=1,
-    n_candidates=2,
-    max_level=2,
-    eval_every=200,
-    eval_episodes=2,
-)
+from tests.evaluate.test_experiments import TINY  # the tiny grid runs of the grid tests
 
 
 def test_the_lock_is_never_held_twice_when_a_run_ends_while_another_opens_it(tmp_path, monkeypatch):
