@@ -65,7 +65,7 @@ def read_evals(
                     malformed.append(reader.line_num)
                     continue
                 bad = [c for c, v in values.items() if not math.isfinite(v)]
-                if bad:
+                if any(not c.endswith("_ci") for c in bad):  # a 1-episode CI is NaN: no news
                     non_finite.append(reader.line_num)
                 rows[key] = {c: v for c, v in values.items() if c not in bad}
     except (OSError, UnicodeDecodeError, csv.Error) as err:

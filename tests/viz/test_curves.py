@@ -36,3 +36,17 @@ def test_many_panels_with_points_at_zero_and_one_keep_their_layout(tmp_path, mon
     assert "each point: 50 episodes per task family" in success.get_suptitle()
     optimality = figures[-1]
     assert [ax.get_ylabel() for ax in optimality.axes] == ["optimality"] * 8
+
+
+def test_a_one_episode_evaluation_s_nan_interval_is_dropped_without_a_warning(tmp_path):
+    from fdo.viz.evals import read_evals
+
+    path = tmp_path / "evals.csv"
+    path.write_text(
+        "env_steps,family,success,return,optimality,episodes,success_ci,return_ci,optimality_ci\n"
+        "100,dnf,1.0,9.5,0.8,1,nan,nan,nan\n"
+    )
+    warned = []
+    rows = read_evals(path, warned.append)
+    assert warned == [] and rows[("dnf", 100)]["success"] == 1.0
+    assert "success_ci" not in rows[("dnf", 100)]
