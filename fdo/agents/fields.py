@@ -34,9 +34,6 @@ def has_type(value, tp) -> bool:
     return isinstance(value, tp)
 
 
-__all__ = ["has_type"]
-
-
 MAX_WIDTH, MAX_LAYERS = 8192, 16
 """The widest and deepest MLP (``hidden``, ``perception_hidden``)."""
 
@@ -49,3 +46,6 @@ def widths_check(widths: tuple[int, ...]) -> tuple[bool, str]:
     """The test and requirement of an MLP's hidden widths."""
     ok = 1 <= len(widths) <= MAX_LAYERS and all(1 <= h <= MAX_WIDTH for h in widths)
     return ok, f"1 to {MAX_LAYERS} widths, each in 1..{MAX_WIDTH}"
+
+
+__all__ = ["MAX_LAYERS", "MAX_WIDTH", "has_type", "one_of", "widths_check"]
