@@ -4,10 +4,21 @@ decomposition) and LTL (parsed, made a minimal deterministic automaton, run as a
 The contract is ``shared/design/semantics.md``; ``docs/logic.md`` documents the decisions taken
 where it is silent. Everything here is pure Python over immutable, hashable values. An LTL task
 (`AutomatonTask`, from ``parse_task("ltl:...")``) goes wherever a TTL formula goes:
-`progress`, `decompose`, `depth`, `unsafe_symbols` and `propositions` take either.
+`progress`, `decompose`, `depth`, `unsafe_symbols` and `propositions` take either. LTL with no
+good prefix (``G F a``, ``F G a``) is an infinite-horizon `BuchiTask` (Spot, the ``omega``
+extra). Every kind speaks the task protocol of `fdo.logic.task` (status, advance with its
+accepting visits, candidates, falsifying), the one way tasks reach the rest of fdo.
 """
 
-from fdo.logic.ltl.automaton import Automaton, AutomatonTask, ReachAvoid, task_of, to_automaton
+from fdo.logic.ltl.automaton import (
+    Automaton,
+    AutomatonTask,
+    NotCoSafe,
+    ReachAvoid,
+    task_of,
+    to_automaton,
+)
+from fdo.logic.ltl.buchi import BuchiAutomaton, BuchiTask, to_buchi
 from fdo.logic.ltl.syntax import LTL, nnf, parse_ltl
 from fdo.logic.ltl.tasks import (
     DEEPLTL_LETTER,
@@ -18,6 +29,19 @@ from fdo.logic.ltl.tasks import (
     parse_task,
     sample_ltl2action_eventually,
     sample_ltl2action_until,
+)
+from fdo.logic.task import (
+    Candidate,
+    Status,
+    Task,
+    accepts_lasso,
+    advance,
+    candidates,
+    falsifying,
+    is_accepted,
+    is_infinite,
+    is_open,
+    is_rejected,
 )
 from fdo.logic.ttl.decomposition import decompose, depth
 from fdo.logic.ttl.formula import (
@@ -59,7 +83,7 @@ from fdo.logic.ttl.semantics import satisfies
 
 def clear_caches() -> None:
     """Empty the memo tables of progression and decomposition (for benchmarks and long runs)."""
-    from fdo.logic.ltl import automaton
+    from fdo.logic.ltl import automaton, buchi
     from fdo.logic.ltl import progress as ltl_progress
     from fdo.logic.ttl import decomposition, formula, progression
 
@@ -73,6 +97,7 @@ def clear_caches() -> None:
         formula.propositions,
         ltl_progress._prog,
         automaton._literal_sequences,
+        buchi._candidates,
     ):
         cached.cache_clear()
 
@@ -86,6 +111,21 @@ __all__ = [
     "TASK_SETS",
     "Automaton",
     "AutomatonTask",
+    "BuchiAutomaton",
+    "BuchiTask",
+    "Candidate",
+    "NotCoSafe",
+    "Status",
+    "Task",
+    "accepts_lasso",
+    "advance",
+    "candidates",
+    "falsifying",
+    "is_accepted",
+    "is_infinite",
+    "is_open",
+    "is_rejected",
+    "to_buchi",
     "ReachAvoid",
     "is_ltl",
     "nnf",

@@ -28,6 +28,7 @@ from fdo.logic import (
     unsafe_symbols,
 )
 from fdo.logic.ltl.automaton import MAX_STATES
+from fdo.logic.ltl.syntax import parse_ltl
 from fdo.logic.ltl.syntax import LTL, ap
 
 from .strategies import ALPHABET, formulas, traces
@@ -124,10 +125,13 @@ def test_acceptance_is_semantic():
     assert not aut.accepting(aut.initial)
 
 
-@pytest.mark.parametrize("text", ["G a", "G F a", "F G a", "F a & G !b", "a W b & G c"])
-def test_formulas_without_a_good_prefix_are_refused(text):
+@pytest.mark.parametrize("text", ["G a", "G F a", "F G a", "F a & G !b", "a W b & G !c"])
+def test_formulas_without_a_good_prefix_are_infinite_horizon_tasks(text):
     with pytest.raises(FormulaError, match="no good prefix"):
-        parse_task("ltl:" + text)
+        to_automaton(text)
+    pytest.importorskip("spot")
+    task = parse_task("ltl:" + text)
+    assert task.infinite and str(task) == "ltl:" + str(parse_ltl(text))
 
 
 def test_unsatisfiable_is_refused_as_such():

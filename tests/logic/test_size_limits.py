@@ -25,7 +25,6 @@ def test_a_long_flat_chain_is_one_node_not_a_deep_tree(op):
 @pytest.mark.parametrize(
     "text, message",
     [
-        (" & ".join(f"G F p{i}" for i in range(10)), "no good prefix"),
         (" & ".join(f"F p{i}" for i in range(30)), "too large to build"),
         (" & ".join(f"F p{i}" for i in range(64)), "too large to build"),
     ],
@@ -35,6 +34,23 @@ def test_big_automata_are_refused_within_seconds(text, message):
     with pytest.raises(FormulaError, match=message):
         parse_task("ltl:" + text)
     assert time.perf_counter() - t < 5.0
+
+
+def test_ten_g_f_conjuncts_translate_within_seconds():
+    pytest.importorskip("spot")
+    t = time.perf_counter()
+    task = parse_task("ltl:" + " & ".join(f"G F p{i}" for i in range(10)))
+    assert time.perf_counter() - t < 5.0
+    assert task.infinite and task.automaton.marks == 10
+
+
+def test_an_infinite_task_whose_automaton_explodes_is_refused_within_seconds():
+    pytest.importorskip("spot")
+    text = " & ".join(f"F p{i}" for i in range(30)) + " & G F q"  # 2^30 states
+    t = time.perf_counter()
+    with pytest.raises(FormulaError, match="did not translate|too large|exceeds"):
+        parse_task("ltl:" + text)
+    assert time.perf_counter() - t < 10.0
 
 
 def test_the_peers_task_sets_are_far_inside_the_budget():

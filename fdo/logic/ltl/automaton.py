@@ -70,6 +70,10 @@ each one, so a long task is planned over its next steps)."""
 # ----------------------------------------------------------------- the automaton
 
 
+class NotCoSafe(FormulaError):
+    """The formula has no good prefix: no finite trace satisfies it for good."""
+
+
 @dataclass(frozen=True)
 class ReachAvoid:
     """One step of a reach-avoid sequence: reach any proposition of ``reach`` (it moves the
@@ -346,9 +350,9 @@ def to_automaton(
                     f"{str(f)!r} needs several propositions to hold at one step, which never "
                     "happens in a world where at most one holds at a time (single_event=True)"
                 )
-        raise FormulaError(
-            f"{str(f)!r} has no good prefix: no finite trace satisfies it for good (fdo runs "
-            "co-safe tasks, which end when done; G, G F and F G obligations never end)"
+        raise NotCoSafe(
+            f"{str(f)!r} has no good prefix: no finite trace satisfies it for good (a task that "
+            "never ends: parse_task makes it an infinite-horizon task, fdo.logic.BuchiTask)"
         )
     return automaton
 
@@ -378,6 +382,31 @@ class AutomatonTask:
 
     def progressed(self, symbols):
         return task_of(self.automaton, self.automaton.step(self.state, symbols))
+
+    # ----------------------------------------------------------- the task protocol
+    infinite = False
+
+    def status(self):
+        from fdo.logic.task import Status
+
+        return Status.OPEN  # accepting and rejecting states are TRUE and FALSE (task_of)
+
+    def advance(self, symbols):
+        after = self.progressed(symbols)
+        return after, after == TRUE
+
+    def candidates(self, width: int = 8):
+        from fdo.logic.task import Candidate
+
+        return tuple(Candidate(s) for s in self.sequences() if s)
+
+    def falsifying(self, propositions) -> frozenset[str]:
+        return frozenset(
+            q for q in propositions if self.progressed(frozenset((q,)) & self.mentioned) == FALSE
+        )
+
+    def distance(self) -> int:
+        return self.depth()
 
     def reach_avoid(self, limit: int = 256) -> list[tuple[ReachAvoid, ...]]:
         return self.automaton.reach_avoid(self.state, limit)
@@ -423,6 +452,7 @@ __all__ = [
     "MAX_STATES",
     "MAX_WORK",
     "Automaton",
+    "NotCoSafe",
     "AutomatonTask",
     "ReachAvoid",
     "task_of",

@@ -19,8 +19,9 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from fdo.logic.ltl.automaton import AutomatonTask, task_of, to_automaton
-from fdo.logic.ltl.syntax import LTL, parse_ltl
+from fdo.logic.ltl.automaton import AutomatonTask, NotCoSafe, task_of, to_automaton
+from fdo.logic.ltl.buchi import BuchiTask, to_buchi
+from fdo.logic.ltl.syntax import LTL, atoms, nnf, parse_ltl
 from fdo.logic.ttl.formula import FormulaError
 from fdo.logic.ttl.parser import parse
 
@@ -66,8 +67,35 @@ def parse_task(text: str, propositions: Iterable[str] | None = None):
     if not is_ltl(text):
         return parse(text)
     formula = ltl_of(text)
-    automaton = to_automaton(formula, None if propositions is None else tuple(propositions))
+    vocabulary = None if propositions is None else tuple(propositions)
+    try:
+        automaton = to_automaton(formula, vocabulary)
+    except NotCoSafe:  # no good prefix: a task that never ends
+        return infinite_task(formula, vocabulary)
+    except FormulaError:
+        if not _has_release(nnf(formula)):
+            raise
+        return infinite_task(formula, vocabulary)  # too big to progress: Spot may translate it
     return task_of(automaton, automaton.initial)
+
+
+def infinite_task(formula: LTL, vocabulary: tuple[str, ...] | None = None) -> BuchiTask:
+    """The infinite-horizon task of ``formula`` (`fdo.logic.ltl.buchi`) at its start."""
+    mentioned = atoms(formula)
+    vocabulary = tuple(sorted(mentioned)) if vocabulary is None else tuple(vocabulary)
+    unknown = sorted(mentioned - set(vocabulary))
+    if unknown:
+        raise ValueError(
+            f"the task names {', '.join(map(repr, unknown))}, not among the propositions "
+            f"{', '.join(vocabulary)}"
+        )
+    automaton = to_buchi(formula, vocabulary)
+    return BuchiTask(automaton, frozenset((automaton.initial,)))
+
+
+def _has_release(f: LTL) -> bool:
+    """Whether the NNF formula ``f`` has a G / R / W obligation (one that may never end)."""
+    return f.op == "R" or any(isinstance(a, LTL) and _has_release(a) for a in f.args)
 
 
 def ltl_of(text: str) -> LTL:

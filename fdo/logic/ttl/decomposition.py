@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from fdo.logic.ltl.automaton import AutomatonTask
 from fdo.logic.ttl.formula import (
     FALSE,
     TRUE,
@@ -29,8 +28,8 @@ def _sequences(formula: Formula) -> tuple[tuple[Literal, ...], ...]:
         return ((),)
     if formula == FALSE:
         return ()
-    if isinstance(formula, AutomatonTask):  # an LTL task: its reach-avoid sequences
-        return formula.sequences()
+    if not isinstance(formula, Formula):  # another task kind: its plans (fdo.logic.task)
+        return tuple(c.sequence for c in formula.candidates())
     if isinstance(formula, Reach | Until):
         return tuple((lit,) for lit in literals(formula.goal))
     if isinstance(formula, Choice):
@@ -71,8 +70,8 @@ def depth(formula: Formula) -> int:
 
 @lru_cache(maxsize=1 << 14)
 def _depth(formula: Formula) -> int:
-    if isinstance(formula, AutomatonTask):
-        return formula.depth()
+    if not isinstance(formula, Formula):
+        return formula.distance()
     if isinstance(formula, Reach | Until):
         return 1
     if isinstance(formula, Sequence):

@@ -139,10 +139,47 @@ def _atom(literal: LiteralLike) -> str:
 
 
 class Formula:
-    """Base class of TTL formulas. Subclasses are frozen dataclasses."""
+    """Base class of TTL formulas. Subclasses are frozen dataclasses. A formula is a task of the
+    task protocol (`fdo.logic.task`): a finite one, progressed step by step."""
 
     __slots__ = ()
     _nesting = 0  # see nesting(); Sequence and Choice store their own
+    infinite = False
+
+    # ----------------------------------------------------------- the task protocol
+    def status(self):
+        from fdo.logic.task import Status
+
+        return Status.OPEN
+
+    def advance(self, symbols):
+        """Progression through one step; the step is an accepting visit when it satisfies the
+        formula."""
+        from fdo.logic.ttl.progression import progress
+
+        after = progress(self, symbols)
+        return after, after == TRUE
+
+    def candidates(self, width: int = 8):
+        """The subgoal sequences of Algorithm 3 (`fdo.logic.decompose`), none held."""
+        from fdo.logic.task import Candidate
+        from fdo.logic.ttl.decomposition import decompose
+
+        return tuple(Candidate(tuple(s)) for s in decompose(self) if s)
+
+    def falsifying(self, propositions) -> frozenset[str]:
+        from fdo.logic.ttl.progression import unsafe_symbols
+
+        return frozenset(unsafe_symbols(self, propositions))
+
+    def distance(self) -> int:
+        from fdo.logic.ttl.decomposition import depth
+
+        return depth(self)
+
+    @property
+    def mentioned(self) -> frozenset[str]:
+        return propositions(self)
 
 
 @dataclass(frozen=True, slots=True)
@@ -153,6 +190,24 @@ class Constant(Formula):
 
     def __str__(self) -> str:
         return "true" if self.value else "false"
+
+    def status(self):
+        from fdo.logic.task import Status
+
+        return Status.ACCEPTED if self.value else Status.REJECTED
+
+    def advance(self, symbols):
+        return self, False
+
+    def candidates(self, width: int = 8):
+        return ()
+
+    def falsifying(self, propositions) -> frozenset[str]:
+        return frozenset()
+
+    @property
+    def mentioned(self) -> frozenset[str]:
+        return frozenset()
 
 
 TRUE = Constant(True)
@@ -343,7 +398,9 @@ def propositions(formula: Formula) -> frozenset[str]:
         return frozenset().union(*map(propositions, formula.steps))
     if isinstance(formula, Choice):
         return frozenset().union(*map(propositions, formula.options))
-    return frozenset(getattr(formula, "mentioned", ()))  # an LTL task's, else a constant's
+    if isinstance(formula, Constant):
+        return frozenset()
+    return frozenset(formula.mentioned)  # an LTL task's (the task protocol)
 
 
 def size(formula: Formula) -> int:

@@ -15,7 +15,6 @@ from __future__ import annotations
 from collections.abc import Iterable
 from functools import lru_cache
 
-from fdo.logic.ltl.automaton import AutomatonTask
 from fdo.logic.ttl.formula import (
     FALSE,
     TRUE,
@@ -61,8 +60,8 @@ def _step(formula: Formula, symbols: frozenset[str]) -> tuple[bool, list[Formula
 def _progress(formula: Formula, symbols: frozenset[str]) -> Formula:
     if isinstance(formula, Constant):
         return formula
-    if isinstance(formula, AutomatonTask):  # an LTL task: one step of its automaton
-        return formula.progressed(symbols)
+    if not isinstance(formula, Formula):  # another task kind: its own step (fdo.logic.task)
+        return formula.advance(symbols)[0]
     done, residual = _step(formula, symbols)
     return TRUE if done else simplify(choice(*residual))
 
