@@ -8,7 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from fdo.logic import FALSE, TRUE, Formula, parse_task, progress, propositions
+from fdo.logic import Formula, advance, is_accepted, is_open, parse_task, propositions
 
 TaskSampler = Callable[[np.random.Generator], Formula]
 
@@ -16,12 +16,15 @@ TaskSampler = Callable[[np.random.Generator], Formula]
 class TaskEnv(gym.Wrapper):
     """Turn a world env (``info["propositions"]`` each step) into a task MDP.
 
-    Each step progresses the live formula on ``L(s)`` (the propositions of the state entered)
-    and pays ``-step_cost``, plus ``success_reward`` (``R_F``) at the step the formula becomes
-    true. ``terminated`` when the formula is true or false, or when the world reports
+    Each step advances the live task on ``L(s)`` (the propositions of the state entered; the
+    task protocol, `fdo.logic.task`) and pays ``-step_cost``, plus ``success_reward``
+    (``R_F``) on every *accepting visit*: the step a finite task becomes true, each completed
+    round of an infinite-horizon task (``G F a & G F b``, ``F G x``). ``terminated`` when the task
+    is accepted or rejected (an infinite one: only on a violation), or when the world reports
     ``info["out_of_bounds"]`` (a failure, as DeepLTL's boundary); ``truncated`` at
     ``max_episode_steps`` (default: the wrapped env's registered limit, else its world's).
-    ``info["formula"]`` is the live formula (TTL) or automaton state (LTL). With
+    ``info["formula"]`` is the live task, ``info["accepting_visit"]`` whether this step was
+    one, ``info["visits"]`` the visits so far this episode. With
     ``task_sampler`` a new task is drawn from the env's generator on each reset (after the
     layout); ``reset(options={"task": ...})`` sets one.
 
@@ -59,6 +62,7 @@ class TaskEnv(gym.Wrapper):
         self.max_episode_steps = max_episode_steps
         self.formula: Formula | None = self.task
         self._elapsed = 0
+        self.visits = 0
 
     def _task(self, task):
         if task is None:
@@ -86,23 +90,24 @@ class TaskEnv(gym.Wrapper):
         else:
             self.formula = self.task
         self._elapsed = 0
-        return obs, {**info, "formula": self.formula}
+        self.visits = 0
+        return obs, {**info, "formula": self.formula, "accepting_visit": False, "visits": 0}
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         if self.formula is None:
             raise RuntimeError("call reset() before step()")
         obs, _, terminated, truncated, info = self.env.step(action)
-        self.formula = progress(self.formula, info["propositions"])
+        self.formula, visit = advance(self.formula, info["propositions"])
         self._elapsed += 1
-        reward = -self.step_cost
-        if self.formula == TRUE:
-            reward += self.success_reward
+        self.visits += int(visit)
+        reward = -self.step_cost + (self.success_reward if visit else 0.0)
         # a world may end an episode as a failure of its own (PointLtl2's boundary)
-        failed = bool(info.get("out_of_bounds", False)) and self.formula != TRUE
-        terminated = terminated or failed or self.formula in (TRUE, FALSE)
+        failed = bool(info.get("out_of_bounds", False)) and not is_accepted(self.formula)
+        terminated = terminated or failed or not is_open(self.formula)
         limit = self.max_episode_steps
         truncated = (truncated or (limit is not None and self._elapsed >= limit)) and not terminated
-        return obs, reward, terminated, truncated, {**info, "formula": self.formula}
+        more = {"formula": self.formula, "accepting_visit": bool(visit), "visits": self.visits}
+        return obs, reward, terminated, truncated, {**info, **more}
 
 
 def make_task_env(

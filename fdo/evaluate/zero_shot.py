@@ -27,17 +27,18 @@ from fdo.agents.formula.ppo_agent import FormulaGaussianPolicy, FormulaPPOAgent
 from fdo.agents.options.dqn.agent import DQNAgent
 from fdo.agents.options.ppo.agent import PPOAgent
 from fdo.envs import ExactWorld, make_batch, resolve_env_id
-from fdo.envs.grid.oracle import optimal_steps
+from fdo.envs.grid.oracle import optimal_steps, optimal_visits
 from fdo.logic import (
-    FALSE,
-    TRUE,
-    AutomatonTask,
     Formula,
     Literal,
     decompose,
     family_sampler,
+    is_accepted,
     is_family,
+    is_infinite,
     is_ltl,
+    is_open,
+    is_rejected,
     parse_task,
     propositions,
 )
@@ -49,17 +50,30 @@ from fdo.planner.continuous import ContinuousOptionPlanner
 
 @dataclass
 class EpisodeRecord:
+    """One evaluated episode. A finite task: ``success`` (done within the limit), ``steps``,
+    ``optimal_steps`` (the oracle's, or the yardstick's bound), outcome "success", "falsified"
+    (an unsafe event) or "timeout". An infinite-horizon task runs to the world's horizon:
+    ``visits`` (accepting visits), ``max_visits`` (the oracle's exact maximum on the grids, else
+    None), ``success`` = no violation, outcome "horizon" or "violated"."""
+
     task: str
     seed: int
     success: bool
     steps: int
-    optimal_steps: int
+    optimal_steps: int | None
     # 'return' is a keyword; records are written with the key "return" (to_json)
     episode_return: float
-    outcome: str = ""  # "success", "falsified" (an unsafe event) or "timeout"
+    outcome: str = ""
+    visits: int = 0
+    max_visits: int | None = None
+    infinite: bool = False
 
     @property
     def optimality(self) -> float:
+        """Finite: optimal steps / steps of a success (0 otherwise). Infinite: visits / the
+        exact maximum (NaN without one)."""
+        if self.infinite:
+            return self.visits / self.max_visits if self.max_visits else float("nan")
         return self.optimal_steps / self.steps if self.success else 0.0
 
     def to_json(self) -> dict:
@@ -76,6 +90,9 @@ class Summary:
     episode_return: tuple[float, float]
     steps: tuple[float, float]
     optimality: tuple[float, float]
+    visits: tuple[float, float] = (float("nan"), float("nan"))  # infinite tasks
+    violation: tuple[float, float] = (float("nan"), float("nan"))  # infinite tasks
+    infinite: bool = False
 
 
 def mean_ci(x: np.ndarray) -> tuple[float, float]:
@@ -86,12 +103,19 @@ def mean_ci(x: np.ndarray) -> tuple[float, float]:
 
 
 def summarize(records: list[EpisodeRecord]) -> Summary:
+    infinite = bool(records) and all(r.infinite for r in records)
+    opt = np.array([r.optimality for r in records])
     return Summary(
         episodes=len(records),
         success=mean_ci(np.array([r.success for r in records], dtype=float)),
         episode_return=mean_ci(np.array([r.episode_return for r in records])),
         steps=mean_ci(np.array([r.steps for r in records], dtype=float)),
-        optimality=mean_ci(np.array([r.optimality for r in records])),
+        optimality=mean_ci(opt[~np.isnan(opt)]),
+        visits=mean_ci(np.array([r.visits for r in records], dtype=float)),
+        violation=mean_ci(np.array([not r.success for r in records], dtype=float))
+        if infinite
+        else (float("nan"), float("nan")),
+        infinite=infinite,
     )
 
 
@@ -113,8 +137,8 @@ def task_sampler(
         if not mentioned <= set(props):
             _unknown(tasks, mentioned, props, world)
     formula = parse_task(tasks, props)
-    if formula in (TRUE, FALSE):
-        why = "holds before any step" if formula == TRUE else "can never be satisfied"
+    if not is_open(formula):
+        why = "holds before any step" if is_accepted(formula) else "can never be satisfied"
         raise ValueError(f"task {tasks!r} {why}: nothing to evaluate")
     _unknown(tasks, propositions(formula), props, world)
     return lambda rng: formula
@@ -142,17 +166,28 @@ def episode_seed(seed: int, index: int) -> int:
 def draw_episode(env_id: str, episode_seed_: int, sample: Callable, max_tries: int = 50):
     """The layout, task and optimum of one episode, redrawn until the task is solvable. In a
     continuous world the "optimum" is the yardstick's lower bound on the steps
-    (`yardstick_steps`), and solvable means that bound is within the episode limit."""
+    (`yardstick_steps`), and solvable means that bound is within the episode limit. An
+    infinite-horizon task's optimum is the most accepting visits within the horizon (the
+    oracle's, `optimal_visits`; None in a continuous world), solvable when it is above 0."""
     world = make_batch(env_id, 1)
     rng = np.random.default_rng(episode_seed_)
     for attempt in range(max_tries):
         world.reset(seed=episode_seed_ if attempt == 0 else int(rng.integers(2**31 - 1)))
         formula = sample(rng)
+        if not is_open(formula):
+            continue
+        if is_infinite(formula):
+            if not isinstance(world, ExactWorld):
+                return world.get_layout(0), formula, None
+            best = optimal_visits(world.tabular(0), formula, world.max_episode_steps)
+            if best > 0:
+                return world.get_layout(0), formula, best
+            continue
         if isinstance(world, ExactWorld):
             steps = optimal_steps(world.tabular(0), formula, world.max_episode_steps).steps
         else:
             steps = yardstick_steps(world, formula)
-        if steps is not None and steps <= world.max_episode_steps and formula != TRUE:
+        if steps is not None and steps <= world.max_episode_steps:
             return world.get_layout(0), formula, steps
     raise UnsolvableTask(
         f"no layout of {max_tries} drawn (episode seed {episode_seed_}) lets the task "
@@ -273,7 +308,7 @@ def run_episodes(
     ``frames`` / ``cells``, if given, collect episode 0's pictures and agent cells; ``seeds``
     are the episodes' own seeds, for the policy's random draws."""
     check_world(agent, env_id)
-    if agent.config.is_formula and any(isinstance(f, AutomatonTask) for f in formulas):
+    if agent.config.is_formula and not all(isinstance(f, Formula) for f in formulas):
         raise ValueError(
             f"{agent.config.method} reads TTL formulas; LTL tasks need an option agent (fdo, "
             "option), whose planner runs the task's automaton"
@@ -303,7 +338,13 @@ def run_episodes(
             frames.append(world.render_rgb(0))
         if cells is not None and live[0]:
             cells.append(world.agent_cell(0))
-    success = np.array([f == TRUE for f in planner.formulas])
+    # a finite task succeeds when accepted; an infinite one when it ran without a violation
+    success = np.array(
+        [
+            is_open(f) if is_infinite(t) else is_accepted(f)
+            for t, f in zip(formulas, planner.formulas)
+        ]
+    )
     return steps, success, planner.history
 
 
@@ -355,12 +396,23 @@ def _evaluate_batch(agent, env_id, sample, seed, idx, planner, records) -> None:
     formulas = [d[1] for d in drawn]
     policy = make_policy(agent, planner, env_id)
     steps, success, _ = run_episodes(agent, env_id, layouts, formulas, policy, seeds=seeds)
+    visits = getattr(policy, "visits", np.zeros(len(seeds), dtype=np.int64))
     for i, (s, (_, formula, opt), n, ok) in enumerate(zip(seeds, drawn, steps, success)):
+        if is_infinite(formula):
+            ret = -c.step_cost * int(n) + c.reward_final * int(visits[i])
+            outcome = "horizon" if ok else "violated"
+            records.append(
+                EpisodeRecord(str(formula), s, bool(ok), int(n), None, float(ret), outcome,
+                              int(visits[i]), opt, True)
+            )  # fmt: skip
+            continue
         ret = -c.step_cost * int(n) + (c.reward_final if ok else 0.0)
-        outcome = "success" if ok else "falsified" if policy.formulas[i] == FALSE else "timeout"
+        falsified = is_rejected(policy.formulas[i])
+        outcome = "success" if ok else "falsified" if falsified else "timeout"
         records.append(
-            EpisodeRecord(str(formula), s, bool(ok), int(n), int(opt), float(ret), outcome)
-        )
+            EpisodeRecord(str(formula), s, bool(ok), int(n), int(opt), float(ret), outcome,
+                          int(ok))
+        )  # fmt: skip
 
 
 def eval_settings(

@@ -21,7 +21,7 @@ import numpy as np
 import torch
 
 from fdo.agents.options.dqn.agent import DQNAgent
-from fdo.logic import FALSE, TRUE, Formula, Literal, decompose, progress
+from fdo.logic import Literal, Task, advance, candidates, is_open
 from fdo.planner.config import CONTINUOUS_ONLY, PlannerConfig
 from fdo.planner.safety import avoided_symbols, default_kappa, safe_actions
 from fdo.planner.symmetry import SymmetricCritic
@@ -32,9 +32,10 @@ class Plan:
     """What the planner chose at one re-plan, for display (``fdo solve``)."""
 
     step: int
-    formula: Formula
+    formula: Task
     sequence: tuple[Literal, ...]
     value: float
+    hold: Literal | None = None
 
 
 def undominated(seqs: list[tuple[Literal, ...]]) -> list[tuple[Literal, ...]]:
@@ -77,13 +78,18 @@ class OptionPlanner:
         self.kappa = kappa
         """The unsafe-action threshold in use (``config.kappa`` or the agent's own)."""
 
-    def reset(self, formulas: list[Formula], seeds: list[int] | None = None) -> None:
-        """Start one episode per formula; ``seeds`` (one per episode) make the cycle-breaking
-        draws of an episode independent of the batch it runs in."""
+    def reset(self, formulas: list[Task], seeds: list[int] | None = None) -> None:
+        """Start one episode per task (any kind of the task protocol, `fdo.logic.task`);
+        ``seeds`` (one per episode) make the cycle-breaking draws of an episode independent of
+        the batch it runs in."""
         self.formulas = list(formulas)
         seeds = range(len(formulas)) if seeds is None else seeds
         self.rngs = [np.random.default_rng([self.config.seed, int(s)]) for s in seeds]
         self.plans: list[tuple[Literal, ...] | None] = [None] * len(formulas)
+        self.holds: list[Literal | None] = [None] * len(formulas)
+        self.visits = np.zeros(len(formulas), dtype=np.int64)
+        """Accepting visits of each episode so far (a finite task: 1 once it is done)."""
+        self.labels = np.full(len(formulas), -1, dtype=np.int64)  # the last step's labels
         self.unsafe: list[list[int]] = [[] for _ in formulas]
         self.history: list[list[Plan]] = [[] for _ in formulas]
         self.needs_plan = np.ones(len(formulas), dtype=bool)
@@ -92,7 +98,13 @@ class OptionPlanner:
 
     @property
     def done(self) -> np.ndarray:
-        return np.array([f in (TRUE, FALSE) for f in self.formulas])
+        return np.array([not is_open(f) for f in self.formulas])
+
+    @property
+    def width(self) -> int:
+        """How long a subgoal sequence the agent was trained to read (its curriculum's last
+        level): an infinite task's cycle is unrolled to it, at least twice."""
+        return int(getattr(self.agent.config, "max_level", 5))
 
     # ------------------------------------------------------------------ lines 3-5, 12-14
     def _encode(self, seqs: list[tuple[Literal, ...]]) -> np.ndarray:
@@ -115,11 +127,19 @@ class OptionPlanner:
 
     @torch.no_grad()
     def _replan(self, obs: np.ndarray, envs: np.ndarray) -> None:
-        owners, cands = [], []
+        owners, cands, holds = [], [], []
         for b in envs:
-            seqs = undominated([tuple(s) for s in decompose(self.formulas[b]) if s])
+            plans = candidates(self.formulas[b], self.width)
+            hold_of = {c.sequence: c.hold for c in plans}
+            seqs = undominated(list(hold_of))
+            if not any(seqs):  # nothing to reach: stay safe (an infinite task's safety loop)
+                self.plans[b], self.holds[b] = (), None
+                self.history[b].append(Plan(self.t, self.formulas[b], (), float("nan")))
+                seqs = []
+            seqs = [q for q in seqs if q]
             owners += [b] * len(seqs)
             cands += seqs
+            holds += [hold_of[q] for q in seqs]
             self.unsafe[b] = [
                 self.space.index(Literal(q))
                 for q in sorted(
@@ -128,6 +148,7 @@ class OptionPlanner:
                     )
                 )
             ]
+        self.needs_plan[envs] = False
         if not cands:
             return
         owners_arr = np.array(owners)
@@ -137,17 +158,19 @@ class OptionPlanner:
             if len(idx) == 0:
                 continue
             best = idx[np.argmax(values[idx])]  # line 5 / 14: xi* = argmax V(s; xi)
-            self.plans[b] = cands[best]
-            self.history[b].append(Plan(self.t, self.formulas[b], cands[best], float(values[best])))
-        self.needs_plan[envs] = False
+            self.plans[b], self.holds[b] = cands[best], holds[best]
+            self.history[b].append(
+                Plan(self.t, self.formulas[b], cands[best], float(values[best]), holds[best])
+            )
 
     def _acting(self, obs: np.ndarray) -> list[int]:
-        """Re-plan the live episodes that need it; the live episodes that have a plan."""
+        """Re-plan the live episodes that need it; the live episodes that have a plan (an
+        empty plan, nothing to reach, acts too: safely, at random)."""
         live = ~self.done
         replan = np.flatnonzero(live & self.needs_plan)
         if len(replan):
             self._replan(obs, replan)
-        return [b for b in np.flatnonzero(live) if self.plans[b]]
+        return [b for b in np.flatnonzero(live) if self.plans[b] is not None]
 
     # ------------------------------------------------------------------ line 8
     @torch.no_grad()
@@ -158,6 +181,9 @@ class OptionPlanner:
             return actions
         plans = [self.option_sequence(self.plans[b]) for b in envs]
         q = self.critic.q_values(obs[envs], self._encode(plans)).cpu().numpy()
+        for i, b in enumerate(envs):
+            if not self.plans[b]:  # nothing to reach: any safe action, drawn at random
+                q[i] = self.rngs[b].random(q.shape[1])
         if self.config.avoid_unsafe:
             pairs = [(i, g) for i, b in enumerate(envs) for g in self.unsafe[b]]
             if pairs:
@@ -178,9 +204,10 @@ class OptionPlanner:
 
     def option_sequence(self, plan: tuple[Literal, ...]) -> tuple[Literal, ...]:
         """What the running option is conditioned on: the plan's first subgoal xi*[0], then its
-        future xi*[1:] (line 8). A subclass may change it (benchmarks/bench_planner.py cuts the
-        future to probe how much the options use it)."""
-        return plan
+        future xi*[1:] (line 8); an empty plan (nothing to reach), the first proposition, whose
+        actions are then drawn at random. A subclass may change it (benchmarks/bench_planner.py
+        cuts the future to probe how much the options use it)."""
+        return plan or (Literal(self.space.propositions[0]),)
 
     def _break_loops(self, obs: np.ndarray, envs: list[int], q: np.ndarray) -> None:
         """A greedy policy in a deterministic world that comes back to the same observation with
@@ -189,7 +216,8 @@ class OptionPlanner:
         actions, as the usual small evaluation epsilon of DQN would, but without ever stepping
         on an avoided symbol. Episodes that do not cycle are unaffected."""
         for i, b in enumerate(envs):
-            key = (obs[b].tobytes(), self.formulas[b])
+            key = (obs[b].tobytes(), self.formulas[b], int(self.visits[b]))  # a patrol's
+            # cycle, which visits, is no loop to break
             if key in self.visited[b]:
                 allowed = np.flatnonzero(np.isfinite(q[i]))
                 if len(allowed) > 1:
@@ -200,13 +228,17 @@ class OptionPlanner:
 
     # ------------------------------------------------------------------ line 11
     def observe(self, labels: np.ndarray) -> None:
+        """Line 11: advance every live task on its step's label (count its accepting visits);
+        re-plan those whose task changed."""
         self.t += 1
+        self.labels = np.asarray(labels, dtype=np.int64).copy()
         for b, label in enumerate(labels):
             f = self.formulas[b]
-            if f in (TRUE, FALSE):
+            if not is_open(f):
                 continue
             symbols = frozenset() if label < 0 else frozenset((self.space.propositions[label],))
-            g = progress(f, symbols)
+            g, visit = advance(f, symbols)
+            self.visits[b] += visit
             if g != f:
                 self.formulas[b] = g
                 self.needs_plan[b] = True

@@ -17,13 +17,11 @@ from collections.abc import Iterable
 import numpy as np
 import torch
 
-from fdo.logic import FALSE, Formula, depth, progress, unsafe_symbols
+from fdo.logic import Task, advance, falsifying, is_open
 
 
-def avoided_symbols(
-    formula: Formula, propositions: Iterable[str], setbacks: bool = True
-) -> set[str]:
-    """The symbols the low level must not step on.
+def avoided_symbols(formula: Task, propositions: Iterable[str], setbacks: bool = True) -> set[str]:
+    """The symbols the low level must not step on (any task of the task protocol).
 
     The paper's unsafe set (Algorithm 2, line 12) is ``{q : prog({q}, phi) = false}``. Exact
     progression often keeps a fallback branch, so a violation does not falsify the task but
@@ -31,16 +29,18 @@ def avoided_symbols(
     ``d ; (!e U a)``, the task is never falsified, and an agent that walks through ``e`` loops
     between ``d`` and ``e`` forever. With ``setbacks`` (default), a symbol after which the
     shortest accepting sequence gets longer is avoided as well; ``setbacks=False`` is the paper's
-    set exactly.
+    set exactly. On an infinite task a setback is a symbol after which the next accepting
+    visit is more subgoals away (``G F (e & (!a U f))`` after ``e``: ``a``).
     """
-    unsafe = unsafe_symbols(formula, propositions)
+    propositions = tuple(propositions)
+    unsafe = falsifying(formula, propositions)
     if not setbacks:
         return set(unsafe)
-    now = depth(formula)
+    now = formula.distance()
     setback = set()
     for q in propositions:
-        after = progress(formula, frozenset((q,)))
-        if q not in unsafe and after != FALSE and depth(after) > now:
+        after, visit = advance(formula, (q,))
+        if q not in unsafe and not visit and is_open(after) and after.distance() > now:
             setback.add(q)
     return set(unsafe) | setback
 

@@ -13,13 +13,14 @@ from hypothesis import strategies as st
 
 from fdo.logic import (
     DEEPLTL_LETTER,
-    FALSE,
     TRUE,
     AutomatonTask,
     FormulaError,
+    advance,
     decompose,
     depth,
     family_sampler,
+    is_open,
     parse_task,
     progress,
     satisfies,
@@ -28,8 +29,7 @@ from fdo.logic import (
     unsafe_symbols,
 )
 from fdo.logic.ltl.automaton import MAX_STATES
-from fdo.logic.ltl.syntax import parse_ltl
-from fdo.logic.ltl.syntax import LTL, ap
+from fdo.logic.ltl.syntax import LTL, ap, parse_ltl
 
 from .strategies import ALPHABET, formulas, traces
 
@@ -139,12 +139,13 @@ def test_unsatisfiable_is_refused_as_such():
         parse_task("ltl:a & !a")
 
 
-def test_weak_operators_run_until_their_good_prefix():
-    t = parse_task("ltl:a W b")
-    assert isinstance(t, AutomatonTask)
-    assert progress(t, {"b"}) == TRUE
-    assert progress(t, set()) == FALSE  # neither a nor b: a W b is broken
-    assert progress(t, {"a"}) == t
+def test_weak_operators_are_tasks_that_may_never_end():
+    pytest.importorskip("spot")
+    t = parse_task("ltl:a W b")  # G a satisfies it: no good prefix needed, an infinite task
+    assert t.infinite
+    assert not is_open(advance(t, set())[0])  # neither a nor b: a W b is broken
+    assert advance(t, {"a"})[1]  # every step of a or after b is an accepting visit
+    assert isinstance(parse_task("ltl:(a W b) & F b"), AutomatonTask)  # a guarantee: finite
 
 
 def test_size_limit_is_named(monkeypatch):

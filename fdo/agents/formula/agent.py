@@ -17,7 +17,7 @@ import torch
 
 from fdo.agents.config import TrainConfig
 from fdo.agents.export import AgentBase
-from fdo.logic import FALSE, TRUE, Formula, progress
+from fdo.logic import Formula, advance, is_open
 from fdo.nets import FormulaCritic
 from fdo.nets.device import as_device_tensor
 
@@ -77,7 +77,7 @@ class TaskExecution:
 
     @property
     def done(self) -> np.ndarray:
-        return np.array([f in (TRUE, FALSE) for f in self.formulas])
+        return np.array([not is_open(f) for f in self.formulas])
 
     def live_conditions(self) -> tuple[np.ndarray, list[Formula]]:
         """The episodes not yet over, and what the nets are conditioned on in each."""
@@ -88,9 +88,9 @@ class TaskExecution:
         """Progress every live task on the step's label."""
         names = self.agent.propositions
         for b, label in enumerate(labels):
-            if self.formulas[b] not in (TRUE, FALSE):
+            if is_open(self.formulas[b]):
                 symbols = frozenset() if label < 0 else frozenset((names[label],))
-                self.formulas[b] = progress(self.formulas[b], symbols)
+                self.formulas[b], _ = advance(self.formulas[b], symbols)
 
 
 class FormulaPolicy(TaskExecution):

@@ -24,7 +24,7 @@ import numpy as np
 from fdo.agents.base import to_tensor
 from fdo.agents.off_policy.replay import decode_formulas, encode_formulas
 from fdo.agents.options.curriculum import Curriculum
-from fdo.logic import FALSE, TRUE, Formula, progress
+from fdo.logic import TRUE, Formula, advance, is_accepted, is_open
 from fdo.logic.ttl.sampling import family_sampler
 
 TASK_STREAM = 1
@@ -80,11 +80,11 @@ class FormulaTasks:
         """Progress every task on the step's label; reward -c, plus R_F when it becomes true."""
         c, names = self.config, self.world.propositions
         self.live = [
-            progress(f, frozenset() if label < 0 else frozenset((names[label],)))
+            advance(f, frozenset() if label < 0 else frozenset((names[label],)))[0]
             for f, label in zip(self.live, labels)
         ]
-        success = np.array([f == TRUE for f in self.live])
-        terminal = success | np.array([f == FALSE for f in self.live])
+        success = np.array([is_accepted(f) for f in self.live])
+        terminal = np.array([not is_open(f) for f in self.live])
         self.ep_rewards[np.arange(len(t)), t] = -c.step_cost + c.reward_final * success
         for b, phi in enumerate(self.ep_phi):
             phi.append(self.agent.condition(self.tasks[b], self.live[b]))

@@ -45,6 +45,9 @@ from fdo.logic import (
     Literal,
     LiteralLike,
     Reach,
+    Task,
+    advance,
+    is_open,
     parse_task,
     progress,
 )
@@ -303,3 +306,56 @@ def sequence_return(steps, gamma: float, step_cost: float, reward_final: float) 
     finite = np.isfinite(steps)
     value = discounted_return(np.where(finite, steps, 1.0), gamma, step_cost, reward_final)
     return np.where(finite, value, np.nan)
+
+
+# ---------------------------------------------------------- tasks that never end
+
+
+def optimal_visits(model: TabularModel, task: Task | str, horizon: int) -> int:
+    """The most accepting visits any action sequence of ``horizon`` steps from ``model.start``
+    collects on ``task`` (any task of the task protocol; for an infinite-horizon task its
+    rounds, `fdo.logic.ltl.buchi`), counted as the planner counts them: the exact yardstick of
+    an infinite task's visits. A step that rejects the task ends the episode.
+
+    Dynamic programming over the product of the layout's MDP with the task's states reachable
+    from the start, ``V_t(s, q) = max_a [visit(q, s') + V_{t+1}(s', q')]``, ``V_horizon = 0``,
+    one NumPy step per time step for all product nodes."""
+    if isinstance(task, str):
+        task = parse_task(task, model.propositions)
+    symbols = _symbols(model)
+    S, A = model.next_state.shape
+    ids: dict[tuple[int, Task], int] = {(model.start, task): 0}
+    nodes: list[tuple[int, Task]] = [(model.start, task)]
+    succ: list[list[int]] = []
+    gain: list[list[int]] = []
+    i = 0
+    memo: dict[tuple[Task, int], tuple[Task, bool]] = {}
+    while i < len(nodes):
+        s, q = nodes[i]
+        row, rew = [], []
+        for a in range(A):
+            t = int(model.next_state[s, a])
+            key = (q, int(model.label[t]))
+            if key not in memo:
+                memo[key] = advance(q, symbols[key[1]])
+            q2, visit = memo[key]
+            if not is_open(q2):
+                row.append(-1)  # the episode ends here (a finite task: done, with its visit)
+                rew.append(int(visit))
+                continue
+            nid = ids.get((t, q2))
+            if nid is None:
+                nid = ids[(t, q2)] = len(nodes)
+                nodes.append((t, q2))
+            row.append(nid)
+            rew.append(int(visit))
+        succ.append(row)
+        gain.append(rew)
+        i += 1
+    nxt = np.array(succ, dtype=np.int64)
+    r = np.array(gain, dtype=np.int64)
+    value = np.zeros(len(nodes) + 1, dtype=np.int64)  # the last entry: an ended episode
+    nxt = np.where(nxt < 0, len(nodes), nxt)
+    for _ in range(int(horizon)):
+        value = np.append((r + value[nxt]).max(1), 0)
+    return int(value[0])

@@ -64,13 +64,20 @@ def _spot():
 # ----------------------------------------------------------------- translation (Spot)
 
 
-def _translate_tables(text: str, events: tuple[frozenset[str], ...]):
+def _translate_tables(text: str, events: tuple[frozenset[str], ...], finite_ok: bool = True):
     """Spot's automaton of ``text`` as plain tables: ``(n_states, initial, k, edges)`` with
-    ``edges`` a list of ``(src, dst, marks bitmask, event indices it takes)``."""
+    ``edges`` a list of ``(src, dst, marks bitmask, event indices it takes)``; if the formula is
+    a guarantee (every word that satisfies it has a good prefix: a finite task) whose
+    simplification has no G, R or W (with ``finite_ok``), that simplification instead."""
     spot = _spot()
     import buddy
 
-    aut = spot.translate(text, "TGBA", "deterministic")
+    formula = spot.formula(text)
+    if finite_ok and spot.mp_class(formula) in "BG":  # a guarantee: it ends when done
+        simple = spot.simplify(formula)
+        if simple.is_syntactic_guarantee():
+            return _from_spot(spot, simple)  # fdo's own automaton runs it, a finite task
+    aut = spot.translate(formula, "TGBA", "deterministic")
     k = aut.num_sets()
     cond = str(aut.get_acceptance())
     if cond == "f":
@@ -95,21 +102,53 @@ def _translate_tables(text: str, events: tuple[frozenset[str], ...]):
     return aut.num_states(), aut.get_init_state_number(), k, edges
 
 
-def _child(conn, text, events):
+def _from_spot(spot, f) -> LTL:
+    """Spot's formula as an `LTL` value (its operators in fdo's: ``a M b`` = ``b U (a & b)``,
+    ``a xor b`` = ``!(a <-> b)``)."""
+    k = f.kind()
+    kids = [_from_spot(spot, g) for g in f]
+    if k == spot.op_tt:
+        return LTL("true")
+    if k == spot.op_ff:
+        return LTL("false")
+    if k == spot.op_ap:
+        return LTL("ap", (f.ap_name(),))
+    unary = {spot.op_Not: "!", spot.op_X: "X", spot.op_F: "F", spot.op_G: "G"}
+    if k in unary:
+        return LTL(unary[k], (kids[0],))
+    if k in (spot.op_And, spot.op_Or):
+        return LTL("&" if k == spot.op_And else "|", tuple(kids))
+    binary = {spot.op_Implies: "->", spot.op_Equiv: "<->", spot.op_U: "U", spot.op_R: "R",
+              spot.op_W: "W"}  # fmt: skip
+    if k in binary:
+        return LTL(binary[k], tuple(kids))
+    if k == spot.op_M:
+        return LTL("U", (kids[1], LTL("&", (kids[0], kids[1]))))
+    if k == spot.op_Xor:
+        return LTL("!", (LTL("<->", tuple(kids)),))
+    raise FormulaError(f"Spot gave an operator fdo does not read: {f}")
+
+
+def _child(conn, text, events, finite_ok):
     try:
-        conn.send(("ok", _translate_tables(text, events)))
+        conn.send(("ok", _translate_tables(text, events, finite_ok)))
     except BaseException as err:  # sent back to the parent, which raises it
         conn.send(("error", f"{type(err).__name__}: {err}"))
     finally:
         conn.close()
 
 
-def translate(text: str, events: tuple[frozenset[str], ...], seconds: float = TRANSLATE_SECONDS):
+def translate(
+    text: str,
+    events: tuple[frozenset[str], ...],
+    finite_ok: bool = True,
+    seconds: float = TRANSLATE_SECONDS,
+):
     """`_translate_tables` in a forked child, stopped after ``seconds`` (`FormulaError`)."""
     _spot()  # a missing extra is one clear error, raised here
     ctx = multiprocessing.get_context("fork")
     parent, child = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_child, args=(child, text, events), daemon=True)
+    proc = ctx.Process(target=_child, args=(child, text, events, finite_ok), daemon=True)
     proc.start()
     child.close()
     try:
@@ -280,7 +319,9 @@ def _graph(n_states, init, k, edges, n_events):
     if k < 0:
         return None
     if k > MAX_MARKS:
-        raise FormulaError(f"the task needs {k} acceptance marks, more than MAX_MARKS = {MAX_MARKS}")
+        raise FormulaError(
+            f"the task needs {k} acceptance marks, more than MAX_MARKS = {MAX_MARKS}"
+        )
     full = (1 << k) - 1
     succ = [[[] for _ in range(n_events)] for _ in range(n_states)]
     for s, d, mask, took in edges:
@@ -339,11 +380,22 @@ def _graph(n_states, init, k, edges, n_events):
     return trans, tuple(names), k
 
 
+class CoSafe(FormulaError):
+    """The formula is a guarantee: it ends when done (`fdo.logic.ltl.automaton` runs it).
+    ``formula`` is Spot's simplification of it, a syntactic guarantee (no G, R or W)."""
+
+    def __init__(self, formula: LTL):
+        super().__init__(f"{str(formula)!r} is a guarantee: a finite task")
+        self.formula = formula
+
+
 @lru_cache(maxsize=128)
-def to_buchi(formula: LTL, vocabulary: tuple[str, ...], single_event: bool = True):
+def to_buchi(
+    formula: LTL, vocabulary: tuple[str, ...], single_event: bool = True, finite_ok: bool = True
+):
     """The graph of the infinite-horizon task ``formula`` (module docstring) over the events of
     a world with ``vocabulary``; `FormulaError` if it can never be satisfied, is too big, or
-    Spot is missing."""
+    Spot is missing; `CoSafe` if it is a guarantee and ``finite_ok`` (a finite task)."""
     mentioned = sorted(atoms(formula))
     if single_event:
         events = (frozenset(),) + tuple(frozenset((p,)) for p in mentioned)
@@ -357,7 +409,10 @@ def to_buchi(formula: LTL, vocabulary: tuple[str, ...], single_event: bool = Tru
             frozenset(p for p, bit in zip(mentioned, bits) if bit)
             for bits in product((0, 1), repeat=len(mentioned))
         )
-    n_states, init, k, edges = translate(str(formula), events)
+    tables = translate(str(formula), events, finite_ok)
+    if isinstance(tables, LTL):
+        raise CoSafe(tables)
+    n_states, init, k, edges = tables
     graph = _graph(n_states, init, k, edges, len(events))
     if graph is None:
         raise FormulaError(f"{str(formula)!r} can never be satisfied")
@@ -439,9 +494,7 @@ class BuchiTask:
         keys = list(seen)
         num = {u: j for j, u in enumerate(keys)}
         comp = _sccs(len(keys), [[num[u] for u, _ in succ[x]] for x in keys])
-        return any(
-            v and comp[num[x]] == comp[num[u]] for x in keys for u, v in succ[x]
-        )
+        return any(v and comp[num[x]] == comp[num[u]] for x in keys for u, v in succ[x])
 
 
 def _unroll(prefix: list[Literal], cycle: list[Literal], width: int) -> tuple[Literal, ...]:
@@ -476,6 +529,7 @@ def _candidates(task: BuchiTask, width: int) -> tuple[Candidate, ...]:
 
 __all__ = [
     "EXTRA",
+    "CoSafe",
     "MAX_MARKS",
     "MAX_NODES",
     "TRANSLATE_SECONDS",

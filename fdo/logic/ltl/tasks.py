@@ -20,7 +20,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from fdo.logic.ltl.automaton import AutomatonTask, NotCoSafe, task_of, to_automaton
-from fdo.logic.ltl.buchi import BuchiTask, to_buchi
+from fdo.logic.ltl.buchi import BuchiTask, CoSafe, to_buchi
 from fdo.logic.ltl.syntax import LTL, atoms, nnf, parse_ltl
 from fdo.logic.ttl.formula import FormulaError
 from fdo.logic.ttl.parser import parse
@@ -68,18 +68,26 @@ def parse_task(text: str, propositions: Iterable[str] | None = None):
         return parse(text)
     formula = ltl_of(text)
     vocabulary = None if propositions is None else tuple(propositions)
+    release = _has_release(nnf(formula))
+    cosafe = formula
+    if release:  # G, R, W: it may never end; Spot tells (docs/logic.md)
+        try:
+            return infinite_task(formula, vocabulary)
+        except CoSafe as guarantee:  # every satisfying trace has a good prefix: a finite task,
+            cosafe = guarantee.formula  # of Spot's simplification (no G, R, W left)
     try:
-        automaton = to_automaton(formula, vocabulary)
-    except NotCoSafe:  # no good prefix: a task that never ends
-        return infinite_task(formula, vocabulary)
-    except FormulaError:
-        if not _has_release(nnf(formula)):
-            raise
-        return infinite_task(formula, vocabulary)  # too big to progress: Spot may translate it
+        automaton = to_automaton(cosafe, vocabulary)
+    except NotCoSafe:
+        if not release:  # U, F, X only: no good prefix means no satisfying trace
+            raise FormulaError(f"{str(formula)!r} can never be satisfied") from None
+        # a guarantee that progression does not see as one (G F true): Spot's automaton
+        return infinite_task(formula, vocabulary, finite_ok=False)
     return task_of(automaton, automaton.initial)
 
 
-def infinite_task(formula: LTL, vocabulary: tuple[str, ...] | None = None) -> BuchiTask:
+def infinite_task(
+    formula: LTL, vocabulary: tuple[str, ...] | None = None, finite_ok: bool = True
+) -> BuchiTask:
     """The infinite-horizon task of ``formula`` (`fdo.logic.ltl.buchi`) at its start."""
     mentioned = atoms(formula)
     vocabulary = tuple(sorted(mentioned)) if vocabulary is None else tuple(vocabulary)
@@ -89,7 +97,7 @@ def infinite_task(formula: LTL, vocabulary: tuple[str, ...] | None = None) -> Bu
             f"the task names {', '.join(map(repr, unknown))}, not among the propositions "
             f"{', '.join(vocabulary)}"
         )
-    automaton = to_buchi(formula, vocabulary)
+    automaton = to_buchi(formula, vocabulary, True, finite_ok)
     return BuchiTask(automaton, frozenset((automaton.initial,)))
 
 
