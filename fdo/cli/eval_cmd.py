@@ -100,12 +100,18 @@ def eval(
     )
     for col in ("metric", "mean", "95% CI"):
         table.add_column(col)
-    for name, (mean, ci) in [
+    rows = [
         ("success", s.success),
         ("return", s.episode_return),
         ("steps", s.steps),
         ("optimality" if exact else "bound / steps (lower bound's)", s.optimality),
-    ]:
+    ]
+    if s.infinite:  # tasks that never end: accepting visits within the horizon
+        rows = [("accepting visits", s.visits), ("violation rate", s.violation)]
+        rows += [("visits / exact maximum", s.optimality)] if exact else []
+    elif any(r.infinite for r in records):
+        rows.append(("accepting visits", s.visits))
+    for name, (mean, ci) in rows:
         table.add_row(name, f"{mean:.3f}", f"±{ci:.3f}")
     Console().print(table)
     typer.echo(f"planner: {describe_planner(agent, config)}")
@@ -146,6 +152,9 @@ def _per_task_table(agent, env_id, name, episodes, seed, members, per_task) -> N
 
     table = Table(title=f"{agent.config.method} on {env_id}: {name}, {episodes} episodes per task")
     exact = _exact(env_id)
+    if all(r.infinite for rs in per_task for r in rs):
+        _infinite_table(table, exact, members, per_task)
+        return
     cols = ("optimal steps", "optimality") if exact else ("lower bound", "bound / steps")
     for col in ("task", "success", "steps (successes)", *cols):
         table.add_column(col)
@@ -161,6 +170,27 @@ def _per_task_table(agent, env_id, name, episodes, seed, members, per_task) -> N
             f"{best:.1f}",
             f"{s.optimality[0]:.3f}",
         )
+    Console().print(table)
+
+
+def _infinite_table(table, exact: bool, members, per_task) -> None:
+    """One row per infinite-horizon task: accepting visits (mean, 95% CI), violation rate and,
+    on the grids, the exact maximum and visits / maximum."""
+    import numpy as np
+
+    from fdo.evaluate import summarize
+
+    cols = ["task", "accepting visits", "95% CI", "violation rate"]
+    cols += ["exact maximum", "visits / maximum"] if exact else []
+    for col in cols:
+        table.add_column(col)
+    for text, records in zip(members, per_task):
+        s = summarize(records)
+        row = [text.removeprefix("ltl:"), f"{s.visits[0]:.2f}", f"±{s.visits[1]:.2f}"]
+        row.append(f"{s.violation[0]:.3f}")
+        if exact:
+            row += [f"{np.mean([r.max_visits for r in records]):.2f}", f"{s.optimality[0]:.3f}"]
+        table.add_row(*row)
     Console().print(table)
 
 

@@ -16,9 +16,12 @@ from fdo.logic import (
     AutomatonTask,
     FormulaError,
     Literal,
+    candidates,
     decompose,
     depth,
+    falsifying,
     family_sampler,
+    is_infinite,
     parse_task,
     propositions,
     sample_dnf,
@@ -53,6 +56,9 @@ def _show(console: Console, text: str, vocabulary: list[str]) -> None:
             errors.print(f"  {escape(text)}", markup=True)
             errors.print(f"  {' ' * error.position}[red]^[/red]")
         raise typer.Exit(code=2) from None
+    if is_infinite(formula):
+        _show_infinite(console, text, vocabulary)
+        return
     if isinstance(formula, AutomatonTask) or formula == TRUE and text.lstrip().startswith("ltl:"):
         _show_ltl(console, text, formula, vocabulary)
         return
@@ -95,6 +101,48 @@ def _show_ltl(console: Console, text: str, task, vocabulary: list[str]) -> None:
         console.print(f"  {i}. {escape(_path(sequence))}")
     if len(sequences) > 20:
         console.print(f"  ... and {len(sequences) - 20} more")
+
+
+def _show_infinite(console: Console, text: str, vocabulary: list[str]) -> None:
+    """An infinite-horizon task: its Büchi graph (nodes, the transitions of each proposition,
+    accepting visits marked), the symbols that falsify it, its lassos and the plans ranked."""
+    first = parse_task(text)
+    vocab = sorted(set(vocabulary) | first.mentioned)
+    task = parse_task(text, vocab)
+    aut = task.automaton
+    kind = "deterministic" if aut.deterministic else "nondeterministic (runs tracked as a set)"
+    console.print(f"[bold]task[/bold]     {escape(str(task))}   (never ends: infinite horizon)")
+    console.print(
+        f"[bold]automaton[/bold] Büchi (Spot), {aut.n_nodes} nodes, {aut.marks} acceptance "
+        f"marks, {kind}"
+    )
+    for p, name in enumerate(aut.names):
+        start = " (start)" if p == aut.initial else ""
+        console.print(f"  {escape(name)}{start}")
+        for e, outs in enumerate(aut.trans[p]):
+            event = ",".join(sorted(aut.events[e])) or "∅"
+            for t, visit in outs:
+                mark = "  [green]accepting visit[/green]" if visit else ""
+                console.print(f"    {escape(event)} → {escape(aut.names[t])}{mark}")
+    falsify = ", ".join(sorted(falsifying(task, vocab))) or "none"
+    console.print(f"[bold]falsifying[/bold] {falsify}")
+    lassos = task.lassos()
+    console.print(f"[bold]lassos[/bold] ({len(lassos)}): prefix ; (cycle)^ω")
+    for i, (prefix, cycle) in enumerate(lassos[:12], 1):
+
+        def steps(edges):
+            return " → ".join(",".join(sorted(aut.events[e])) or "∅" for _, e, _, _ in edges)
+
+        console.print(f"  {i}. {escape(steps(prefix) or '-')} ; ({escape(steps(cycle))})^ω")
+    if len(lassos) > 12:
+        console.print(f"  ... and {len(lassos) - 12} more")
+    plans = candidates(task, 5)
+    console.print(f"[bold]subgoal sequences[/bold] the planner ranks ({len(plans)})")
+    for i, plan in enumerate(plans[:12], 1):
+        hold = f", then hold {plan.hold}" if plan.hold is not None else ""
+        console.print(f"  {i}. {escape(_path(list(plan.sequence)))}{escape(hold)}")
+    if len(plans) > 12:
+        console.print(f"  ... and {len(plans) - 12} more")
 
 
 def task(

@@ -22,7 +22,9 @@ from fdo.logic.ltl.buchi import BuchiAutomaton, BuchiTask, to_buchi
 from fdo.logic.ltl.syntax import LTL, nnf, parse_ltl
 from fdo.logic.ltl.tasks import (
     DEEPLTL_LETTER,
+    DEEPLTL_LETTER_INFINITE,
     DEEPLTL_ZONES,
+    DEEPLTL_ZONES_INFINITE,
     LTL_FAMILIES,
     TASK_SETS,
     is_ltl,
@@ -104,6 +106,8 @@ def clear_caches() -> None:
 
 __all__ = [
     "DEEPLTL_LETTER",
+    "DEEPLTL_LETTER_INFINITE",
+    "DEEPLTL_ZONES_INFINITE",
     "DEEPLTL_ZONES",
     "FALSE",
     "LTL",

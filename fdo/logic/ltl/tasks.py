@@ -6,6 +6,8 @@ other text a TTL formula (`fdo.logic.parse`). The sets:
 * ``deepltl-letter``: DeepLTL's five finite LetterWorld tasks (its
   ``eval_test_tasks_finite.py``), `DEEPLTL_LETTER`.
 * ``deepltl-zones``: DeepLTL's six finite tasks of its PointLtl2 zone world, `DEEPLTL_ZONES`.
+* ``deepltl-letter-infinite``, ``deepltl-zones-infinite``: DeepLTL's infinite-horizon tasks of
+  the same worlds (`DEEPLTL_LETTER_INFINITE`, `DEEPLTL_ZONES_INFINITE`), which never end.
 * ``ltl2action-eventually``: LTL2Action's Eventually family: a conjunction of 1-4 sequences
   ``F (s1 & F (s2 & ...))`` of 1-5 steps, each step a proposition (p = .75) or a disjunction of
   two (p = .25), no step repeating a proposition of the step before.
@@ -47,9 +49,29 @@ DEEPLTL_ZONES: tuple[str, ...] = (
 """DeepLTL's six finite tasks of its PointLtl2 zone world (``fdo/PointLtl2-v0``), in its
 order."""
 
+DEEPLTL_LETTER_INFINITE: tuple[str, ...] = (
+    "GF a & GF b & GF c & GF d & G (!e & !f)",
+    "GF (e & (!a U f))",
+)
+"""DeepLTL's infinite-horizon LetterWorld tasks (its ``eval_test_tasks_infinite.py``), in its
+order: scored by accepting visits within 75 steps."""
+
+DEEPLTL_ZONES_INFINITE: tuple[str, ...] = (
+    "GF blue & GF green",
+    "GF blue & GF green & GF yellow & G !magenta",
+    "FG blue",
+    "FG blue & F (yellow & F green)",
+    "FG magenta & G !yellow",
+    "G ((green | yellow) => F blue) & FG (green | magenta)",
+)
+"""DeepLTL's six infinite-horizon tasks of its PointLtl2 zone world, in its order: scored by
+accepting visits within 1,000 steps."""
+
 TASK_SETS: dict[str, tuple[str, ...]] = {
     "deepltl-letter": tuple(LTL_PREFIX + t for t in DEEPLTL_LETTER),
     "deepltl-zones": tuple(LTL_PREFIX + t for t in DEEPLTL_ZONES),
+    "deepltl-letter-infinite": tuple(LTL_PREFIX + t for t in DEEPLTL_LETTER_INFINITE),
+    "deepltl-zones-infinite": tuple(LTL_PREFIX + t for t in DEEPLTL_ZONES_INFINITE),
 }
 """Named fixed sets of tasks (task text, ``ltl:`` marking LTL)."""
 
@@ -187,6 +209,8 @@ LTL_FAMILIES = {
 
 __all__ = [
     "DEEPLTL_LETTER",
+    "DEEPLTL_LETTER_INFINITE",
+    "DEEPLTL_ZONES_INFINITE",
     "DEEPLTL_ZONES",
     "LTL_FAMILIES",
     "LTL_PREFIX",
