@@ -40,7 +40,7 @@ def demo(
         run_episodes,
         task_sampler,
     )
-    from fdo.logic import FormulaError
+    from fdo.logic import FormulaError, is_infinite
     from fdo.viz import draw_path, episode_figure
 
     check_writable(out, directory=True)
@@ -70,11 +70,24 @@ def demo(
         seeds=seeds,
     )
     table = Table(title=f"{agent.config.method} agent on {env_id}: unseen {tasks} tasks")
-    for col in ("task", "solved", "agent steps", "optimal steps" if grid else "lower bound"):
+    infinite = is_infinite(drawn[0][1])  # a task that never ends: accepting visits
+    cols = ("task", "solved", "agent steps", "optimal steps" if grid else "lower bound")
+    if infinite:
+        cols = ("task", "violated", "accepting visits", "exact maximum" if grid else "steps")
+    for col in cols:
         table.add_column(col)
     records = []
     c = agent.config
-    for s, (_, formula, opt), n, ok in zip(seeds, drawn, steps, success):
+    for i, (s, (_, formula, opt), n, ok) in enumerate(zip(seeds, drawn, steps, success)):
+        if infinite:
+            visits = int(policy.visits[i])
+            table.add_row(str(formula), "no" if ok else "yes", str(visits), str(opt or int(n)))
+            records.append(
+                EpisodeRecord(str(formula), s, bool(ok), int(n), None,
+                              -c.step_cost * int(n) + c.reward_final * visits, "", visits, opt,
+                              True)
+            )  # fmt: skip
+            continue
         table.add_row(str(formula), "yes" if ok else "no", str(int(n)), str(opt))
         records.append(
             EpisodeRecord(
@@ -90,13 +103,22 @@ def demo(
     console.print(table)
     summary = summarize(records)
     figure = "mean optimality" if grid else "mean bound / steps (the yardstick's lower bound)"
-    console.print(f"success {summary.success[0]:.2f}, {figure} {summary.optimality[0]:.2f}")
+    if infinite:
+        best = f", visits / exact maximum {summary.optimality[0]:.2f}" if grid else ""
+        console.print(
+            f"accepting visits {summary.visits[0]:.2f} per episode, violation rate "
+            f"{summary.violation[0]:.2f}{best}"
+        )
+    else:
+        console.print(f"success {summary.success[0]:.2f}, {figure} {summary.optimality[0]:.2f}")
     console.print(f"planner: {describe_planner(agent, config)}")
     replaced = [n for n in ("episode.png", "episode.gif") if (out / n).exists()]
     out.mkdir(parents=True, exist_ok=True)
     world = make_batch(env_id, 1)
     world.reset(layouts=[drawn[0][0]])
     title = f"{drawn[0][1]}: {'solved' if success[0] else 'failed'} in {int(steps[0])} steps"
+    if infinite:
+        title = f"{drawn[0][1]}: {int(policy.visits[0])} accepting visits in {int(steps[0])} steps"
     if grid:
         shape = world.get_layout(0).shape
         picture = draw_path(frames[0], cells, shape)

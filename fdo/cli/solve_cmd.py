@@ -71,7 +71,7 @@ def solve(
         run_episodes,
         task_sampler,
     )
-    from fdo.logic import FormulaError
+    from fdo.logic import FormulaError, is_infinite
     from fdo.planner import PlannerConfig
 
     check_writable(gif)
@@ -116,12 +116,20 @@ def solve(
         agent, env_id, [layout], [formula], planner=policy, frames=frames, seeds=[seed]
     )
     for plan in history[0]:
-        seq = " -> ".join(str(lit) for lit in plan.sequence)
-        typer.echo(f"step {plan.step:3d}  task {plan.formula}  plan {seq}  V={plan.value:.3f}")
-    verdict = "solved" if success[0] else "FAILED"
+        seq = " -> ".join(str(lit) for lit in plan.sequence) or "(nothing to reach: stay safe)"
+        seq += f", hold {plan.hold}" if plan.hold is not None else ""
+        where = getattr(plan.formula, "describe", plan.formula.__str__)()
+        typer.echo(f"step {plan.step:3d}  task {where}  plan {seq}  V={plan.value:.3f}")
     exact = isinstance(world, ExactWorld)  # a grid's exact optimum, else the yardstick's bound
-    what = "optimum" if exact else "lower bound"
-    typer.echo(f"{verdict} in {int(steps[0])} steps ({what} {optimum})")
+    if is_infinite(formula):  # a task that never ends: its accepting visits within the horizon
+        visits = int(policy.visits[0])
+        verdict = "ran to the horizon" if success[0] else "VIOLATED"
+        best = f" (exact maximum {optimum})" if exact else ""
+        typer.echo(f"{verdict}: {visits} accepting visits in {int(steps[0])} steps{best}")
+    else:
+        verdict = "solved" if success[0] else "FAILED"
+        what = "optimum" if exact else "lower bound"
+        typer.echo(f"{verdict} in {int(steps[0])} steps ({what} {optimum})")
     if episode is not None and "steps" in episode and "success" in episode:
         then = "solved" if episode["success"] else "FAILED"
         same = (bool(episode["success"]), int(episode["steps"])) == (bool(success[0]), steps[0])

@@ -32,7 +32,7 @@ def test_the_shipped_letter_agent_runs_an_ltl_task_zero_shot(tmp_path):
     "args, needles",
     [
         (["eval", "--tasks", "ltl:F zz", "--episodes", "2"], ["'zz'", "a, b, c, d, e"]),
-        (["eval", "--tasks", "ltl:G a", "--episodes", "2"], ["no good prefix"]),
+        (["eval", "--tasks", "ltl:a & !a", "--episodes", "2"], ["never be satisfied"]),
         (["eval", "--tasks", "ltl:F (a &", "--episodes", "2"], ["position 10"]),
         (["solve", "--task", "ltl:F zz"], ["'zz'"]),
         (["eval", "--tasks", "ltl2action-until", "--episodes", "2"], ["ltl2action-until", "5"]),
@@ -46,7 +46,32 @@ def test_fdo_task_shows_an_ltl_task_and_refuses_a_bad_one():
     res = invoke("task", "ltl:(F d) & (!f U (d & F b))", "--props", "a,b,c,d,e,f")
     assert res.exit_code == 0, res.output
     assert "4 states" in res.output and "reach d avoid f" in res.output
-    refused(invoke("task", "ltl:G F a"), "no good prefix")
+    refused(invoke("task", "ltl:a & !a"), "never be satisfied")
+
+
+def test_fdo_task_shows_an_infinite_task():
+    pytest.importorskip("spot")
+    res = invoke("task", "ltl:GF a & GF b & G !c")
+    assert res.exit_code == 0, res.output
+    assert "infinite horizon" in res.output and "accepting visit" in res.output
+    assert "falsifying c" in res.output and "a → b → a → b" in res.output
+
+
+def test_an_infinite_task_runs_to_the_horizon_from_the_cli(tmp_path):
+    pytest.importorskip("spot")
+    out = tmp_path / "patrol.json"
+    res = invoke("eval", "--checkpoint", LETTER, "--tasks", "ltl:GF a & GF b & G !c",
+                 "--episodes", "4", "--json", str(out))  # fmt: skip
+    assert res.exit_code == 0, res.output
+    assert "accepting visits" in res.output and "visits / exact maximum" in res.output
+    episodes = json.loads(out.read_text())["episodes"]
+    for e in episodes:  # to the horizon, no violation, the visits within the exact maximum
+        assert e["infinite"] and e["steps"] == 75 and e["outcome"] == "horizon"
+        assert 0 <= e["visits"] <= e["max_visits"] and e["max_visits"] > 0
+    assert sum(e["visits"] for e in episodes) > 0
+    res = invoke("solve", "--checkpoint", LETTER, "--task", "ltl:GF a & GF b & G !c")
+    assert res.exit_code == 0, res.output
+    assert "accepting visits in 75 steps (exact maximum" in res.output
 
 
 def test_a_formula_baseline_refuses_ltl_tasks(tmp_path):
