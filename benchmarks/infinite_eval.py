@@ -125,9 +125,10 @@ def main() -> None:
     ]
     for r in rows:
         peers = PEERS.get(r["task"], ("–", "–"))
-        cells = [f"`{r['task'].replace('|', chr(92) + '|')}`",
-                 f"{r['visits'][0]:.2f} ± {r['visits'][1]:.2f}",
-                 " / ".join(f"{v:.2f}" for v in r["per_seed"]), f"{r['violation']:.3f}"]  # fmt: skip
+        per_seed = " / ".join(f"{v:.2f}" for v in r["per_seed"])
+        task = r["task"].replace("|", "\\|")
+        cells = [f"`{task}`", f"{r['visits'][0]:.2f} ± {r['visits'][1]:.2f}", per_seed,
+                 f"{r['violation']:.3f}"]  # fmt: skip
         if exact:
             cells += [f"{r['max']:.2f}", f"{r['ratio'][0]:.3f} ± {r['ratio'][1]:.3f}"]
         cells += list(peers)
