@@ -121,8 +121,8 @@ def solve(
         where = getattr(plan.formula, "describe", plan.formula.__str__)()
         typer.echo(f"step {plan.step:3d}  task {where}  plan {seq}  V={plan.value:.3f}")
     exact = isinstance(world, ExactWorld)  # a grid's exact optimum, else the yardstick's bound
+    visits = int(getattr(policy, "visits", [0])[0])
     if is_infinite(formula):  # a task that never ends: its accepting visits within the horizon
-        visits = int(policy.visits[0])
         verdict = "ran to the horizon" if success[0] else "VIOLATED"
         best = f" (exact maximum {optimum})" if exact else ""
         typer.echo(f"{verdict}: {visits} accepting visits in {int(steps[0])} steps{best}")
@@ -130,7 +130,13 @@ def solve(
         verdict = "solved" if success[0] else "FAILED"
         what = "optimum" if exact else "lower bound"
         typer.echo(f"{verdict} in {int(steps[0])} steps ({what} {optimum})")
-    if episode is not None and "steps" in episode and "success" in episode:
+    if episode is not None and episode.get("infinite") and "visits" in episode:
+        same = (int(episode["visits"]), int(episode["steps"])) == (visits, int(steps[0]))
+        typer.echo(
+            f"the evaluation: {episode['visits']} accepting visits in {episode['steps']} steps"
+            + ("" if same else " (a different result: other settings or code)")
+        )
+    elif episode is not None and "steps" in episode and "success" in episode:
         then = "solved" if episode["success"] else "FAILED"
         same = (bool(episode["success"]), int(episode["steps"])) == (bool(success[0]), steps[0])
         typer.echo(

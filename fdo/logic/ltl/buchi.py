@@ -505,7 +505,9 @@ def _unroll(prefix: list[Literal], cycle: list[Literal], width: int) -> tuple[Li
     seq = list(prefix)
     while len(seq) < total:
         seq += cycle
-    return tuple(seq[:total])
+    # a subgoal right after itself is met by staying (a zone) or by stepping off and back (a
+    # cell): one subgoal for the options, which never train on a repeat
+    return tuple(lit for i, lit in enumerate(seq[:total]) if i == 0 or lit != seq[i - 1])
 
 
 @lru_cache(maxsize=1 << 12)
