@@ -18,7 +18,7 @@ from fdo.envs.grid.core import (
 from fdo.envs.grid.letter import BatchedLetterWorld, LetterEnv, letter_layout
 from fdo.envs.grid.oracle import OracleResult, myopic_steps, optimal_steps, optimal_steps_batch
 from fdo.envs.grid.room import BatchedRoomWorld, RoomEnv, room_layout
-from fdo.envs.protocol import BatchedWorld, ExactWorld
+from fdo.envs.protocol import BatchedWorld, ContinuousWorld, ExactWorld, ReplayableWorld
 from fdo.envs.registry import (
     ENV_ALIASES,
     ENV_SPECS,
@@ -45,7 +45,9 @@ __all__ = [
     "BatchedGridWorld",
     "BatchedLetterWorld",
     "BatchedWorld",
+    "ContinuousWorld",
     "ExactWorld",
+    "ReplayableWorld",
     "BatchedRoomWorld",
     "Layout",
     "OracleResult",

@@ -1,9 +1,12 @@
 """The world seam: what learners, the planner and the evaluation ask of a world.
 
 A world is a batch of ``num_envs`` independent copies stepped together (state along axis 0).
-Everything above ``fdo.envs`` speaks to `BatchedWorld`; only the exact oracle (optimality
-scores, the planner's kappa calibration, Figure 10's value maps) needs `ExactWorld`, which a
-continuous world (MuJoCo, Box actions) does not provide. `BatchedGridWorld` implements both.
+Everything above ``fdo.envs`` speaks to `BatchedWorld`. The evaluation, which re-creates every
+episode from its layout, needs `ReplayableWorld`; the exact oracle (optimality scores, the
+planner's kappa calibration, Figure 10's value maps) needs `ExactWorld`, which a continuous world
+(MuJoCo, Box actions) does not provide: it is a `ContinuousWorld` (the robot's senses for the
+shield, its failures, the yardstick's bound). `BatchedGridWorld` is an `ExactWorld`,
+`fdo.envs.nav.world.NavWorld` a `ContinuousWorld`.
 
 Labels are the link to the logic: ``step`` returns, per env, the index into ``propositions``
 of the symbol that holds after the step, or -1 for none (at most one symbol per step, as in
@@ -66,10 +69,9 @@ class BatchedWorld(Protocol):
 
 
 @runtime_checkable
-class ExactWorld(BatchedWorld, Protocol):
-    """A world whose every env, once its layout is fixed, is a finite deterministic MDP."""
-
-    n_actions: int
+class ReplayableWorld(BatchedWorld, Protocol):
+    """A world whose episodes can be re-created from their layout: what `fdo eval`, `fdo solve
+    --replay` and `fdo.solve` need."""
 
     def reset(self, seed: int | None = None, layouts: Sequence | None = None) -> np.ndarray:
         """As `BatchedWorld.reset`, or on the given fixed layouts (one per env)."""
@@ -77,5 +79,40 @@ class ExactWorld(BatchedWorld, Protocol):
     def get_layout(self, b: int):
         """What fixes env ``b``'s instance, to re-create an episode exactly."""
 
+    def render_ansi(self, b: int = 0) -> str:
+        """Env ``b`` as text (``fdo solve`` prints it)."""
+
+    def close(self) -> None:
+        """Release what the batch holds (a MuJoCo world's models)."""
+
+
+@runtime_checkable
+class ExactWorld(ReplayableWorld, Protocol):
+    """A world whose every env, once its layout is fixed, is a finite deterministic MDP."""
+
+    n_actions: int
+
     def tabular(self, b: int):
         """Env ``b``'s MDP as a `fdo.envs.grid.core.TabularModel`, for the exact oracle."""
+
+
+@runtime_checkable
+class ContinuousWorld(ReplayableWorld, Protocol):
+    """A robot world with Box actions (Navigation): what the continuous planner and its
+    evaluation read beyond `ReplayableWorld`."""
+
+    def senses(self):
+        """What the robot observes of itself and the zones, read back from its observation
+        (`fdo.envs.nav.senses.NavSenses`: body velocity, lidar rings, pose, radius, boundary),
+        for the planner's shield."""
+
+    def failed(self) -> np.ndarray:
+        """``(num_envs,)`` bool: the envs whose robot left a bounded world this step."""
+
+    def robot_xy(self) -> np.ndarray:
+        """``(num_envs, 2)``: every robot's world-frame position (metres)."""
+
+    def step_lower_bound(self, sequences: Sequence[Sequence[tuple[str, ...]]], b: int = 0):
+        """A lower bound on the steps env ``b`` needs to meet any of ``sequences`` (each a
+        list of subgoals, each subgoal the tuple of propositions whose zones reach it), or
+        None if none can be met: the yardstick of a continuous world's optimality."""

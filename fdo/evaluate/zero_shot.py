@@ -302,11 +302,13 @@ def run_episodes(
     frames: list | None = None,
     cells: list | None = None,
     seeds: list[int] | None = None,
+    labels: list | None = None,
 ):
     """Run one episode per (layout, formula) in a batch; returns (steps, success, plans).
 
-    ``frames`` / ``cells``, if given, collect episode 0's pictures and agent cells; ``seeds``
-    are the episodes' own seeds, for the policy's random draws."""
+    ``frames`` / ``cells`` / ``labels``, if given, collect episode 0's pictures, positions (a
+    grid's agent cell, a robot's world-frame x, y) and the sets of propositions true after each
+    step; ``seeds`` are the episodes' own seeds, for the policy's random draws."""
     check_world(agent, env_id)
     if agent.config.is_formula and not all(isinstance(f, Formula) for f in formulas):
         raise ValueError(
@@ -323,21 +325,24 @@ def run_episodes(
     if frames is not None:
         frames.append(world.render_rgb(0))
     if cells is not None:
-        cells.append(world.agent_cell(0))
+        cells.append(_position(world))
     for _ in range(world.max_episode_steps):
         live = ~planner.done
         if not live.any():
             break
         actions = planner.act(obs)
-        obs, labels = world.step(actions)
-        planner.observe(labels)
+        obs, step_labels = world.step(actions)
+        planner.observe(step_labels)
         if failed is not None:
             planner.fail(failed() & live & ~planner.done)
         steps[live] += 1
         if frames is not None and live[0]:
             frames.append(world.render_rgb(0))
         if cells is not None and live[0]:
-            cells.append(world.agent_cell(0))
+            cells.append(_position(world))
+        if labels is not None and live[0]:
+            i = int(step_labels[0])
+            labels.append(frozenset() if i < 0 else frozenset((world.propositions[i],)))
     # a finite task succeeds when accepted; an infinite one when it ran without a violation
     success = np.array(
         [
@@ -346,6 +351,13 @@ def run_episodes(
         ]
     )
     return steps, success, planner.history
+
+
+def _position(world) -> tuple:
+    """Env 0's position: a grid's agent cell (row, col), a robot's world-frame (x, y)."""
+    if hasattr(world, "agent_cell"):
+        return tuple(int(v) for v in world.agent_cell(0))
+    return tuple(float(v) for v in world.robot_xy()[0])
 
 
 def evaluate(

@@ -60,6 +60,14 @@ class OptionPlanner:
         config = PlannerConfig() if config is None else config
         if not isinstance(config, PlannerConfig):
             raise TypeError(f"config must be a PlannerConfig, got {type(config).__name__}")
+        executor = getattr(agent, "EXECUTOR", "options")
+        if executor != "options":
+            raise TypeError(
+                f"OptionPlanner runs grid option agents; this agent executes tasks as "
+                f"{executor!r}: use fdo.solve(agent, task) or "
+                "fdo.evaluate.zero_shot.make_policy(agent, config, env_id), which pick its "
+                "executor (a Navigation agent: ContinuousOptionPlanner(agent, env_id, config))"
+            )
         unread = [k for k in CONTINUOUS_ONLY if k in config.changes()]
         if unread:
             raise ValueError(

@@ -389,6 +389,9 @@ class BatchedGridWorld(abc.ABC):
         """The (row, col) of env ``b``'s agent."""
         return self._agent_view(b)[0]
 
+    def close(self) -> None:
+        """Nothing to release (NumPy arrays only); the protocol's, for worlds that hold some."""
+
     def render_ansi(self, b: int = 0) -> str:
         agent, held = self._agent_view(b)
         return render.ansi(self.get_layout(b), agent, held, self.propositions)
