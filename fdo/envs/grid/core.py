@@ -389,7 +389,7 @@ class BatchedGridWorld(abc.ABC):
         """The (row, col) of env ``b``'s agent."""
         return self._agent_view(b)[0]
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 (a no-op by design: nothing to release)
         """Nothing to release (NumPy arrays only); the protocol's, for worlds that hold some."""
 
     def render_ansi(self, b: int = 0) -> str:
