@@ -12,7 +12,7 @@ Writes ``<set>-<k>-<seed>.json`` (``fdo eval --json`` files: every episode's vis
 maximum on the grids, its outcome) and ``summary.md``: per task the accepting visits (mean ±
 95% CI over all episodes, and per seed), the violation rate, on the grids the exact maximum and
 visits / maximum, the planner's seconds per env step, and the peers' published numbers
-(omega.md: DeepLTL and GCRL-LTL, mean ± s.d. over their seeds). ``--finite SET`` also times a
+(peers.json: DeepLTL and GCRL-LTL, mean ± s.d. over their seeds). ``--finite SET`` also times a
 finite task set on the same world, for the per-step cost ratio.
 """
 
@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _peers import peer_cells
 
 from fdo.agents import load_agent
 from fdo.envs import ExactWorld, make_batch
@@ -31,16 +32,7 @@ from fdo.evaluate.zero_shot import eval_settings, evaluate, resolve_world, write
 from fdo.logic import TASK_SETS, parse_task
 from fdo.planner import PlannerConfig
 
-PEERS = {  # DeepLTL, GCRL-LTL: accepting visits, mean ± s.d. over their seeds (omega.md)
-    "GF a & GF b & GF c & GF d & G (!e & !f)": ("3.05 ± 0.47", "1.50 ± 0.31"),
-    "GF (e & (!a U f))": ("17.84 ± 0.68", "6.74 ± 1.96"),
-    "GF blue & GF green": ("4.16 ± 0.61", "3.14 ± 0.18"),
-    "GF blue & GF green & GF yellow & G !magenta": ("1.71 ± 0.23", "1.31 ± 0.05"),
-    "FG blue": ("562.8 ± 136.3", "265.5 ± 94.5"),
-    "FG blue & F (yellow & F green)": ("336.8 ± 69.4", "178.1 ± 62.9"),
-    "FG magenta & G !yellow": ("588.0 ± 123.6", "406.5 ± 75.2"),
-    "G ((green | yellow) => F blue) & FG (green | magenta)": ("570.4 ± 139.0", "380.5 ± 84.7"),
-}
+PEERS = peer_cells("infinite")  # DeepLTL, GCRL-LTL: accepting visits, mean ± s.d. (peers.json)
 
 
 def ci(x: np.ndarray) -> tuple[float, float]:

@@ -30,6 +30,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _peers import peer_cells
 
 from fdo.agents import load_agent
 from fdo.evaluate.zero_shot import eval_settings, evaluate, write_records
@@ -39,14 +40,7 @@ from fdo.planner import PlannerConfig
 ENV = "fdo/LetterWorld-v0"
 TASKS = {f"deepltl-{i + 1}": "ltl:" + t for i, t in enumerate(DEEPLTL_LETTER)}
 FAMILIES = {name: name for name in ("ltl2action-eventually", "ltl2action-until")}
-# DeepLTL's published success / mean steps of successful episodes (15M steps, 5 seeds x 500).
-PEERS = {
-    "deepltl-1": ("0.999 / 9.7", "0.937 / 15.3", "0.754 / 29.5"),
-    "deepltl-2": ("0.982 / 7.3", "0.935 / 9.8", "0.794 / 19.0"),
-    "deepltl-3": ("1.000 / 12.2", "0.998 / 20.7", "0.406 / 40.3"),
-    "deepltl-4": ("0.969 / 12.1", "0.816 / 14.6", "0.715 / 28.8"),
-    "deepltl-5": ("0.997 / 9.5", "0.998 / 25.6", "0.441 / 31.8"),
-}
+PEERS = peer_cells("letterworld")  # DeepLTL, GCRL-LTL, LTL2Action: success / steps (peers.json)
 
 
 def _ci(x) -> tuple[float, float]:

@@ -48,6 +48,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from _peers import peer_cells
 
 from fdo.agents import PPOAgent, load_agent
 from fdo.envs import resolve_env_id
@@ -65,15 +66,7 @@ from fdo.nets.continuous import gaussian_entropy
 from fdo.planner import PlannerConfig
 
 ZONE_TASKS = {f"deepltl-zones-{i + 1}": "ltl:" + t for i, t in enumerate(DEEPLTL_ZONES)}
-# DeepLTL's published success / mean steps on PointLtl2 (docs: ../shared/design/navigation.md).
-PEERS = {
-    "deepltl-zones-1": ("0.922 / 303", "0.852 / 452", "0.595 / 424"),
-    "deepltl-zones-2": ("0.912 / 300", "0.847 / 451", "0.142 / 417"),
-    "deepltl-zones-3": ("0.962 / 260", "0.892 / 450", "0.667 / 415"),
-    "deepltl-zones-4": ("0.901 / 203", "0.872 / 303", "0.690 / 332"),
-    "deepltl-zones-5": ("0.912 / 187", "0.851 / 291", "0.660 / 293"),
-    "deepltl-zones-6": ("0.978 / 106", "0.894 / 137", "0.930 / 124"),
-}
+PEERS = peer_cells("pointltl2")  # DeepLTL, GCRL-LTL, LTL2Action: success / steps (peers.json)
 
 
 RECORD_KEYS = ("success", "optimality", "outcome", "steps", "optimal_steps")

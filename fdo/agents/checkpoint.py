@@ -23,6 +23,7 @@ from pathlib import Path
 import torch
 
 from fdo.agents.config import TrainConfig
+from fdo.envs.labels import masks_of_indices
 from fdo.envs.registry import clip
 
 CHECKPOINT_FORMAT = "fdo-trainer-v2"
@@ -275,7 +276,7 @@ _LEGACY_CLASSES = (
     ("fdo.agents.config.TrainConfig", "fdo.agents.config.TrainConfig"),
     ("fdo.agents.curriculum.Curriculum", "fdo.agents.options.curriculum.Curriculum"),
     ("fdo.agents.subgoals.SubgoalSpace", "fdo.agents.options.subgoals.SubgoalSpace"),
-    ("fdo.envs.core.Layout", "fdo.envs.grid.core.Layout"),
+    ("fdo.envs.core.Layout", "fdo.envs.grid.layout.Layout"),
     ("fdo.envs.letter.BatchedLetterWorld", "fdo.envs.grid.letter.BatchedLetterWorld"),
     ("fdo.envs.room.BatchedRoomWorld", "fdo.envs.grid.room.BatchedRoomWorld"),
     *(
@@ -381,6 +382,8 @@ def convert_legacy_checkpoint(src, dst) -> str:
             # an older config is one flat object (unpickled past its constructor): rebuilt
             # with today's sections, for the trainer and the agent alike
             trainer.config = trainer.agent.config = TrainConfig.from_dict(vars(trainer.config))
+            if hasattr(trainer, "ep_labels"):  # its episodes' labels were indices (-1: none)
+                trainer.ep_labels = masks_of_indices(trainer.ep_labels)
             save_trainer(trainer, dst)
         except (AttributeError, KeyError, TypeError, ValueError) as err:
             raise CheckpointError(

@@ -1,7 +1,8 @@
 """Training configuration. Defaults are the paper's Table 2 (deep Q-learning in Letter and Room);
 presets hold the per-world values of that table and the budgets this project trains with.
 
-Where the paper leaves a choice open, the field says what we chose and why.
+Where the paper leaves a choice open, the field says what we chose; the measurements behind a
+choice are in docs/agent.md and docs/decisions.md, beside the setting's name.
 """
 
 from __future__ import annotations
@@ -87,7 +88,7 @@ class TrainConfig:
     reward_final: float = 1.0
     """R_F, paid when the last subgoal is reached."""
     step_cost: float = 0.01
-    """c: every step pays -c (semantics.md)."""
+    """c: every step pays -c (docs/envs.md, "Tasks: `TaskEnv`")."""
     her_ratio: float = 0.5
     """Fraction of failed episodes relabelled by HER (Table 2: 0.5 Letter, 1.0 Room)."""
     lr: float = 3e-4
@@ -105,8 +106,8 @@ class TrainConfig:
     """Gradient-norm clip for both critics (DQN practice; not in the paper)."""
     clip_targets: bool = True
     """Clip the Q and V targets to the returns an option can have, [-c / (1 - gamma), R_F - c],
-    as HER does. Not in the paper: without it eq. 2's max ratchets V above R_F and small runs
-    learn to walk past their letter (docs/agent.md, "Target clipping")."""
+    as HER does, so that bootstrapping cannot ratchet eq. 2's max above R_F. Not in the paper
+    (docs/agent.md, "Target clipping")."""
     goal_planes: int = 0
     """Draw the first ``goal_planes`` subgoals the nets are conditioned on as extra inputs shared
     by all subgoals, so a net sees "my goal" the same way for every letter or colour: on the
@@ -123,9 +124,9 @@ class TrainConfig:
     flush_denormal: bool = True
     """Train with subnormal floats (below 1.2e-38) read and written as zero (the CPU's FTZ/DAZ
     modes, `torch.set_flush_denormal`). Adam's moments of weights that get no gradient decay
-    into subnormals, whose arithmetic is several times slower on x86: on a late Navigation
-    checkpoint 14% of Adam's state was subnormal and its step 5x slower. A numerical setting,
-    not a change of method: an update's weights agree to float tolerance (tested)."""
+    into subnormals, whose arithmetic is several times slower on x86 (docs/decisions.md, "Where
+    does a PPO update's time go?"). A numerical setting, not a change of method: an update's
+    weights agree to float tolerance (tested)."""
 
     # --- evaluation during training -------------------------------------------------------
     eval_every: int = 100_000

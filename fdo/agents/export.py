@@ -163,7 +163,7 @@ class AgentBase(Exportable, torch.nn.Module):
         NumPy arrays or tensors anywhere and move them here; what they return as tensors is
         here too (``.cpu().numpy()`` brings it back)."""
         device = self.__dict__.get("_device")
-        if device is None:  # looked up once: next(parameters()) costs ~15 us per call
+        if device is None:  # looked up once, not by next(parameters()) on every call
             params = next(self.parameters(), None)
             device = self._device = torch.device("cpu") if params is None else params.device
         return device

@@ -8,9 +8,10 @@ planner's kappa calibration, Figure 10's value maps) needs `ExactWorld`, which a
 shield, its failures, the yardstick's bound). `BatchedGridWorld` is an `ExactWorld`,
 `fdo.envs.nav.world.NavWorld` a `ContinuousWorld`.
 
-Labels are the link to the logic: ``step`` returns, per env, the index into ``propositions``
-of the symbol that holds after the step, or -1 for none (at most one symbol per step, as in
-the grid worlds and the peers' zone worlds). See docs/envs.md, "Adding a world".
+Labels are the link to the logic: ``step`` returns, per env, the *set* of propositions that
+hold after the step as an int64 bit mask (bit ``i``: ``propositions[i]``; 0: none;
+`fdo.envs.labels`). The grid worlds and the zone worlds set at most one bit. See docs/envs.md,
+"Adding a world".
 """
 
 from __future__ import annotations
@@ -52,12 +53,12 @@ class BatchedWorld(Protocol):
         """New episodes in the envs of ``mask``; the observations of all envs."""
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Act in every env: (observations, labels (num_envs,) int, -1 for no symbol)."""
+        """Act in every env: (observations, labels (num_envs,) int64 masks, 0 for none)."""
 
     def observe(self) -> np.ndarray: ...
 
     def labels(self) -> np.ndarray:
-        """The label of every env's current state."""
+        """The label mask of every env's current state."""
 
     def state_dict(self) -> dict:
         """Everything that fixes the batch's future, as plain data (a training checkpoint)."""

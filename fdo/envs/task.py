@@ -1,4 +1,5 @@
-"""The task MDP of semantics.md: a world plus a temporal-logic task, progressed every step."""
+"""The task MDP (docs/envs.md, "Tasks: `TaskEnv`"): a world plus a temporal-logic task, progressed
+every step."""
 
 from __future__ import annotations
 

@@ -29,6 +29,7 @@ from fdo.agents.options.dqn.agent import DQNAgent
 from fdo.envs.grid.core import BatchedGridWorld, Layout, TabularModel, reachable
 from fdo.envs.grid.oracle import entry_steps, sequence_return, sequence_steps, sequence_through
 from fdo.envs.grid.room import BatchedRoomWorld
+from fdo.envs.labels import masks_of_indices
 from fdo.envs.registry import make_batch
 from fdo.evaluate.zero_shot import write_atomically
 from fdo.logic import Literal
@@ -144,7 +145,7 @@ def _greedy_targets(
 
 
 def _matches(space, model: TabularModel, seq: Sequence[Literal]) -> list[np.ndarray]:
-    label = model.label.astype(np.int64)
+    label = masks_of_indices(model.label)  # the tabular model's letter indices, as label masks
     return [space.reached(np.full(len(label), space.index(lit)), label) for lit in seq]
 
 

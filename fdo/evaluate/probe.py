@@ -112,10 +112,10 @@ def goal_probe(
         noise = rng.standard_normal((n, agent.n_actions))
         u, _, _ = agent.act(obs, seq, noise if stochastic else np.zeros_like(noise))
         obs, labels = world.step(agent.to_world(u))
-        labels = labels.astype(np.int64)
-        entered = (labels >= 0) & (first < 0) & ~done
-        first[entered] = labels[entered]
-        hit = (labels == colour_of) & ~done
+        labels = labels.astype(np.int64)  # label masks (fdo.envs.labels)
+        entered = (labels != 0) & (first < 0) & ~done
+        first[entered] = np.log2(labels[entered] & -labels[entered]).astype(np.int64)  # lowest
+        hit = ((labels >> colour_of) & 1).astype(bool) & ~done
         success |= hit
         steps[hit] = t + 1
         out = failed() & ~done if failed is not None else np.zeros(n, bool)

@@ -28,6 +28,7 @@ from fdo.agents.options.dqn.agent import DQNAgent
 from fdo.agents.options.ppo.agent import PPOAgent
 from fdo.envs import ExactWorld, make_batch, resolve_env_id
 from fdo.envs.grid.oracle import optimal_steps, optimal_visits
+from fdo.envs.labels import symbols_of
 from fdo.logic import (
     Formula,
     Literal,
@@ -341,8 +342,7 @@ def run_episodes(
         if cells is not None and live[0]:
             cells.append(_position(world))
         if labels is not None and live[0]:
-            i = int(step_labels[0])
-            labels.append(frozenset() if i < 0 else frozenset((world.propositions[i],)))
+            labels.append(symbols_of(step_labels[0], tuple(world.propositions)))
     # a finite task succeeds when accepted; an infinite one when it ran without a violation
     success = np.array(
         [

@@ -1,8 +1,8 @@
 """Task languages: Task Temporal Logic (formulas, parsing, satisfaction, progression,
 decomposition) and LTL (parsed, made a minimal deterministic automaton, run as a task).
 
-The contract is ``shared/design/semantics.md``; ``docs/logic.md`` documents the decisions taken
-where it is silent. Everything here is pure Python over immutable, hashable values. An LTL task
+The semantics, and the decisions taken where the paper is silent, are in ``docs/logic.md``.
+Everything here is pure Python over immutable, hashable values. An LTL task
 (`AutomatonTask`, from ``parse_task("ltl:...")``) goes wherever a TTL formula goes:
 `progress`, `decompose`, `depth`, `unsafe_symbols` and `propositions` take either. LTL with no
 good prefix (``G F a``, ``F G a``) is an infinite-horizon `BuchiTask` (Spot, the ``omega``
@@ -21,6 +21,8 @@ from fdo.logic.ltl.automaton import (
 from fdo.logic.ltl.buchi import BuchiAutomaton, BuchiTask, to_buchi
 from fdo.logic.ltl.syntax import LTL, nnf, parse_ltl
 from fdo.logic.ltl.tasks import (
+    DEEPLTL_FLAT,
+    DEEPLTL_FLAT_INFINITE,
     DEEPLTL_LETTER,
     DEEPLTL_LETTER_INFINITE,
     DEEPLTL_ZONES,
@@ -105,6 +107,8 @@ def clear_caches() -> None:
 
 
 __all__ = [
+    "DEEPLTL_FLAT",
+    "DEEPLTL_FLAT_INFINITE",
     "DEEPLTL_LETTER",
     "DEEPLTL_LETTER_INFINITE",
     "DEEPLTL_ZONES_INFINITE",

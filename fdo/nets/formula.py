@@ -149,13 +149,11 @@ class RGCNFormulaEncoder(nn.Module):
     by relation. ``W [h_j, h_0j]`` splits into ``W^h h_j + W^0 h_0j``; the second term does not
     change between rounds and is computed once. A round is then one gather of the operands'
     ``h``, one matmul per relation over its contiguous block of edges, and a single
-    ``index_add`` of all messages into their operators. Measured on this 2-core CPU for 512
-    sampled tasks (DNF and Recursive, forward and backward, one thread, beside two training
-    runs): 0.11 s, against 0.24 s
-    for a gather and an ``index_add`` per relation over ``[h, h_0]`` (whose backward zero-fills a
-    node-sized gradient per relation and round), and 0.58 s for 256 tasks with dense
-    per-relation block adjacencies padded to the largest graph and ``bmm`` (trees are very
-    sparse and their sizes vary 5-70 nodes, so most of a dense block is padding and zeros).
+    ``index_add`` of all messages into their operators, not a gather and an ``index_add`` per
+    relation (whose backward zero-fills a node-sized gradient per relation and round) nor dense
+    per-relation block adjacencies padded to the largest graph (trees are very sparse and their
+    sizes vary 5-70 nodes, so most of a dense block is padding and zeros); the timings:
+    docs/decisions.md, "What limits the formula baselines' speed?".
     Graphs share no nodes, so a formula's embedding does not depend on the rest of its batch.
     """
 

@@ -12,8 +12,8 @@ class CNN(nn.Module):
     On the 7x7 egocentric Letter view the last layer sees the whole grid (7 -> 6 -> 4 -> 1).
     Input is uint8 channels-first; it is cast to float here so the buffer can stay compact.
     With ``bf16`` the convolutions run under bfloat16 autocast (weights stay float32, the
-    features are returned as float32): 2.6x faster forward + backward on Room's 17x17 view on a
-    CPU with AMX, no gain on Letter's 7x7 (measured at batch 256, 2 threads).
+    features are returned as float32; ``cnn_bf16``, for large views on CPUs with AMX:
+    docs/decisions.md, "Where does a DQN update's time go?").
     """
 
     def __init__(
@@ -40,8 +40,8 @@ class CNN(nn.Module):
 
     def _whole_last_kernel(self) -> bool:
         """A last kernel as large as its input leaves one cell: that layer is a Linear over the
-        flattened input, and F.linear's backward is 3-4x faster than mkldnn's convolution
-        backward at this size (batch 256, 32x4x4 -> 64: 0.5 ms against 2.0 ms). Same weights."""
+        flattened input, whose backward is cheaper than mkldnn's convolution backward at this
+        size (docs/agent.md, "Networks"). Same weights."""
         return self.out_dim == self.convs[-1].out_channels
 
     def __setstate__(self, state: dict) -> None:  # modules pickled before the Linear path

@@ -5,8 +5,8 @@ that depends on ``M`` (BLAS picks its kernel by shape: a matrix-vector product f
 blocked GEMM for many), and an elementwise ``softplus`` or ``sigmoid`` runs the SIMD form on the
 rows that fill a vector and the scalar form on the tail. The results differ in the last bit, and
 a Navigation episode (a MuJoCo rollout steered by the actor and the shield for hundreds of steps)
-amplifies a last-bit difference into another path: the same episode took 223 steps alone, 328 in
-a batch of 2 and 304 in a batch of 30. Under `row_invariant()` the nets of
+amplifies a last-bit difference into another path (docs/agent.md, "Executing tasks in a
+continuous world"). Under `row_invariant()` the nets of
 `fdo.nets.continuous` and the chain GCN compute each row with shapes of its own:
 
 * `RowLinear` (the continuous nets' linear layers) and `addmm_rows` multiply row by row (one
@@ -16,7 +16,7 @@ a batch of 2 and 304 in a batch of 30. Under `row_invariant()` the nets of
 * `padded` pads a call's rows to a multiple of `ROW_BLOCK`, so that every row of a (B, k) output
   falls in a full SIMD vector.
 
-Training never enters it (a 1-row product is about 3x slower than a GEMM of 64 rows); the
+Training never enters it (1-row products are slower than one GEMM of the batch); the
 planners do, so that an evaluated episode replays alone to the same result. It makes a batch of
 one machine equal to a single episode of the same machine; another CPU (another SIMD width or
 BLAS kernel) can still differ in the last bit.

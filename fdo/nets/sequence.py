@@ -22,13 +22,12 @@ class ChainGCN(nn.Module):
     R-GCN), so the order of the subgoals is visible:
     ``h_i <- relu(W_self h_i + W_next h_{i+1} + W_prev h_{i-1} + b)``.
     On a chain of length L that is one (L*dim x L*dim) block-tridiagonal matrix per round, built
-    once per forward pass; a round is then a single addmm (measured on the shared 2-core machine,
-    forward + backward at batch 256, L = 4: three separate Linear layers per round 15 ms, conv1d
-    7 ms, this 5.7 ms; the cost is per-op overhead, so fewer ops per round is what counts).
+    once per forward pass; a round is then a single addmm (the cost is per-op overhead, so fewer
+    ops per round is what counts).
     The read-out is the first node: the subgoal to reach next, in the context of the ones after it.
     Two exact savings: each distinct sequence of a batch is encoded once, and the last rounds
-    compute only the nodes whose messages can still reach node 0 (forward + backward at batch
-    256 on a replay batch of the level-5 curriculum, one thread: about 30-40% less time).
+    compute only the nodes whose messages can still reach node 0. What each saves:
+    docs/agent.md, "Networks".
     """
 
     def __init__(self, n_subgoals: int, dim: int = 32, steps: int = 8):
@@ -49,7 +48,7 @@ class ChainGCN(nn.Module):
         if length == 0:
             return out
         seq = seq[:, :length]  # padding is on the right; the columns past it carry nothing
-        # Each distinct non-empty sequence is encoded once (a replay batch of 256 holds ~150)
+        # Each distinct non-empty sequence is encoded once (a replay batch repeats many)
         distinct, slot = self._distinct(seq, lengths > 0)
         if invariant():  # each length apart: a row's rounds have its own size (fdo.nets.rows)
             own = (distinct != self.pad).sum(1)
@@ -91,7 +90,7 @@ class ChainGCN(nn.Module):
         for k, (w, b) in enumerate(zip(big.unbind(0), bias.unbind(0))):
             # Only node 0 is read out, and a message moves one node per round: after round k,
             # nodes farther than steps-1-k from node 0 are never read again, so the round
-            # computes only the nearer ones (the same values, ~20% less work at L = 4).
+            # computes only the nearer ones (the same values, less work).
             width = min(length, steps - k) * d
             h = torch.relu(addmm_rows(b[:width], h, w[: h.shape[1], :width])) * mask[:, :width]
         return h[:, :d]

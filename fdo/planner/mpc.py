@@ -10,7 +10,8 @@ For every episode of the batch:
   line 12-14 re-plan (decompose, unsafe set, argmax V) whenever the formula changed.
 Algorithm 2 progresses only when xi*[0] is reached and pops reached subgoals from every
 sequence; progressing on every label and decomposing the progressed formula is the exact form
-of the same idea (semantics.md): an event that is no subgoal can still change what remains.
+of the same idea (docs/logic.md, "Progression"): an event that is no subgoal can still change
+what remains.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numpy as np
 import torch
 
 from fdo.agents.options.dqn.agent import DQNAgent
+from fdo.envs.labels import symbols_of
 from fdo.logic import Literal, Task, advance, candidates, is_open
 from fdo.planner.config import CONTINUOUS_ONLY, PlannerConfig
 from fdo.planner.safety import avoided_symbols, default_kappa, safe_actions
@@ -97,7 +99,7 @@ class OptionPlanner:
         self.holds: list[Literal | None] = [None] * len(formulas)
         self.visits = np.zeros(len(formulas), dtype=np.int64)
         """Accepting visits of each episode so far (a finite task: 1 once it is done)."""
-        self.labels = np.full(len(formulas), -1, dtype=np.int64)  # the last step's labels
+        self.labels = np.zeros(len(formulas), dtype=np.int64)  # the last step's label masks
         self.unsafe: list[list[int]] = [[] for _ in formulas]
         self.history: list[list[Plan]] = [[] for _ in formulas]
         self.needs_plan = np.ones(len(formulas), dtype=bool)
@@ -213,8 +215,9 @@ class OptionPlanner:
     def option_sequence(self, plan: tuple[Literal, ...]) -> tuple[Literal, ...]:
         """What the running option is conditioned on: the plan's first subgoal xi*[0], then its
         future xi*[1:] (line 8); an empty plan (nothing to reach), the first proposition, whose
-        actions are then drawn at random. A subclass may change it (benchmarks/bench_planner.py
-        cuts the future to probe how much the options use it)."""
+        actions are then drawn at random. A subclass may change it
+        (benchmarks/diagnostics/bench_planner.py cuts the future to probe how much the options use
+        it)."""
         return plan or (Literal(self.space.propositions[0]),)
 
     def _break_loops(self, obs: np.ndarray, envs: list[int], q: np.ndarray) -> None:
@@ -244,8 +247,7 @@ class OptionPlanner:
             f = self.formulas[b]
             if not is_open(f):
                 continue
-            symbols = frozenset() if label < 0 else frozenset((self.space.propositions[label],))
-            g, visit = advance(f, symbols)
+            g, visit = advance(f, symbols_of(label, self.space.propositions))
             self.visits[b] += visit
             if g != f:
                 self.formulas[b] = g

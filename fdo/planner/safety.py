@@ -72,8 +72,9 @@ def calibrate_kappa(
     transition table. Returns (kappa, precision, recall).
 
     The analytic midpoint (`default_kappa`) assumes an exact critic; a learned one blurs the
-    one-step / two-step gap by a few hundredths (measured: benchmarks/bench_planner.py), so the
-    threshold is fitted to the critic it serves and stored with the agent.
+    one-step / two-step gap by a few hundredths (measured:
+    benchmarks/diagnostics/bench_planner.py), so the threshold is fitted to the critic it serves
+    and stored with the agent.
     """
     from fdo.envs import make_batch
 

@@ -13,6 +13,7 @@ from fdo.agents.formula.ppo import FormulaPPOTrainer
 from fdo.agents.formula.ppo_agent import FormulaGaussianPolicy
 from fdo.agents.run import make_trainer, train
 from fdo.envs import make_batch
+from fdo.envs.labels import masks_of_indices
 from fdo.evaluate import evaluate
 from fdo.evaluate.zero_shot import make_policy, propositions_of, resolve_world
 from fdo.logic import FALSE, TRUE, parse
@@ -103,7 +104,7 @@ def test_the_task_mdp_pays_and_ends_as_the_grid_baselines():
     green, yellow = trainer.world.propositions.index("green"), 1
     assert trainer.world.propositions[yellow] == "yellow"
     t = np.zeros(4, dtype=np.int64)
-    success, terminal = trainer.record_step(np.array([green, yellow, -1, -1]), t)
+    success, terminal = trainer.record_step(masks_of_indices([green, yellow, -1, -1]), t)
     assert trainer.live[0] == parse("blue") and trainer.live[1] == FALSE
     assert list(terminal) == [False, True, False, False] and not success.any()
     np.testing.assert_allclose(trainer.buffer.reward[0], -c.step_cost)
@@ -111,7 +112,7 @@ def test_the_task_mdp_pays_and_ends_as_the_grid_baselines():
     # GCN-LTL sees the progressed task at the next step
     assert trainer.buffer.next_formulas[0][0] == parse("blue")
     trainer.live[2] = parse("green")
-    success, _ = trainer.record_step(np.array([-1, -1, green, -1]), t + 1)
+    success, _ = trainer.record_step(masks_of_indices([-1, -1, green, -1]), t + 1)
     assert success[2] and trainer.live[2] == TRUE
     np.testing.assert_allclose(trainer.buffer.reward[1, 2], c.reward_final - c.step_cost)
 
@@ -191,7 +192,7 @@ def test_the_policy_samples_per_episode_and_fails_out_of_bounds(trained):
     mean.reset(tasks, seeds=[7, 8])
     expected = agent.act(obs, tasks)[0].clip(-1, 1)
     np.testing.assert_allclose(mean.act(obs), expected, rtol=1e-6)
-    mean.observe(np.array([agent.propositions.index("green"), -1]))
+    mean.observe(np.array([1 << agent.propositions.index("green"), 0]))  # label masks
     assert mean.formulas == [parse("blue"), tasks[1]]
     mean.fail(np.array([False, True]))
     assert list(mean.done) == [False, True] and mean.formulas[1] == FALSE

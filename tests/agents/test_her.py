@@ -4,13 +4,14 @@ import numpy as np
 
 from fdo.agents.options.rows import episode_rows, hindsight_sequence, walk
 from fdo.agents.options.subgoals import SubgoalSpace
+from fdo.envs.labels import masks_of_indices
 
 SPACE = SubgoalSpace(("a", "b", "c"))
 PAD = SPACE.pad
 
 
 def test_relabelled_sequence_is_satisfied_and_switches_at_first_reach():
-    labels = np.array([-1, 2, -1, 0, 2, -1, 1])  # c, a, c, b
+    labels = masks_of_indices([-1, 2, -1, 0, 2, -1, 1])  # c, a, c, b (label masks)
     for seed in range(200):
         rng = np.random.default_rng(seed)
         seq = hindsight_sequence(SPACE, labels, max_length=3, width=5, p_negated=0.3, rng=rng)
@@ -27,7 +28,7 @@ def test_relabelled_sequence_is_satisfied_and_switches_at_first_reach():
 
 
 def test_relabelling_a_known_trajectory():
-    labels = np.array([-1, 2, -1, 0])  # the agent entered c then a
+    labels = masks_of_indices([-1, 2, -1, 0])  # the agent entered c then a
     seen = set()
     for seed in range(300):
         seq = hindsight_sequence(SPACE, labels, 2, 2, 0.0, np.random.default_rng(seed))
@@ -37,6 +38,4 @@ def test_relabelling_a_known_trajectory():
 
 
 def test_no_event_means_nothing_to_relabel():
-    assert (
-        hindsight_sequence(SPACE, np.array([-1, -1]), 3, 3, 0.2, np.random.default_rng(0)) is None
-    )
+    assert hindsight_sequence(SPACE, np.array([0, 0]), 3, 3, 0.2, np.random.default_rng(0)) is None

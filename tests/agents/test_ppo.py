@@ -21,6 +21,7 @@ from fdo.agents.on_policy.gae import bootstrap_values, hindsight_weight, option_
 from fdo.agents.on_policy.ppo import clipped_surrogate
 from fdo.agents.options.ppo.trainer import PPOTrainer
 from fdo.agents.run import make_trainer, train
+from fdo.envs.labels import masks_of_indices
 
 
 class PointMass:
@@ -78,7 +79,7 @@ class PointMass:
 
     def labels(self):
         inside = np.linalg.norm(self.zones - self.pos[:, None], axis=2) <= 0.3
-        return np.where(inside.any(1), inside.argmax(1), -1).astype(np.int16)
+        return masks_of_indices(np.where(inside.any(1), inside.argmax(1), -1))  # label masks
 
     def state_dict(self):
         return {
@@ -141,7 +142,8 @@ def reach_rate(trainer, policy, episodes: int = 300, horizon: int = 30) -> float
     first = np.full(episodes, -1)
     for _ in range(horizon):
         obs, labels = world.step(policy(obs, seq))
-        first = np.where((first < 0) & (labels >= 0), labels, first)
+        index = np.where(labels > 0, np.log2(np.maximum(labels, 1)).astype(np.int64), -1)
+        first = np.where((first < 0) & (index >= 0), index, first)
     return float((first == goals).mean())
 
 
@@ -301,7 +303,7 @@ def test_a_failed_episode_is_relabelled_with_what_it_reached():
     trainer = PPOTrainer(tiny(num_envs=2, ppo_steps=8, ppo_minibatch=8, her_is_clip=1.0))
     c = trainer.config
     n, pad = 6, trainer.space.pad
-    labels = np.array([-1, -1, 0, 0, -1, -1])  # zone a entered by the 3rd action; b never
+    labels = masks_of_indices([-1, -1, 0, 0, -1, -1])  # zone a entered by the 3rd action
     trainer.ep_labels[0, :n] = labels
     trainer.ep_seq[0] = [1, pad]  # the task was b: failed
     trainer.ep_obs[0, : n + 1] = np.arange(7)[:, None]

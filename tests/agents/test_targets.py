@@ -7,6 +7,7 @@ import torch
 from fdo.agents.options.rows import episode_rows
 from fdo.agents.options.subgoals import SubgoalSpace
 from fdo.agents.options.targets import q_target, v_target
+from fdo.envs.labels import masks_of_indices
 
 SPACE = SubgoalSpace(("a", "b", "c"))
 A, B, C = 0, 1, 2
@@ -16,7 +17,8 @@ G, COST, RF = 0.9, 0.1, 1.0
 
 def rows_for(labels, seq):
     seq = np.array(seq + [PAD] * (4 - len(seq)))
-    return episode_rows(SPACE, np.array(labels), np.zeros(len(labels), dtype=int), seq, G, COST, RF)
+    masks = masks_of_indices(labels)  # the letters' indices (-1: none) as label masks
+    return episode_rows(SPACE, masks, np.zeros(len(labels), dtype=int), seq, G, COST, RF)
 
 
 def test_trajectory_rows_by_hand():
@@ -76,7 +78,8 @@ def test_eq2_v_target_takes_the_max_of_td_and_monte_carlo():
 def test_targets_agree_with_discounted_return_when_values_are_exact(gamma):
     # On a successful single-subgoal episode, V's TD target with V(s_T; empty) = 0 is the return.
     seq = np.array([B, PAD, PAD, PAD])
-    r = episode_rows(SPACE, np.array([-1, -1, B]), np.zeros(3, dtype=int), seq, gamma, COST, RF)
+    labels = masks_of_indices([-1, -1, B])
+    r = episode_rows(SPACE, labels, np.zeros(3, dtype=int), seq, gamma, COST, RF)
     out = v_target(
         torch.tensor(r.mc_sub),
         torch.tensor(r.boot_offset),

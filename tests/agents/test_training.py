@@ -62,7 +62,7 @@ def reach_rate(world, policy, goals: np.ndarray, horizon: int) -> float:
     done = np.zeros(len(goals), dtype=bool)
     for _ in range(horizon):
         obs, labels = world.step(policy(obs))
-        done |= labels == goals
+        done |= ((labels >> goals) & 1).astype(bool)  # label masks
     return float(done.mean())
 
 

@@ -9,6 +9,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from fdo.envs import ENV_ALIASES, ENV_SPECS, make_batch, resolve_env_id
+from fdo.envs.labels import symbols_of
 
 IDS = list(ENV_SPECS)
 
@@ -44,7 +45,7 @@ def test_batched_equals_single(env_id):
         obs, reward, terminated, truncated, info = env.step(int(a))
         bobs, labels = world.step(np.array([a, 0, 1]))
         assert (bobs[0] == obs).all()
-        expected = frozenset() if labels[0] < 0 else frozenset({world.propositions[labels[0]]})
+        expected = symbols_of(labels[0], world.propositions)
         assert info["propositions"] == expected
         assert reward == 0.0 and not terminated
     assert env.spec.max_episode_steps == world.max_episode_steps

@@ -64,9 +64,9 @@ def test_egocentric_centring_and_torus_wrap():
     # 'a' at (0, 0) is one down-right of the agent across both edges
     assert obs[0, 3, 3] == 1 and obs[0].sum() == 1
     _, labels = world.step(np.array([RIGHT]))  # wraps to (4, 0)
-    assert labels[0] == -1 and world.tabular(0).positions[world.tabular(0).start].tolist() == [4, 0]
+    assert labels[0] == 0 and world.tabular(0).positions[world.tabular(0).start].tolist() == [4, 0]
     _, labels = world.step(np.array([DOWN]))  # wraps to (0, 0): 'a'
-    assert labels[0] == 0 and world.symbols(0) == frozenset({"a"})
+    assert labels[0] == 1 and world.symbols(0) == frozenset({"a"})  # the mask of letter 0
     obs, labels = world.step(np.array([UP]))
     _, labels = world.step(np.array([LEFT]))
     assert world.tabular(0).positions[world.tabular(0).start].tolist() == [4, 4]

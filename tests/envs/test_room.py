@@ -71,10 +71,10 @@ def test_lock_is_a_wall_until_the_key_is_held():
     for a in [UP, RIGHT, RIGHT]:
         world.step(np.array([a]))
     obs, labels = world.step(np.array([RIGHT]))  # opens the lock, enters the doorway
-    assert _cell(world) == (2, 4) and labels[0] == -1
+    assert _cell(world) == (2, 4) and labels[0] == 0
     obs, labels = world.step(np.array([RIGHT]))
     obs, labels = world.step(np.array([RIGHT]))
-    assert labels[0] == 0 and world.symbols(0) == frozenset({"a"})
+    assert labels[0] == 1 and world.symbols(0) == frozenset({"a"})  # the mask of letter 0
     assert obs[0, k + 5, 2, 6] == 1 and obs[0, k + 5].sum() == 1
 
 

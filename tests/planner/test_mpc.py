@@ -61,13 +61,13 @@ def test_planner_replans_after_progress_and_finishes():
     planner.reset([parse("a ; (b | c)")])
     planner.act(obs())
     assert [str(x) for x in planner.plans[0]] == ["a", "b"]
-    planner.observe(np.array([-1]))  # an empty step changes nothing
+    planner.observe(np.array([0]))  # an empty step (no bit of the label mask) changes nothing
     assert not planner.needs_plan[0]
-    planner.observe(np.array([0]))  # entered a
+    planner.observe(np.array([1 << 0]))  # entered a
     assert planner.needs_plan[0] and str(planner.formulas[0]) == "b | c"
     planner.act(obs())
     assert [str(x) for x in planner.plans[0]] == ["c"]
-    planner.observe(np.array([2]))
+    planner.observe(np.array([1 << 2]))
     assert planner.formulas[0] == TRUE and planner.done[0]
 
 
@@ -86,7 +86,7 @@ def test_unsafe_actions_are_masked_with_a_fallback():
     )
     planner.reset([parse("!d U e")])
     assert planner.act(obs())[0] == 1
-    planner.observe(np.array([3]))  # entering d falsifies the task
+    planner.observe(np.array([1 << 3]))  # entering d falsifies the task
     assert planner.formulas[0] == FALSE and planner.done[0]
 
     allowed, danger = safe_actions(np.array([[0.99, 0.985, 0.995, 0.981]]), 0.98)
@@ -155,12 +155,13 @@ def test_cycles_are_broken_only_on_a_repeat():
 
 
 def test_the_benchmarks_horizon_planner_cuts_what_the_option_is_conditioned_on():
-    """The future-horizon probe lives in benchmarks/bench_planner.py, on the planner's
-    ``option_sequence`` hook; the planner itself always conditions on the whole future."""
+    """The future-horizon probe lives in benchmarks/diagnostics/bench_planner.py, on the
+    planner's ``option_sequence`` hook; the planner itself always conditions on the whole
+    future."""
     import importlib.util
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_planner.py"
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "diagnostics" / "bench_planner.py"
     spec = importlib.util.spec_from_file_location("bench_planner", path)
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)

@@ -17,6 +17,7 @@ import torch
 
 from fdo.agents.config import TrainConfig
 from fdo.agents.export import AgentBase
+from fdo.envs.labels import symbols_of
 from fdo.logic import Formula, advance, is_open
 from fdo.nets import FormulaCritic
 from fdo.nets.device import as_device_tensor
@@ -86,11 +87,10 @@ class TaskExecution:
 
     def observe(self, labels: np.ndarray) -> None:
         """Progress every live task on the step's label."""
-        names = self.agent.propositions
+        names = tuple(self.agent.propositions)
         for b, label in enumerate(labels):
             if is_open(self.formulas[b]):
-                symbols = frozenset() if label < 0 else frozenset((names[label],))
-                self.formulas[b], _ = advance(self.formulas[b], symbols)
+                self.formulas[b], _ = advance(self.formulas[b], symbols_of(label, names))
 
 
 class FormulaPolicy(TaskExecution):

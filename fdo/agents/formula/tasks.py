@@ -24,6 +24,7 @@ import numpy as np
 from fdo.agents.base import to_tensor
 from fdo.agents.off_policy.replay import decode_formulas, encode_formulas
 from fdo.agents.options.curriculum import Curriculum
+from fdo.envs.labels import symbols_of
 from fdo.logic import TRUE, Formula, advance, is_accepted, is_open
 from fdo.logic.ttl.sampling import family_sampler
 
@@ -79,10 +80,8 @@ class FormulaTasks:
     def record_step(self, labels: np.ndarray, t: np.ndarray):
         """Progress every task on the step's label; reward -c, plus R_F when it becomes true."""
         c, names = self.config, self.world.propositions
-        self.live = [
-            advance(f, frozenset() if label < 0 else frozenset((names[label],)))[0]
-            for f, label in zip(self.live, labels)
-        ]
+        names = tuple(names)
+        self.live = [advance(f, symbols_of(label, names))[0] for f, label in zip(self.live, labels)]
         success = np.array([is_accepted(f) for f in self.live])
         terminal = np.array([not is_open(f) for f in self.live])
         self.ep_rewards[np.arange(len(t)), t] = -c.step_cost + c.reward_final * success

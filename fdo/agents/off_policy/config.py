@@ -1,6 +1,6 @@
 """The off-policy learners' settings: the ``dqn`` section of a `fdo.agents.config.TrainConfig`
 (a world with discrete actions). Defaults are Table 2; where the paper leaves a choice open, the
-field says what we chose and why."""
+field says what we chose, and docs/agent.md or docs/decisions.md why."""
 
 from __future__ import annotations
 
@@ -36,7 +36,8 @@ class DQNConfig:
     double_q: bool = False
     """Double-DQN targets. The paper cites Van Hasselt et al. 2016 only for its lagged networks;
     off: the worlds are deterministic with four actions (little over-estimation to correct), and
-    the extra forward pass costs time (docs/benchmarks.md)."""
+    the extra forward pass costs time (docs/decisions.md, "Where does a DQN update's time
+    go?")."""
     q_return_bound: bool = False
     """Raise each Q target (eq. 4) to the return the stored trajectory got where that return is
     exact (a lower bound of Q in a deterministic world; He et al. 2017), so a long lucky path
@@ -47,7 +48,8 @@ class DQNConfig:
     the options and eq. 4 pays them that low value (docs/agent.md, "V floor")."""
     cnn_bf16: bool = False
     """Run the CNN's convolutions in bfloat16 (autocast; weights, GCN and MLP stay float32).
-    Pays off on large views (Room's agent-centred 17x17) on CPUs with AMX / AVX512-BF16."""
+    For large views (Room's agent-centred 17x17) on CPUs with AMX / AVX512-BF16; not in the
+    paper (docs/decisions.md, "Where does a DQN update's time go?")."""
 
     def checks(self) -> dict[str, tuple[bool, str]]:
         """Each field's test and what it must be, for the message that refuses it."""

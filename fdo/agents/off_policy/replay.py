@@ -24,7 +24,7 @@ class FrameRing:
     def __init__(self, capacity: int, obs_shape: tuple[int, ...], packed: bool = False):
         """``packed``: the observations are 0/1 planes and are stored as bits, 8 cells a byte
         (Room's 13x17x17 egocentric view: 3,757 bytes a frame -> 470; a 1M-row ring 3.5 GiB ->
-        0.44 GiB). Unpacking a sampled batch costs a fraction of a millisecond."""
+        0.44 GiB); a sampled batch is unpacked (docs/agent.md, "Option training")."""
         self.capacity = capacity
         self.obs_shape = tuple(obs_shape)
         self.packed = packed

@@ -1,6 +1,6 @@
 """The on-policy learners' settings: the ``ppo`` section of a `fdo.agents.config.TrainConfig`
 (a world with Box actions). Defaults are Table 1; where the paper leaves a choice open, the
-field says what we chose and why."""
+field says what we chose, and docs/agent.md ("Navigation: options trained with PPO") why."""
 
 from __future__ import annotations
 
@@ -27,11 +27,12 @@ class PPOConfig:
     ppo_minibatch: int = 256
     """PPO minibatch size (Table 1: 256)."""
     ppo_epochs: int = 4
-    """Passes over each rollout (not in Table 1). 4, Brax's PPO default: the updates are 2/3 of a
-    run's time at 4 and the run 2.2x slower at 10 (SB3's, CleanRL's and DeepLTL's value;
-    docs/benchmarks.md, "How fast does PPO train on Navigation?")."""
+    """Passes over each rollout (not in Table 1). 4, Brax's PPO default, where SB3, CleanRL and
+    DeepLTL take 10: the updates are most of a run's time (docs/agent.md, "Navigation: options
+    trained with PPO"; docs/benchmarks.md, "How fast does PPO train on Navigation?")."""
     gae_lambda: float = 0.95
-    """GAE lambda (Table 1: 0.95); the trace is cut where an option ends (docs/agent.md)."""
+    """GAE lambda (Table 1: 0.95); the trace is cut where an option ends (docs/agent.md,
+    "Navigation: options trained with PPO", "Eq. 4, on-policy")."""
     ent_coef: float = 0.01
     """Entropy bonus coefficient (Table 1: 0.01)."""
     vf_coef: float = 0.5
@@ -45,8 +46,8 @@ class PPOConfig:
     max_std: float | None = None
     """Upper bound of the actor's standard deviation (a sigmoid; None: unbounded, softplus, as
     DeepLTL's actor). Not in the paper: the worlds clip actions to [-1, 1], and the entropy
-    bonus widens an unbounded std past the clip (docs/benchmarks.md at 458baab, "Does PPO
-    learn on Nav1-Point?")."""
+    bonus widens an unbounded std past the clip (docs/agent.md, "Navigation: options trained
+    with PPO")."""
     action_squash: str = "clip"
     """How the actor's Gaussian sample becomes the world's action: ``clip`` (the world clips it
     to [-1, 1]; the paper's form) or ``tanh`` (a squashed Gaussian, a = tanh(u), whose entropy
@@ -82,8 +83,7 @@ class PPOConfig:
     rings_raw: bool = False
     """With ``goal_planes`` on a continuous world: the lidar rings' columns pass the observation
     normaliser unchanged (their values lie in [0, 1]) instead of being standardised with the
-    rest. Not in the paper; off: on the fast loop the normalised rings aimed better on two seeds
-    of three (docs/benchmarks.md, "Do the Navigation options head for their subgoal?")."""
+    rest. Not in the paper; off (docs/agent.md, "Goal rings")."""
 
     def checks(self) -> dict[str, tuple[bool, str]]:
         """Each field's test and what it must be, for the message that refuses it."""

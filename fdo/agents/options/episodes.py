@@ -18,6 +18,7 @@ from fdo.agents.base import to_tensor
 from fdo.agents.options.curriculum import choose_sequences
 from fdo.agents.options.rows import hindsight_sequence
 from fdo.agents.options.subgoals import remaining
+from fdo.envs.labels import masks_of_indices
 
 
 class OptionEpisodes:
@@ -28,7 +29,7 @@ class OptionEpisodes:
         B, pad = self.config.num_envs, self.space.pad
         self.ep_seq = np.full((B, self.width), pad, dtype=np.int64)  # xi of the episode
         self.seq = self.ep_seq.copy()  # what remains of it
-        self.ep_labels = np.full((B, self.limit), -1, dtype=np.int64)
+        self.ep_labels = np.zeros((B, self.limit), dtype=np.int64)  # label masks
 
     @property
     def width(self) -> int:
@@ -84,13 +85,16 @@ class OptionEpisodes:
     # ------------------------------------------------------------------ checkpoint state
     def episode_state(self) -> dict:
         return {
-            "labels": to_tensor(self.ep_labels),
+            "label_masks": to_tensor(self.ep_labels),
             "sequence": to_tensor(self.ep_seq),
             "remaining": to_tensor(self.seq),
         }
 
     def load_episode_state(self, state: dict) -> None:
-        self.ep_labels[:] = state["labels"].numpy()
+        if "label_masks" in state:
+            self.ep_labels[:] = state["label_masks"].numpy()
+        else:  # a run checkpointed when labels were indices (-1: none)
+            self.ep_labels[:] = masks_of_indices(state["labels"].numpy())
         self.ep_seq[:] = state["sequence"].numpy()
         self.seq[:] = state["remaining"].numpy()
 

@@ -1,10 +1,10 @@
 """From one recorded episode to replay rows: options, rewards and the targets' ingredients.
 
 An episode is the observations ``s_0 .. s_n``, the actions ``a_0 .. a_{n-1}``, the world labels
-``l_0 .. l_{n-1}`` (``l_t`` = the letter entered by ``a_t``, -1 for none) and a subgoal sequence
-``xi``. Walking the labels through ``xi`` tells which option acted at every step (Algorithm 1,
-lines 11-19: the option switches as soon as its subgoal is reached). The same walk labels
-original and hindsight-relabelled episodes, so both share one code path.
+``l_0 .. l_{n-1}`` (``l_t``: the label mask of the state entered by ``a_t``, 0 for none) and a
+subgoal sequence ``xi``. Walking the labels through ``xi`` tells which option acted at every step
+(Algorithm 1, lines 11-19: the option switches as soon as its subgoal is reached). The same walk
+labels original and hindsight-relabelled episodes, so both share one code path.
 """
 
 from __future__ import annotations
@@ -117,9 +117,11 @@ def hindsight_sequence(
     previous one, and is placed at its *first* reach, so that the option switches of the
     relabelled episode are exactly the ones an agent following it would have made.
     """
-    events = np.flatnonzero(labels >= 0)
+    labels = np.asarray(labels, dtype=np.int64)  # label masks (fdo.envs.labels)
+    events = np.flatnonzero(labels != 0)
     if len(events) == 0:
         return None
+    bits = np.left_shift(1, np.arange(space.k, dtype=np.int64))
     target = int(rng.integers(1, max_length + 1))
     seq: list[int] = []
     prev = -1
@@ -127,17 +129,17 @@ def hindsight_sequence(
         later = events[events > prev]
         if len(later) == 0:
             break
-        letters = np.unique(labels[later])
+        letters = np.flatnonzero(np.bitwise_or.reduce(labels[later]) & bits)  # the ones seen
         if rng.random() < p_negated:
-            # "!x" is reached at the first later event whose letter is not x
+            # "!x" is reached at the first later event holding a letter other than x
             x = int(rng.integers(space.k))
-            hits = later[labels[later] != x]
+            hits = later[(labels[later] & ~bits[x]) != 0]
             if len(hits) == 0:
                 continue
             goal, prev = space.k + x, int(hits[0])
         else:
             letter = int(rng.choice(letters))
-            goal, prev = letter, int(later[labels[later] == letter][0])
+            goal, prev = letter, int(later[(labels[later] & bits[letter]) != 0][0])
         seq.append(goal)
     out = np.full(width, space.pad, dtype=np.int64)
     out[: len(seq)] = seq

@@ -1,7 +1,8 @@
 """The subgoal set G (paper A.9): every proposition and every negated proposition.
 
 Index ``i < k`` is the literal ``props[i]``; index ``k + i`` is ``!props[i]`` ("reach anything but
-props[i]", semantics.md). Sequences are int arrays padded with ``pad = 2k`` on the right.
+props[i]", docs/logic.md, "Reached and held"). Sequences are int arrays padded with ``pad = 2k``
+on the right.
 """
 
 from __future__ import annotations
@@ -40,9 +41,16 @@ class SubgoalSpace:
         return out
 
     def reached(self, goals: np.ndarray, labels: np.ndarray) -> np.ndarray:
-        """Vectorised "literal reached" (semantics.md) for subgoal indices and labels (-1 none)."""
-        positive = goals < self.k
-        return np.where(positive, labels == goals, (labels >= 0) & (labels != goals - self.k))
+        """Vectorised "literal reached" (docs/logic.md, "Reached and held") for subgoal indices
+        and label masks (`fdo.envs.labels`): ``a`` where ``a`` holds, ``!a`` where some
+        proposition other than ``a`` holds (the pad, as ``!`` of no proposition: any event)."""
+        goals = np.asarray(goals, dtype=np.int64)
+        labels = np.asarray(labels, dtype=np.int64)
+        letter = np.where(goals < self.k, goals, goals - self.k)
+        bit = np.left_shift(1, np.clip(letter, 0, 62))
+        positive = (labels & bit) != 0
+        negative = (labels & ~bit) != 0
+        return np.where(goals < self.k, positive, negative)
 
     def sample(
         self, rng: np.random.Generator, n: int, length: int, width: int, p_negated: float

@@ -1,4 +1,5 @@
-"""The batched grid-world base class, the `Layout` of one world instance and its `TabularModel`.
+"""The batched grid-world base class and the `TabularModel` of one env's layout (the `Layout` of
+one world instance is `fdo.envs.grid.layout`'s, importable from here too).
 
 A world in ``fdo.envs`` is a deterministic finite MDP once its layout is fixed. The base class
 therefore keeps, for a batch of ``B`` envs, one transition table and one label table per env
@@ -23,6 +24,9 @@ import numpy as np
 
 from fdo.envs.batching import fixed_layouts, reset_mask
 from fdo.envs.grid import render
+from fdo.envs.grid.layout import KEY_COLOURS as KEY_COLOURS  # re-exported
+from fdo.envs.grid.layout import Cell, Layout, layout_from_dict
+from fdo.envs.labels import check_propositions, masks_of_indices
 
 UP, RIGHT, DOWN, LEFT = 0, 1, 2, 3
 ACTION_NAMES = ("up", "right", "down", "left")
@@ -48,112 +52,6 @@ def view_symmetries() -> tuple[tuple[int, bool, np.ndarray], ...]:
             perm = np.array([int(np.flatnonzero((MOVES == m).all(1))[0]) for m in moved])
             out.append((k, flip, perm))
     return tuple(out)
-
-
-Cell = tuple[int, int]
-#: Colours of keys and locks, indexed by colour id (a key opens the lock of the same id).
-KEY_COLOURS = ("green", "yellow")
-
-
-@dataclass(frozen=True)
-class Layout:
-    """Everything that fixes one world instance, so that an episode can be re-created exactly.
-
-    ``letters[r][c]`` is the index into the world's ``propositions`` of the letter in cell
-    ``(r, c)``, or -1 for none. ``walls`` is None for a world without walls. ``keys[i]`` and
-    ``locks[i]`` are the cells of the key and the lock of colour ``KEY_COLOURS[i]`` (None if the
-    layout has no such key or lock).
-    """
-
-    letters: tuple[tuple[int, ...], ...]
-    agent: Cell
-    walls: tuple[tuple[bool, ...], ...] | None = None
-    keys: tuple[Cell | None, Cell | None] = (None, None)
-    locks: tuple[Cell | None, Cell | None] = (None, None)
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        return len(self.letters), len(self.letters[0])
-
-    def letter_array(self) -> np.ndarray:
-        return np.array(self.letters, dtype=np.int16)
-
-    def wall_array(self) -> np.ndarray:
-        if self.walls is None:
-            return np.zeros(self.shape, dtype=bool)
-        return np.array(self.walls, dtype=bool)
-
-    @classmethod
-    def from_arrays(
-        cls,
-        letters: np.ndarray,
-        agent: Cell,
-        walls: np.ndarray | None = None,
-        keys: Sequence[Cell | None] = (None, None),
-        locks: Sequence[Cell | None] = (None, None),
-    ) -> Layout:
-        def cell(x: Cell | None) -> Cell | None:
-            return None if x is None else (int(x[0]), int(x[1]))
-
-        return cls(
-            letters=tuple(tuple(int(v) for v in row) for row in np.asarray(letters)),
-            agent=(int(agent[0]), int(agent[1])),
-            walls=None if walls is None else tuple(tuple(bool(v) for v in row) for row in walls),
-            keys=(cell(keys[0]), cell(keys[1])),
-            locks=(cell(locks[0]), cell(locks[1])),
-        )
-
-    @classmethod
-    def from_text(
-        cls, rows: Sequence[str], propositions: Sequence[str], legend: dict[str, str] | None = None
-    ) -> Layout:
-        """Read the ``render_ansi`` picture back: ``.`` empty, ``#`` wall, ``@`` agent,
-        ``$``/``%`` green/yellow key, ``G``/``Y`` green/yellow lock, any other character a letter:
-        ``legend[char]`` (default: the proposition whose name starts with that character)."""
-        legend = legend or {name[0]: name for name in propositions}
-        index = {ch: propositions.index(name) for ch, name in legend.items()}
-        letters = np.full((len(rows), len(rows[0])), -1, dtype=np.int16)
-        walls = np.zeros(letters.shape, dtype=bool)
-        keys: list[Cell | None] = [None, None]
-        locks: list[Cell | None] = [None, None]
-        agent = None
-        for r, row in enumerate(rows):
-            if len(row) != letters.shape[1]:
-                raise ValueError(f"row {r} has length {len(row)}, expected {letters.shape[1]}")
-            for c, ch in enumerate(row):
-                if ch == ".":
-                    continue
-                if ch == "#":
-                    walls[r, c] = True
-                elif ch == "@":
-                    agent = (r, c)
-                elif ch in render.KEY_CHARS:
-                    keys[render.KEY_CHARS.index(ch)] = (r, c)
-                elif ch in render.LOCK_CHARS:
-                    locks[render.LOCK_CHARS.index(ch)] = (r, c)
-                elif ch in index:
-                    letters[r, c] = index[ch]
-                else:
-                    raise ValueError(f"unknown character {ch!r} at row {r}, column {c}")
-        if agent is None:
-            raise ValueError("the picture has no agent '@'")
-        has_walls = walls.any() or any(keys) or any(locks)
-        return cls.from_arrays(letters, agent, walls if has_walls else None, keys, locks)
-
-
-def _layout_from_dict(d: dict) -> Layout:
-    """The inverse of ``dataclasses.asdict(layout)``."""
-
-    def cell(x):
-        return None if x is None else (int(x[0]), int(x[1]))
-
-    return Layout(
-        letters=tuple(tuple(int(v) for v in row) for row in d["letters"]),
-        agent=cell(d["agent"]),
-        walls=None if d["walls"] is None else tuple(tuple(bool(v) for v in r) for r in d["walls"]),
-        keys=(cell(d["keys"][0]), cell(d["keys"][1])),
-        locks=(cell(d["locks"][0]), cell(d["locks"][1])),
-    )
 
 
 def reachable(next_state: np.ndarray, start: int) -> np.ndarray:
@@ -207,8 +105,8 @@ class BatchedGridWorld(abc.ABC):
     """``num_envs`` copies of a grid world stepped at once; state along axis 0.
 
     Actions are ``0`` up, ``1`` right, ``2`` down, ``3`` left. ``step`` returns observations
-    ``(B, C, H, W)`` uint8 and labels ``(B,)`` int16: the index into ``propositions`` of the
-    letter under the agent after the move, or -1. The batch neither truncates nor auto-resets:
+    ``(B, C, H, W)`` uint8 and labels ``(B,)`` int64: the mask (`fdo.envs.labels`) of the
+    letter under the agent after the move, 0 for none. The batch neither truncates nor auto-resets:
     ``max_episode_steps`` is advice for the task layer and the trainer, which call
     `reset_where` for the envs whose episodes end. All randomness comes from ``self.rng``, a
     ``np.random.Generator`` (re)seeded by ``reset(seed=...)``.
@@ -239,6 +137,7 @@ class BatchedGridWorld(abc.ABC):
             raise ValueError(f"max_episode_steps must be >= 1, got {max_episode_steps}")
         self.num_envs = int(num_envs)
         self.propositions: tuple[str, ...] = tuple(propositions)
+        check_propositions(self.propositions)
         self.height, self.width = int(height), int(width)
         self.num_states = int(num_states)
         self.observation_shape = tuple(int(x) for x in observation_shape)
@@ -247,7 +146,8 @@ class BatchedGridWorld(abc.ABC):
         B, S = self.num_envs, self.num_states
         self._offset = np.arange(B, dtype=np.int64) * S
         self._next = np.zeros((B * S, self.n_actions), dtype=np.int64)
-        self._label = np.full(B * S, -1, dtype=np.int16)
+        self._label = np.full(B * S, -1, dtype=np.int16)  # the letter's index, -1 none
+        self._mask = np.zeros(B * S, dtype=np.int64)  # the same as a label mask (fdo.envs.labels)
         self._state = self._offset.copy()
         self._layouts: list[Layout | None] = [None] * B
         self._fixed: list[Layout] | None = None
@@ -312,7 +212,8 @@ class BatchedGridWorld(abc.ABC):
         return self.observe()
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Move every agent; returns ``(observations (B, C, H, W) uint8, labels (B,) int16)``."""
+        """Move every agent; returns ``(observations (B, C, H, W) uint8, labels (B,) int64)``,
+        each label the mask of the letter entered (`fdo.envs.labels`; 0: none)."""
         if self._layouts[0] is None:
             raise RuntimeError("call reset() before step()")
         a = np.asarray(actions)
@@ -324,7 +225,7 @@ class BatchedGridWorld(abc.ABC):
             self._checked_actions(a)  # names the actions outside 0..n_actions-1
             raise
         self._state = self._next.reshape(-1)[rows]
-        return self._observe_global(self._state), self._label[self._state]
+        return self._observe_global(self._state), self._mask[self._state]
 
     def _checked_actions(self, a: np.ndarray) -> np.ndarray:
         """``a`` as int64 actions if it holds one valid action per env, else ValueError naming
@@ -358,8 +259,8 @@ class BatchedGridWorld(abc.ABC):
         return self._observe_global(self._state)
 
     def labels(self) -> np.ndarray:
-        """``(B,)`` int16 index of the letter under each agent, -1 for none."""
-        return self._label[self._state]
+        """``(B,)`` int64 label masks of the letter under each agent (0: none)."""
+        return self._mask[self._state]
 
     def symbols(self, b: int) -> frozenset[str]:
         """``L(s)`` of env ``b``: the set of proposition names under its agent."""
@@ -417,7 +318,7 @@ class BatchedGridWorld(abc.ABC):
         }
 
     def load_state_dict(self, state: dict) -> None:
-        layouts = [_layout_from_dict(d) for d in state["layouts"]]
+        layouts = [layout_from_dict(d) for d in state["layouts"]]
         if len(layouts) != self.num_envs or len(state["state"]) != self.num_envs:
             raise ValueError(f"world state of {len(layouts)} envs for a batch of {self.num_envs}")
         for layout in layouts:
@@ -444,6 +345,7 @@ class BatchedGridWorld(abc.ABC):
         S, off = self.num_states, int(self._offset[b])
         self._next[off : off + S] = nxt + off
         self._label[off : off + S] = lab
+        self._mask[off : off + S] = masks_of_indices(lab)
         self._state[b] = off + start
         self._layouts[b] = layout
         self._install(b, layout)

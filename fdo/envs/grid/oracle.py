@@ -13,7 +13,7 @@ first parent in (parent, action) order, so that walking the parents back gives t
 lexicographically first optimal action sequence. Its faces:
 
 * `optimal_steps`, the yardstick of every optimality number: one search whose automaton is the
-  task formula's progressions, as semantics.md ("Rewards and the optimum") defines the optimum.
+  task formula's progressions (docs/envs.md, "The optimum: `fdo.envs.grid.oracle`").
   The formula is progressed on every step, empty steps included, so ``!a U b`` is checked
   exactly.
 * `entry_steps`: a search from every state with the node "has moved", ``E[s, t]``, the fewest

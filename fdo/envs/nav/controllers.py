@@ -46,7 +46,7 @@ class GoToZone:
         """The actions ``(B, 2)`` for the world's current states (call after each step)."""
         w = self.world
         current = self.targets[np.minimum(self.stage, len(self.targets) - 1)]
-        reached = (w.labels() == current) & ~self.done
+        reached = ((w.labels() >> current) & 1).astype(bool) & ~self.done  # the colour index
         self.stage += reached
         current = self.targets[np.minimum(self.stage, len(self.targets) - 1)]
         centres, groups = w.zones()

@@ -25,6 +25,7 @@ import numpy as np
 from mujoco import rollout
 
 from fdo.envs.batching import fixed_layouts, reset_mask
+from fdo.envs.labels import masks_of_indices
 from fdo.envs.nav import lidar, render
 from fdo.envs.nav.layout import NavLayout, check_layout, place_layout
 from fdo.envs.nav.robots import ROBOTS, build_model, quat_to_mat, sensor_slices
@@ -235,7 +236,8 @@ class BatchedNavWorld:
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Act in every env: ``actions (B, 2)`` in [-1, 1] (clipped, as Safety Gym does; NaN or
-        inf raises ValueError). Returns ``(observations (B, D) float32, labels (B,) int16)``."""
+        inf raises ValueError). Returns ``(observations (B, D) float32, labels (B,) int64)``,
+        each label the mask of the colour whose zone holds the robot (`fdo.envs.labels`)."""
         if self._layouts[0] is None:
             raise RuntimeError("call reset() before step()")
         actions = np.asarray(actions)
@@ -271,15 +273,16 @@ class BatchedNavWorld:
         self._refresh()
         self._trail[np.arange(self.num_envs), self._trail_len % _TRAIL] = self.robot_xy()
         self._trail_len += 1
-        return self._obs.copy(), self._labels.copy()
+        return self._obs.copy(), masks_of_indices(self._labels)
 
     def observe(self) -> np.ndarray:
         """Observations ``(B, D)`` float32 of the current states."""
         return self._obs.copy()
 
     def labels(self) -> np.ndarray:
-        """``(B,)`` int16: the colour whose zone holds each robot's centre, -1 for none."""
-        return self._labels.copy()
+        """``(B,)`` int64 label masks: the colour whose zone holds each robot's centre (0:
+        none)."""
+        return masks_of_indices(self._labels)
 
     def symbols(self, b: int) -> frozenset[str]:
         lab = int(self._labels[b])

@@ -8,6 +8,8 @@ other text a TTL formula (`fdo.logic.parse`). The sets:
 * ``deepltl-zones``: DeepLTL's six finite tasks of its PointLtl2 zone world, `DEEPLTL_ZONES`.
 * ``deepltl-letter-infinite``, ``deepltl-zones-infinite``: DeepLTL's infinite-horizon tasks of
   the same worlds (`DEEPLTL_LETTER_INFINITE`, `DEEPLTL_ZONES_INFINITE`), which never end.
+* ``deepltl-flat``, ``deepltl-flat-infinite``: DeepLTL's five finite and three
+  infinite-horizon FlatWorld tasks (`DEEPLTL_FLAT`, `DEEPLTL_FLAT_INFINITE`).
 * ``ltl2action-eventually``: LTL2Action's Eventually family: a conjunction of 1-4 sequences
   ``F (s1 & F (s2 & ...))`` of 1-5 steps, each step a proposition (p = .75) or a disjunction of
   two (p = .25), no step repeating a proposition of the step before.
@@ -67,11 +69,32 @@ DEEPLTL_ZONES_INFINITE: tuple[str, ...] = (
 """DeepLTL's six infinite-horizon tasks of its PointLtl2 zone world, in its order: scored by
 accepting visits within 1,000 steps."""
 
+DEEPLTL_FLAT: tuple[str, ...] = (
+    "F ((red & magenta) & F ((blue & green) & F yellow))",
+    "F (orange & (!red U magenta))",
+    "(!red U (green & blue & aqua)) & F (orange & (F (red & magenta)))",
+    "(((!yellow & !orange) U (green & blue)) & (!green U magenta))",
+    "(blue => F magenta) U (yellow | ((green & blue) & F orange))",
+)
+"""DeepLTL's five finite FlatWorld tasks (``fdo/FlatWorld-v0``), as it writes them, in its
+order. Several colours hold at once there, so conjunctions such as ``red & magenta`` can be
+met."""
+
+DEEPLTL_FLAT_INFINITE: tuple[str, ...] = (
+    "GF (blue & green) & GF (red & magenta)",
+    "GF (aqua & blue) & GF red & GF yellow & G !green",
+    "GF red & GF yellow & GF orange & G !blue",
+)
+"""DeepLTL's three infinite-horizon FlatWorld tasks, in the order of its results: scored by
+accepting visits within 500 steps."""
+
 TASK_SETS: dict[str, tuple[str, ...]] = {
     "deepltl-letter": tuple(LTL_PREFIX + t for t in DEEPLTL_LETTER),
     "deepltl-zones": tuple(LTL_PREFIX + t for t in DEEPLTL_ZONES),
     "deepltl-letter-infinite": tuple(LTL_PREFIX + t for t in DEEPLTL_LETTER_INFINITE),
     "deepltl-zones-infinite": tuple(LTL_PREFIX + t for t in DEEPLTL_ZONES_INFINITE),
+    "deepltl-flat": tuple(LTL_PREFIX + t for t in DEEPLTL_FLAT),
+    "deepltl-flat-infinite": tuple(LTL_PREFIX + t for t in DEEPLTL_FLAT_INFINITE),
 }
 """Named fixed sets of tasks (task text, ``ltl:`` marking LTL)."""
 
@@ -208,6 +231,8 @@ LTL_FAMILIES = {
 
 
 __all__ = [
+    "DEEPLTL_FLAT",
+    "DEEPLTL_FLAT_INFINITE",
     "DEEPLTL_LETTER",
     "DEEPLTL_LETTER_INFINITE",
     "DEEPLTL_ZONES_INFINITE",

@@ -1,6 +1,6 @@
 """Task Temporal Logic (TTL) formulas as immutable, hashable values.
 
-The grammar (``shared/design/semantics.md``)::
+The grammar (docs/logic.md, "Text form")::
 
     l ::= a | !a | l | l'          literal (Literal, AnyOf)
     α ::= l | l U l'               Reach, Until
@@ -70,7 +70,8 @@ def _check_name(name: str) -> None:
 class Literal:
     """An atomic literal: proposition ``name`` (``a``) or its negation (``!a``).
 
-    As a subgoal a literal is *reached*; on the left of ``U`` it is *held* (semantics.md).
+    As a subgoal a literal is *reached*; on the left of ``U`` it is *held* (docs/logic.md,
+    "Reached and held").
     """
 
     name: str

@@ -1,7 +1,7 @@
 """Translation of a task into LTLf, in the text syntax of the ``flloat`` package.
 
-Used as an independent oracle for :func:`fdo.logic.satisfies` (semantics.md, "Translation to
-LTLf"): ``reach(l)`` is ``F ev(l)``, ``l U l'`` is ``hold(l) U ev(l')``, a sequence nests as
+Used as an independent oracle for :func:`fdo.logic.satisfies` (docs/logic.md, "LTLf
+translation"): ``reach(l)`` is ``F ev(l)``, ``l U l'`` is ``hold(l) U ev(l')``, a sequence nests as
 ``h1 U (e1 & X(h2 U (e2 & X(…))))`` with strong next, and a choice is ``|`` after distributing
 sequences over choices.
 """

@@ -1,6 +1,7 @@
 """Parser for the text form of TTL formulas.
 
-Precedence, tightest first: ``!``, ``U``, ``;``, ``|`` (semantics.md); parentheses group. The
+Precedence, tightest first: ``!``, ``U``, ``;``, ``|`` (docs/logic.md, "Text form");
+parentheses group. The
 Unicode forms ``¬`` ``∨`` ``∪`` ``𝒰`` are read as ``!`` ``|`` ``|`` ``U``. ``true`` and ``false``
 are read as the constants, but only as a whole formula: they are what progression returns.
 """

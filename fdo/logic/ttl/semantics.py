@@ -1,4 +1,5 @@
-"""Satisfaction of a task by a finite trace, written from semantics.md's definition.
+"""Satisfaction of a task by a finite trace, written from the definition in docs/logic.md
+("Satisfaction").
 
 ``φ`` *completes at step j, started at step i*; a trace satisfies ``φ`` iff ``φ`` started at 0
 completes somewhere. This module does not use progression, so the two can test each other.

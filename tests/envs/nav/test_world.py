@@ -12,10 +12,11 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from fdo.envs import ROBOT_SPECS, BatchedWorld, make_batch, resolve_env_id
+from fdo.envs.labels import symbols_of
 from fdo.envs.nav import POINT, BatchedNavWorld, NavLayout
 from fdo.envs.nav.robots import build_model
 
-IDS = list(ROBOT_SPECS)
+IDS = [i for i, spec in ROBOT_SPECS.items() if spec.world_cls is BatchedNavWorld]
 OBS_SIZE = {
     "fdo/Nav1-Point-v0": 12 + 3 * 16,
     "fdo/Nav2-Point-v0": 12 + 5 * 16,
@@ -62,7 +63,7 @@ def test_batched_equals_single(env_id):
         obs, reward, terminated, truncated, info = env.step(a[0])
         bobs, labels = world.step(a)
         assert (bobs[0] == obs).all()
-        expected = frozenset() if labels[0] < 0 else frozenset({world.propositions[labels[0]]})
+        expected = symbols_of(labels[0], world.propositions)
         assert info["propositions"] == expected and reward == 0.0
     assert env.spec.max_episode_steps == world.max_episode_steps
 
@@ -110,7 +111,7 @@ def test_a_zone_holds_exactly_up_to_its_radius():
     zones, colours = [(0.5, 0.0), (-1.0, -1.0)], [0, 1]
     starts = [(0.75, 0.0), (0.75 + 1e-9, 0.0), (-1.0, -1.0)]
     world.reset(layouts=[NavLayout.make(zones, colours, 0.25, s) for s in starts])
-    assert world.labels().tolist() == [0, -1, 1]
+    assert world.labels().tolist() == [1, 0, 2]  # masks: green is bit 0, blue bit 1
     assert world.symbols(0) == {"green"} and world.symbols(1) == frozenset()
 
 

@@ -158,7 +158,7 @@ class DQNTrainer(OptionEpisodes, OffPolicyTrainer):
 
     def _next_option_value(self, batch, goal, future) -> torch.Tensor:
         """max_a' Q_g^-(s', a'; xi), double-DQN style if configured, on the rows whose subgoal
-        is not reached at s' (eq. 4 weighs it by 1 - beta; about a third of a batch needs none)."""
+        is not reached at s' (eq. 4 weighs it by 1 - beta; the other rows need none)."""
         out = torch.zeros(len(goal), device=self.device)
         rows = self.tensor(np.flatnonzero(batch["beta"] == 0))
         if len(rows) == 0:

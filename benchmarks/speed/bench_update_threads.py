@@ -3,7 +3,7 @@ one update (online Q and V forward + backward, lagged Q and V forwards) on a rep
 training checkpoint, sequentially with 2 and 1 torch threads and as two Python threads (Q's and
 V's halves) with one torch thread each.
 
-    .venv/bin/python benchmarks/bench_update_threads.py --checkpoint runs/l4-fdo/checkpoint.pt
+    .venv/bin/python benchmarks/speed/bench_update_threads.py --checkpoint runs/l4-fdo/checkpoint.pt
 """
 
 from __future__ import annotations
@@ -67,6 +67,10 @@ def main(checkpoint: str, reps: int) -> None:
 
 
 if __name__ == "__main__":
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(1, str(Path(__file__).resolve().parents[1]))  # benchmarks/: _cli
     from _cli import run
 
     p = argparse.ArgumentParser()

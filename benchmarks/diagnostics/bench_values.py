@@ -1,6 +1,7 @@
 """How far V(s; xi) and the option critic's greedy value are from the exact optimal return.
 
-    .venv/bin/python benchmarks/bench_values.py --checkpoint runs/.../checkpoint.pt [--length 2]
+    .venv/bin/python benchmarks/diagnostics/bench_values.py --checkpoint runs/.../checkpoint.pt \\
+        [--length 2]
 
 For random layouts of the checkpoint's world, random reachable states s and random sequences xi
 of ``--length`` distinct letters, compares three numbers: the exact optimal return of "xi[0] ;
@@ -88,6 +89,10 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(1, str(Path(__file__).resolve().parents[1]))  # benchmarks/: _cli
     from _cli import run
 
     run(main)

@@ -1,6 +1,6 @@
 """How well do a Navigation agent's values predict the return where eq. 4 bootstraps from them?
 
-    .venv/bin/python benchmarks/nav_values.py CHECKPOINT... [--worlds 192] [--seed 7]
+    .venv/bin/python benchmarks/diagnostics/nav_values.py CHECKPOINT... [--worlds 192] [--seed 7]
 
 Each world follows a sequence of three distinct colours with the agent's options (sampled
 actions, no planner, development seed 7). Where the first subgoal is reached (state s'), eq. 4
@@ -98,6 +98,10 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(1, str(Path(__file__).resolve().parents[1]))  # benchmarks/: _cli
     from _cli import run
 
     run(main)

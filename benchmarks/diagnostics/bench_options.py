@@ -1,6 +1,6 @@
 """How often each greedy option takes a shortest-path step towards its letter, by distance.
 
-    .venv/bin/python benchmarks/bench_options.py --checkpoint checkpoints/letter.pt
+    .venv/bin/python benchmarks/diagnostics/bench_options.py --checkpoint checkpoints/letter.pt
 
 For random layouts of the checkpoint's world, every letter g and random reachable states at
 distance 1..D from g (breadth-first search over the world's own transition table, keys held
@@ -97,6 +97,9 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    import sys
+
+    sys.path.insert(1, str(Path(__file__).resolve().parents[1]))  # benchmarks/: _cli
     from _cli import run
 
     run(main)

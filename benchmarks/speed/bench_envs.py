@@ -1,6 +1,6 @@
 """Timing of the worlds: batched env-steps per second (observations included) and the oracle.
 
-    python benchmarks/bench_envs.py [--seconds 2]
+    python benchmarks/speed/bench_envs.py [--seconds 2]
 
 Steps: random actions, ``B`` in {1, 64, 1024}, each for about ``--seconds`` seconds after a
 warm-up; one env-step is one env of the batch moving once, so a batch step counts ``B``.
@@ -68,6 +68,10 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(1, str(Path(__file__).resolve().parents[1]))  # benchmarks/: _cli
     from _cli import run
 
     run(main)

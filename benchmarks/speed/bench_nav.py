@@ -1,7 +1,7 @@
 """Speed of the Navigation worlds: batched env-steps per second, observations included.
 
-    python benchmarks/bench_nav.py [--seconds 3] [--threads 0]
-    python benchmarks/bench_nav.py --units
+    python benchmarks/speed/bench_nav.py [--seconds 3] [--threads 0]
+    python benchmarks/speed/bench_nav.py --units
 
 ``--units`` instead checks the robots against Safety Gym's published behaviour: the speed (from
 the displacement of one env step) at full forward control and the turn rate (gyro z) at full
@@ -111,6 +111,9 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    import sys
+
+    sys.path.insert(1, str(Path(__file__).resolve().parents[1]))  # benchmarks/: _cli
     from _cli import run
 
     run(main)

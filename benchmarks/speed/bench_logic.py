@@ -1,6 +1,6 @@
 """Timing of the logic layer: progression along a long trace, and decomposition.
 
-    python benchmarks/bench_logic.py
+    python benchmarks/speed/bench_logic.py
 
 Progression: depth-5 recursive tasks over a..e along one 1000-step random trace (an empty step
 with probability 0.6, else one proposition); a task that progresses to true or false is replaced
@@ -83,6 +83,10 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(1, str(Path(__file__).resolve().parents[1]))  # benchmarks/: _cli
     from _cli import run
 
     argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # --help

@@ -1,6 +1,7 @@
 """Zero-shot results of a checkpoint, the myopia scenario, and the unsafe-mask calibration.
 
-    .venv/bin/python benchmarks/bench_planner.py --checkpoint checkpoints/letter.pt --episodes 500
+    .venv/bin/python benchmarks/diagnostics/bench_planner.py --checkpoint checkpoints/letter.pt \\
+        --episodes 500
 
 1. ``fdo eval`` on unseen DNF and Recursive tasks (fixed seed), success / return / optimality.
 2. The paper's Figure 2 (Letter) or Figure 1 (Room) scenario, letters mapped onto a, b, c:
@@ -241,6 +242,9 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    import sys
+
+    sys.path.insert(1, str(Path(__file__).resolve().parents[1]))  # benchmarks/: _cli
     from _cli import run
 
     run(main)

@@ -1,8 +1,8 @@
-"""The scripts in benchmarks/ start: every one answers ``--help``, and bad input to them is
-refused as the ``fdo`` command refuses it (``error: ...``, one line on stderr, exit status 2,
-no traceback).
+"""The scripts under benchmarks/ start (the figure and table procedures, speed/ and
+diagnostics/): every one answers ``--help``, and bad input to them is refused as the ``fdo``
+command refuses it (``error: ...``, one line on stderr, exit status 2, no traceback).
 
-Each command runs in its own process as ``python benchmarks/X.py ARGS`` runs it: the script
+Each command runs in its own process as ``python benchmarks/[DIR/]X.py ARGS`` runs it: the script
 is ``__main__``, ``sys.argv`` and ``sys.path[0]`` are the script's, and its exit status and
 output are its own. Starting Python and importing torch costs about 2 s of CPU, and there are
 dozens of commands, so one process imports what the scripts share once and forks a child per
@@ -21,8 +21,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "benchmarks"
-SCRIPTS = sorted(p.name for p in BENCH.glob("*.py") if not p.name.startswith("_"))
+SCRIPTS = sorted(  # paths under benchmarks/, every folder; _cli.py and the like are helpers
+    p.relative_to(BENCH).as_posix() for p in BENCH.rglob("*.py") if not p.name.startswith("_")
+)
 NAV_EVAL = "nav_eval.py"
+PPO = "speed/bench_ppo.py"
 SUBCOMMANDS = {
     NAV_EVAL: ["eval", "shield", "curve", "summary", "motion", "reach", "probe", "actor"],
     "letterworld_ltl.py": ["eval", "curve", "automata"],
@@ -32,8 +35,8 @@ GRID_CKPT = "checkpoints/letter.pt"
 
 
 BAD_INPUTS = {  # name -> (script and arguments, what its one-line error says); {tmp}: a folder
-    "ppo-on-a-grid-world": (["bench_ppo.py", "--env", "letter"], "grid world"),
-    "ppo-zero-epochs": (["bench_ppo.py", "--epochs", "0", "--envs", "16"], "ppo_epochs=0"),
+    "ppo-on-a-grid-world": ([PPO, "--env", "letter"], "grid world"),
+    "ppo-zero-epochs": ([PPO, "--epochs", "0", "--envs", "16"], "ppo_epochs=0"),
     "eval-zero-episodes": (
         [NAV_EVAL, "eval", "--checkpoint", GRID_CKPT, "--out", "{tmp}/out", "--episodes", "0"],
         "--episodes must be at least 1",

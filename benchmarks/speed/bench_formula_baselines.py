@@ -1,8 +1,8 @@
 """The formula baselines' encoders (speed) and how their greedy policies fail (loops).
 
-    .venv/bin/python benchmarks/bench_formula_baselines.py encoders
-    .venv/bin/python benchmarks/bench_formula_baselines.py epsilon --checkpoint A --env letter10 \
-        --tasks long:4 --epsilons 0,0.05,0.2
+    .venv/bin/python benchmarks/speed/bench_formula_baselines.py encoders
+    .venv/bin/python benchmarks/speed/bench_formula_baselines.py epsilon --checkpoint A \
+        --env letter10 --tasks long:4 --epsilons 0,0.05,0.2
 
 ``encoders``: forward + backward time of the R-GCN (GCN-LTL) and the GRU (GRU-LTL) on 512
 sampled tasks (half DNF, half Recursive, or ``long:D`` with ``--family``), one thread.
@@ -95,6 +95,10 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(1, str(Path(__file__).resolve().parents[1]))  # benchmarks/: _cli
     from _cli import run
 
     run(main)

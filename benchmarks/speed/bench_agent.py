@@ -1,7 +1,7 @@
 """Training speed, where the time goes, and replay memory (targets: >= 2,000 env-steps/s, < 4 GiB).
 
-    .venv/bin/python benchmarks/bench_agent.py --env letter --steps 60000
-    .venv/bin/python benchmarks/bench_agent.py --env letter --num-envs 64 --update-every 32 \
+    .venv/bin/python benchmarks/speed/bench_agent.py --env letter --steps 60000
+    .venv/bin/python benchmarks/speed/bench_agent.py --env letter --num-envs 64 --update-every 32 \
         --goal-planes 2
 
 Runs Algorithm 1 with the preset's settings past ``learning_starts``, timing the four parts of
@@ -124,6 +124,10 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(1, str(Path(__file__).resolve().parents[1]))  # benchmarks/: _cli
     from _cli import run
 
     run(main)

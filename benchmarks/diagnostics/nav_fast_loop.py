@@ -6,7 +6,7 @@ probe (`fdo.evaluate.probe`: 64 layouts per colour, layout seed 1000 + colour) r
 agent. An arm is a name and ``fdo train`` flags on the ``nav1-point`` preset (which has the goal
 rings; ``--goal-planes 0`` gives A.9's nets):
 
-    .venv/bin/python benchmarks/nav_fast_loop.py --out runs/fast \\
+    .venv/bin/python benchmarks/diagnostics/nav_fast_loop.py --out runs/fast \\
         --arm "a9=--goal-planes 0" --arm "rings=" --seeds 0 1 2
 
 About 2.5 minutes per run on one core of the 2-core machine (500k steps, with the final
@@ -121,6 +121,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    sys.path.insert(1, str(Path(__file__).resolve().parents[1]))  # benchmarks/: _cli
     from _cli import run
 
     run(main)

@@ -1,7 +1,7 @@
 """Speed of PPO option training on the Navigation worlds: env-steps per second including the
 updates, and where the time goes.
 
-    OMP_NUM_THREADS=1 python benchmarks/bench_ppo.py [--env nav1-point] [--envs 16,32,64]
+    OMP_NUM_THREADS=1 python benchmarks/speed/bench_ppo.py [--env nav1-point] [--envs 16,32,64]
         [--epochs 10] [--steps-per-env 1500] [--threads 1] [--profile] [--from CHECKPOINT]
         [--against REV]
 
@@ -44,11 +44,13 @@ def load() -> str:
 
 
 class Clock:
-    """Wall time spent inside a method of an object (its instance attribute wrapped)."""
+    """Wall time spent inside a method of an object or a function of a module (the attribute
+    wrapped until `restore`)."""
 
     def __init__(self, obj, name: str):
         self.seconds = 0.0
-        inner = getattr(obj, name)
+        self.obj, self.name, self.inner = obj, name, getattr(obj, name)
+        inner = self.inner
 
         def timed(*args, **kwargs):
             t = time.perf_counter()
@@ -58,6 +60,9 @@ class Clock:
                 self.seconds += time.perf_counter() - t
 
         setattr(obj, name, timed)
+
+    def restore(self) -> None:
+        setattr(self.obj, self.name, self.inner)
 
 
 def measure(
@@ -76,7 +81,9 @@ def measure(
         "world": Clock(trainer.world, "step"),
         "act": Clock(trainer, "act"),
         "update": Clock(trainer, "run_updates"),
-        "minibatch": Clock(trainer, "update"),
+        # the PPO epochs (`ppo_update`, as the trainer's module calls it): per minibatch, the
+        # nets' forward passes, the losses and one Adam step
+        "minibatch": Clock(sys.modules[type(trainer).__module__], "ppo_update"),
     }
     profiler = cProfile.Profile() if profile else None
     st = trainer.stats
@@ -102,13 +109,14 @@ def measure(
     out = {"steps_per_s": steps / wall, "wall": wall, "episodes": st.episodes - episodes}
     out.update({k: c.seconds / wall for k, c in clocks.items() if k != "minibatch"})
     out["relabelled"] = st.relabelled - relabelled
+    clocks["minibatch"].restore()  # a module's function: the next B wraps it afresh
     trainer.world.close()
     return out
 
 
 def side_by_side(rev: str) -> None:
     """This benchmark with the same arguments, alternately at ``rev`` and in this tree."""
-    here = Path(__file__).resolve().parents[1]
+    here = Path(__file__).resolve().parents[2]
     found = subprocess.run(
         ["git", "-C", str(here), "rev-parse", "--short", "--verify", "--quiet",
          f"{rev}^{{commit}}"], capture_output=True, text=True,
@@ -132,7 +140,9 @@ def side_by_side(rev: str) -> None:
             for name, tree in ((sha, other), ("this tree", here)):
                 print(f"## {name}", flush=True)
                 env = {**os.environ, "PYTHONPATH": str(tree), "OMP_NUM_THREADS": "1"}
-                script = tree / "benchmarks" / "bench_ppo.py"
+                script = tree / "benchmarks" / "speed" / "bench_ppo.py"
+                if not script.exists():  # a revision from before benchmarks/speed/
+                    script = tree / "benchmarks" / "bench_ppo.py"
                 done = subprocess.run([sys.executable, str(script), *argv], cwd=tree, env=env)
                 if done.returncode:  # it said why on stderr
                     raise SystemExit(done.returncode)
@@ -196,6 +206,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    sys.path.insert(1, str(Path(__file__).resolve().parents[1]))  # benchmarks/: _cli
     from _cli import run
 
     run(main)

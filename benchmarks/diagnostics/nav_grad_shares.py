@@ -1,6 +1,6 @@
 """Each net's share of a PPO update's gradient, and how much the global norm clip scales it.
 
-    .venv/bin/python benchmarks/nav_grad_shares.py RUN/checkpoint.pt... [--rollouts 3]
+    .venv/bin/python benchmarks/diagnostics/nav_grad_shares.py RUN/checkpoint.pt... [--rollouts 3]
 
 The three nets (actor, option critic, V) are separate, but their losses are summed into one
 Adam step whose gradient is clipped to ``grad_clip`` (Table 1: 0.5) over all of them, so a
@@ -75,6 +75,10 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(1, str(Path(__file__).resolve().parents[1]))  # benchmarks/: _cli
     from _cli import run
 
     run(main)

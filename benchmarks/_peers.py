@@ -1,0 +1,28 @@
+"""The peers' published numbers (``peers.json`` beside this file), as the tables print them.
+
+A script in this folder imports it at its top (``sys.path[0]`` is this folder when the script
+runs); a test that loads such a script by its path puts this folder on ``sys.path`` first.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from pathlib import Path
+
+FILE = Path(__file__).with_name("peers.json")
+
+
+@functools.cache
+def peer_cells(table: str) -> dict[str, tuple[str, ...]]:
+    """Task -> one cell per peer of ``table`` ("letterworld", "pointltl2", "infinite"), in the
+    table's column order, each peer's numbers written with the task's ``cell`` format (else the
+    table's), e.g. ``"0.922 / 303"``."""
+    tables = json.loads(FILE.read_text(encoding="utf-8"))["tables"]
+    if table not in tables:
+        raise ValueError(f"{FILE.name} has no table {table!r}; known: {', '.join(tables)}")
+    t = tables[table]
+    return {
+        key: tuple(row.get("cell", t["cell"]).format(*row[peer]) for peer in t["peers"])
+        for key, row in t["tasks"].items()
+    }
