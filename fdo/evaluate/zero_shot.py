@@ -13,11 +13,7 @@ so) is redrawn: such episodes would measure the layout generator, not the agent.
 
 from __future__ import annotations
 
-import json
-import math
-import os
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +25,15 @@ from fdo.agents.options.ppo.agent import PPOAgent
 from fdo.envs import ExactWorld, make_batch, resolve_env_id
 from fdo.envs.grid.oracle import optimal_steps, optimal_visits
 from fdo.envs.labels import symbols_of
+from fdo.evaluate.records import (  # noqa: F401  (re-exported: where they were)
+    EpisodeRecord,
+    Summary,
+    load_records,
+    mean_ci,
+    summarize,
+    write_atomically,
+    write_records,
+)
 from fdo.logic import (
     Formula,
     Literal,
@@ -47,77 +52,6 @@ from fdo.logic.ltl.syntax import atoms
 from fdo.logic.ltl.tasks import ltl_of
 from fdo.planner import OptionPlanner, PlannerConfig
 from fdo.planner.continuous import ContinuousOptionPlanner
-
-
-@dataclass
-class EpisodeRecord:
-    """One evaluated episode. A finite task: ``success`` (done within the limit), ``steps``,
-    ``optimal_steps`` (the oracle's, or the yardstick's bound), outcome "success", "falsified"
-    (an unsafe event) or "timeout". An infinite-horizon task runs to the world's horizon:
-    ``visits`` (accepting visits), ``max_visits`` (the oracle's exact maximum on the grids, else
-    None), ``success`` = no violation, outcome "horizon" or "violated"."""
-
-    task: str
-    seed: int
-    success: bool
-    steps: int
-    optimal_steps: int | None
-    # 'return' is a keyword; records are written with the key "return" (to_json)
-    episode_return: float
-    outcome: str = ""
-    visits: int = 0
-    max_visits: int | None = None
-    infinite: bool = False
-
-    @property
-    def optimality(self) -> float:
-        """Finite: optimal steps / steps of a success (0 otherwise). Infinite: visits / the
-        exact maximum (NaN without one)."""
-        if self.infinite:
-            return self.visits / self.max_visits if self.max_visits else float("nan")
-        return self.optimal_steps / self.steps if self.success else 0.0
-
-    def to_json(self) -> dict:
-        d = asdict(self)
-        d["return"] = d.pop("episode_return")
-        d["optimality"] = self.optimality
-        return d
-
-
-@dataclass
-class Summary:
-    episodes: int
-    success: tuple[float, float]  # (mean, 95% CI half-width)
-    episode_return: tuple[float, float]
-    steps: tuple[float, float]
-    optimality: tuple[float, float]
-    visits: tuple[float, float] = (float("nan"), float("nan"))  # infinite tasks
-    violation: tuple[float, float] = (float("nan"), float("nan"))  # infinite tasks
-    infinite: bool = False
-
-
-def mean_ci(x: np.ndarray) -> tuple[float, float]:
-    if len(x) == 0:
-        return float("nan"), float("nan")
-    half = 1.96 * x.std(ddof=1) / math.sqrt(len(x)) if len(x) > 1 else float("nan")
-    return float(x.mean()), float(half)
-
-
-def summarize(records: list[EpisodeRecord]) -> Summary:
-    infinite = bool(records) and all(r.infinite for r in records)
-    opt = np.array([r.optimality for r in records])
-    return Summary(
-        episodes=len(records),
-        success=mean_ci(np.array([r.success for r in records], dtype=float)),
-        episode_return=mean_ci(np.array([r.episode_return for r in records])),
-        steps=mean_ci(np.array([r.steps for r in records], dtype=float)),
-        optimality=mean_ci(opt[~np.isnan(opt)]),
-        visits=mean_ci(np.array([r.visits for r in records], dtype=float)),
-        violation=mean_ci(np.array([not r.success for r in records], dtype=float))
-        if infinite
-        else (float("nan"), float("nan")),
-        infinite=infinite,
-    )
 
 
 def task_sampler(
@@ -169,7 +103,9 @@ def draw_episode(env_id: str, episode_seed_: int, sample: Callable, max_tries: i
     continuous world the "optimum" is the yardstick's lower bound on the steps
     (`yardstick_steps`), and solvable means that bound is within the episode limit. An
     infinite-horizon task's optimum is the most accepting visits within the horizon (the
-    oracle's, `optimal_visits`; None in a continuous world), solvable when it is above 0."""
+    oracle's, `optimal_visits`; None in a continuous world), solvable when it is above 0. A
+    world with neither (your own Gymnasium env: no ``step_lower_bound``) has no optimum (None),
+    and every task counts as solvable."""
     world = make_batch(env_id, 1)
     rng = np.random.default_rng(episode_seed_)
     for attempt in range(max_tries):
@@ -186,6 +122,8 @@ def draw_episode(env_id: str, episode_seed_: int, sample: Callable, max_tries: i
             continue
         if isinstance(world, ExactWorld):
             steps = optimal_steps(world.tabular(0), formula, world.max_episode_steps).steps
+        elif not hasattr(world, "step_lower_bound"):
+            return world.get_layout(0), formula, None
         else:
             steps = yardstick_steps(world, formula)
         if steps is not None and steps <= world.max_episode_steps:
@@ -354,9 +292,12 @@ def run_episodes(
 
 
 def _position(world) -> tuple:
-    """Env 0's position: a grid's agent cell (row, col), a robot's world-frame (x, y)."""
+    """Env 0's position: a grid's agent cell (row, col), a robot's world-frame (x, y), or for a
+    world with neither (your own Gymnasium env) its observation."""
     if hasattr(world, "agent_cell"):
         return tuple(int(v) for v in world.agent_cell(0))
+    if not hasattr(world, "robot_xy"):
+        return tuple(float(v) for v in world.observe()[0])
     return tuple(float(v) for v in world.robot_xy()[0])
 
 
@@ -422,8 +363,8 @@ def _evaluate_batch(agent, env_id, sample, seed, idx, planner, records) -> None:
         falsified = is_rejected(policy.formulas[i])
         outcome = "success" if ok else "falsified" if falsified else "timeout"
         records.append(
-            EpisodeRecord(str(formula), s, bool(ok), int(n), int(opt), float(ret), outcome,
-                          int(ok))
+            EpisodeRecord(str(formula), s, bool(ok), int(n), None if opt is None else int(opt),
+                          float(ret), outcome, int(ok))
         )  # fmt: skip
 
 
@@ -452,45 +393,3 @@ def eval_settings(
         else (planner or PlannerConfig()).to_dict(),
         "fdo": __version__,
     }
-
-
-def write_records(path: str | Path, settings: dict, records: list[EpisodeRecord]) -> None:
-    """``{"settings": {...}, "episodes": [record, ...]}`` as JSON (``fdo eval --json``)."""
-    data = {"settings": settings, "episodes": [r.to_json() for r in records]}
-    write_atomically(Path(path), json.dumps(data, indent=1) + "\n")
-
-
-def write_atomically(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` whole or not at all: a regular file through a temporary file
-    beside it and a rename, so a full disk leaves the old file (or none) rather than half of
-    one; a device or pipe directly. OSError names the path."""
-    try:
-        if path.exists() and not path.is_file():
-            path.write_text(text)
-            return
-        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-        try:
-            tmp.write_text(text)
-            os.replace(tmp, path)
-        finally:
-            tmp.unlink(missing_ok=True)
-    except OSError as err:
-        raise OSError(err.errno, f"cannot write {path}: {err.strerror}") from None
-
-
-def load_records(path: str | Path) -> tuple[dict | None, list[dict]]:
-    """(settings, episode records) of an ``fdo eval --json`` file; settings are None in files
-    written before they were recorded (a bare list of records). ``ValueError`` if the file holds
-    neither shape."""
-    try:
-        data = json.loads(Path(path).read_text())
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{path}: not a JSON file of evaluation records ({err})") from None
-    if isinstance(data, list):
-        return None, data
-    if isinstance(data, dict) and isinstance(data.get("episodes"), list):
-        settings = data.get("settings")
-        if settings is not None and not isinstance(settings, dict):
-            raise ValueError(f"{path}: 'settings' is no JSON object")
-        return settings, data["episodes"]
-    raise ValueError(f"{path}: neither a list of episode records nor {{settings, episodes}}")

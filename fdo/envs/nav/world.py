@@ -328,17 +328,9 @@ class BatchedNavWorld:
         heading, and its trail since the reset (drawn in NumPy, no GL needed)."""
         n = min(int(self._trail_len[b]), _TRAIL)
         trail = np.roll(self._trail[b], -int(self._trail_len[b]) % _TRAIL, axis=0)[-n:]
-        return render.rgb(
-            self.get_layout(b),
-            self.propositions,
-            self.robot_xy()[b],
-            float(self.headings()[b]),
-            trail,
-            half=self.view_half,
-            walls=self.walls,
-            boundary=self.boundary,
-            size=size,
-        )
+        return render.rgb(self.get_layout(b), self.propositions, self.robot_xy()[b],
+                          float(self.headings()[b]), trail, half=self.view_half,
+                          walls=self.walls, boundary=self.boundary, size=size)  # fmt: skip
 
     def render_ansi(self, b: int = 0) -> str:
         return render.ansi(

@@ -43,13 +43,11 @@ from itertools import product
 
 import numpy as np
 
-from fdo.logic.ltl.dfa import _acceptance, _minimise
+from fdo.logic.ltl.dfa import _acceptance, _explore, _minimise
 from fdo.logic.ltl.progress import (
-    DNF,
     MAX_WORK,
     _Budget,
     _dnf,
-    _progress_dnf,
     _show_dnf,
 )
 from fdo.logic.ltl.syntax import LTL, atoms, nnf, parse_ltl
@@ -259,27 +257,6 @@ class Automaton:
             frontier = nxt
         out.sort(key=lambda seq: sum(ra.empty != "reach" for ra in seq))
         return out[:limit]
-
-
-def _explore(start: DNF, events: tuple[frozenset[str], ...]):
-    states, ids, rows = [start], {start: 0}, []
-    i = 0
-    while i < len(states):
-        row = []
-        for e in events:
-            _Budget.spend(1 + sum(len(t) for t in states[i]))
-            t = _progress_dnf(states[i], e)
-            if t not in ids:
-                if len(states) >= MAX_STATES:
-                    raise FormulaError(
-                        f"the task's automaton exceeds MAX_STATES = {MAX_STATES} states"
-                    )
-                ids[t] = len(states)
-                states.append(t)
-            row.append(ids[t])
-        rows.append(row)
-        i += 1
-    return states, np.array(rows, dtype=np.int64)
 
 
 @lru_cache(maxsize=256)
