@@ -57,7 +57,8 @@ class Stats:
     episodes: int = 0
     successes: int = 0
     relabelled: int = 0
-    q_loss: float = float("nan")
+    critic_loss: float = float("nan")
+    """The option critics' last loss: Q_g's TD loss (DQN, eq. 5), V_g's regression (PPO)."""
     v_loss: float = float("nan")
     last_eval: int = -1
     """Env steps of the last completed zero-shot evaluation (-1: none yet)."""
@@ -260,7 +261,10 @@ class BaseTrainer(abc.ABC):
         }
 
     def load_state_dict(self, state: dict) -> None:
-        self.stats = Stats(**{**state["stats"], "recent": list(state["stats"]["recent"])})
+        stats = dict(state["stats"])
+        if "q_loss" in stats:  # a checkpoint written before the field's rename
+            stats["critic_loss"] = stats.pop("q_loss")
+        self.stats = Stats(**{**stats, "recent": list(stats["recent"])})
         self.rng.bit_generator.state = state["rng"]
         torch.set_rng_state(state["torch_rng"])
         self.world.load_state_dict(state["world"])
@@ -275,6 +279,9 @@ class BaseTrainer(abc.ABC):
         self.ep_actions[:] = ep["actions"].numpy()
         self.ep_len[:] = ep["len"].numpy()
         self.load_episode_state(ep)
+        if getattr(self.world, "restarts_episodes", False):  # your own Gymnasium env: its
+            self.obs = self.world.observe()  # episodes cannot resume, they start again
+            self.start_episodes(np.ones(self.config.num_envs, dtype=bool))
 
     def progress_extra(self) -> dict:
         """A learner's own columns of progress.csv, after the shared ones (none here)."""

@@ -46,7 +46,7 @@ PROGRESS_FIELDS = [
     "epsilon",
     "train_success",
     "level_success",
-    "q_loss",
+    "critic_loss",
     "v_loss",
     "episodes",
     "relabelled",
@@ -85,7 +85,10 @@ def _truncate(path: Path, env_steps: int) -> None:
     if not lines:  # not even a whole header: the run writes the file anew
         path.unlink()
         return
-    width = len(next(csv.reader([lines[0]])))
+    header = next(csv.reader([lines[0]]))
+    width = len(header)
+    if "q_loss" in header:  # the column's name before the rename of Stats.critic_loss
+        lines[0] = ",".join("critic_loss" if h == "q_loss" else h for h in header) + "\n"
     keep = lines[:1]
     for line in lines[1:]:
         fields = next(csv.reader([line]), [])
@@ -259,7 +262,7 @@ def _progress_row(trainer: BaseTrainer, t0: float, s0: int) -> dict:
         epsilon=round(trainer.epsilon(), 4) if isinstance(trainer, OffPolicyTrainer) else 0.0,
         train_success=round(sum(s for s, _ in recent) / max(1, len(recent)), 4),
         level_success=round(trainer.curriculum.success_rate, 4),
-        q_loss=round(st.q_loss, 6),
+        critic_loss=round(st.critic_loss, 6),
         v_loss=round(st.v_loss, 6),
         episodes=st.episodes,
         relabelled=st.relabelled,

@@ -193,7 +193,7 @@ def test_corrupt_checkpoints_fail_clearly(tmp_path):
 def test_baseline_and_ablations_train(kw):
     t = DQNTrainer(tiny(**kw))
     run(t, 1200)
-    assert t.stats.updates > 0 and np.isfinite(t.stats.q_loss)
+    assert t.stats.updates > 0 and np.isfinite(t.stats.critic_loss)
     if kw.get("use_her") is False:
         assert t.stats.relabelled == 0
 
@@ -222,7 +222,7 @@ def test_q_and_v_can_update_on_their_own():
 def test_return_bound_is_what_the_stored_trajectory_got(method):
     t = DQNTrainer(tiny(method=method, q_return_bound=True))
     run(t, 1200)  # trains with the bound on
-    assert t.stats.updates > 0 and np.isfinite(t.stats.q_loss)
+    assert t.stats.updates > 0 and np.isfinite(t.stats.critic_loss)
     batch = t.buffer.sample(64, t.rng)
     future = torch.from_numpy(batch["sequences"])[:, 1:]
     c, pad = t.config, t.space.pad

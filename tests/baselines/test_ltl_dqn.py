@@ -64,7 +64,7 @@ def test_each_baseline_trains_and_evaluates(method):
     trainer = FormulaTrainer(tiny(method))
     before = [p.clone() for p in trainer.agent.q.parameters()]
     run(trainer, 800)
-    assert trainer.stats.updates > 0 and np.isfinite(trainer.stats.q_loss)
+    assert trainer.stats.updates > 0 and np.isfinite(trainer.stats.critic_loss)
     assert trainer.stats.episodes > 0
     assert any(not torch.equal(a, b) for a, b in zip(before, trainer.agent.q.parameters()))
     records = evaluate(trainer.agent, "fdo/Letter-v0", "recursive", episodes=4, seed=3)

@@ -59,7 +59,7 @@ def test_goal_plane_agent_trains_and_round_trips(tmp_path):
     t = DQNTrainer(c)
     while t.stats.env_steps < 600:
         t.step()
-    assert t.stats.updates > 0 and np.isfinite(t.stats.q_loss)
+    assert t.stats.updates > 0 and np.isfinite(t.stats.critic_loss)
     torch.save(t.agent.export(), tmp_path / "agent.pt")
     back = load_agent(tmp_path / "agent.pt")
     assert isinstance(back, DQNAgent)

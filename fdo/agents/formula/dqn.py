@@ -32,8 +32,15 @@ class FormulaTrainer(FormulaTasks, OffPolicyTrainer):
     def make_buffer(self) -> FormulaReplay:
         w = self.world
         return FormulaReplay(
-            self.config.dqn.buffer_size, w.observation_shape, packed=w.binary_observations
+            self.config.dqn.buffer_size,
+            w.observation_shape,
+            packed=w.binary_observations,
+            dtype=self.obs_dtype,
         )
+
+    def record_step(self, labels: np.ndarray, t: np.ndarray):
+        success, terminal = super().record_step(labels, t)
+        return success, terminal | self.world_failures()  # a failed world ends the task
 
     def store_episode(self, b: int, n: int, success: bool, terminal: bool) -> None:
         ends = np.zeros(n, dtype=bool)
@@ -65,7 +72,7 @@ class FormulaTrainer(FormulaTasks, OffPolicyTrainer):
         actions = self.tensor(batch["actions"])[:, None]
         q = agent.q(obs, batch["formulas"]).gather(1, actions).squeeze(1)
         loss = F.smooth_l1_loss(q, target)
-        self.stats.q_loss = float(loss.detach())
+        self.stats.critic_loss = float(loss.detach())
         self.optimizer_step(loss)
 
 

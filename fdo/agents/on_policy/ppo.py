@@ -49,7 +49,7 @@ def ppo_update(trainer, rows: dict, evaluate: Callable, extra=None) -> None:
             if extra_loss is not None:
                 loss = loss + c.vf_coef * extra_loss
             trainer.optimizer_step(loss)
-            trainer.stats.q_loss = float(critic_loss.detach())
+            trainer.stats.critic_loss = float(critic_loss.detach())
             trainer.last_update.update(update_stats(policy_loss, entropy, kl, clipped))
 
 

@@ -52,13 +52,16 @@ class DQNTrainer(OptionEpisodes, OffPolicyTrainer):
             self.width,
             self.space.pad,
             packed=w.binary_observations,
+            dtype=self.obs_dtype,
+            dead_ends=hasattr(w, "failed"),
         )
 
     # ------------------------------------------------------------------ lines 9-19
     # the episode's sequence, the adversarial choice and the option switch: `OptionEpisodes`
     def record_step(self, labels: np.ndarray, t: np.ndarray):
         _, success = self.advance(labels, t)  # lines 17-18
-        return success, success  # an episode ends when its last subgoal is reached
+        # an episode ends when its last subgoal is reached, or when its world fails
+        return success, success | self.world_failures()
 
     # ------------------------------------------------------------------ lines 26-31
     def store_episode(self, b: int, n: int, success: bool, terminal: bool) -> None:
@@ -66,7 +69,10 @@ class DQNTrainer(OptionEpisodes, OffPolicyTrainer):
         labels, actions = self.ep_labels[b, :n], self.ep_actions[b, :n]
         seq, _ = self.relabel(b, n, success)  # lines 26-28 (HER)
         rows = episode_rows(self.space, labels, actions, seq, c.gamma, c.step_cost, c.reward_final)
-        self.buffer.add(self.ep_obs[b, : len(rows.actions) + 1], rows)
+        # a failed world ends the episode: its last step has no future to bootstrap from (a
+        # relabelled sequence done before that step ends the rows earlier)
+        dead = terminal and not success and len(rows.actions) == n and not rows.success
+        self.buffer.add(self.ep_obs[b, : len(rows.actions) + 1], rows, dead_end=dead)
 
     # ------------------------------------------------------------------ lines 21-22
     def gradient_steps(self, before: int) -> None:
@@ -94,7 +100,7 @@ class DQNTrainer(OptionEpisodes, OffPolicyTrainer):
             q = agent.q(obs, goal, future).gather(1, self.tensor(batch["actions"])[:, None])
             q_loss = F.smooth_l1_loss(q.squeeze(1), target)  # eq. 5
             loss = loss + q_loss
-            self.stats.q_loss = float(q_loss.detach())
+            self.stats.critic_loss = float(q_loss.detach())
         if with_v:
             m = c.v_batch_size
             with torch.no_grad():
@@ -160,7 +166,10 @@ class DQNTrainer(OptionEpisodes, OffPolicyTrainer):
         """max_a' Q_g^-(s', a'; xi), double-DQN style if configured, on the rows whose subgoal
         is not reached at s' (eq. 4 weighs it by 1 - beta; the other rows need none)."""
         out = torch.zeros(len(goal), device=self.device)
-        rows = self.tensor(np.flatnonzero(batch["beta"] == 0))
+        going_on = batch["beta"] == 0
+        if "dead" in batch:  # where the world failed there is no s' to go on from
+            going_on &= ~batch["dead"]
+        rows = self.tensor(np.flatnonzero(going_on))
         if len(rows) == 0:
             return out
         next_obs = self.tensor(batch["next_obs"])[rows]
