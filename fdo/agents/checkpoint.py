@@ -217,12 +217,17 @@ def check_world(env) -> None:
     except ValueError as err:
         if env.lower() in NAV_MISSING:  # a Navigation world in a process without MuJoCo
             raise CheckpointError(str(err)) from None
+        if ":" in env:  # your own Gymnasium env, whose module is not importable here
+            raise CheckpointError(
+                f"the agent was trained on your own env {clip(env)!r}: {err}"
+            ) from None
         raise CheckpointError(
             f"the agent was trained on world {clip(env)!r}, which is not registered in this "
-            "process: fdo builds only the worlds of fdo.envs.registry's ENV_SPECS (grid worlds) "
-            "and ROBOT_SPECS (continuous worlds); register it with an EnvSpec entry there, in "
+            "process: fdo builds the worlds of fdo.envs.registry's ENV_SPECS (grid worlds) and "
+            "ROBOT_SPECS (continuous worlds); register it with an EnvSpec entry there, in "
             "fdo/envs/registry.py or from Python before loading the file (docs/envs.md, 'Adding "
-            "a world'); gymnasium.register alone is not enough"
+            "a world'), or with gymnasium.register as your own env (docs/envs.md, 'Your own "
+            "world')"
         ) from None
 
 

@@ -49,7 +49,8 @@ class TrainConfig:
 
     # --- what to train -------------------------------------------------------------------
     env: str = "letter"
-    """World preset (letter, letterworld, room, letter10, ...) or a registered id."""
+    """World preset (letter, letterworld, room, letter10, ...), a registered id, or your own
+    Gymnasium env as ``module:Id`` (docs/envs.md, "Your own world")."""
     method: Method = "fdo"
     """'fdo': future-dependent options with V (the paper's method). 'option': the myopic Option
     baseline of A.4 (options ignore the future, no multi-step value function). 'gcn-ltl' /
@@ -160,6 +161,7 @@ class TrainConfig:
                  for name, cls in SECTIONS.items()}  # fmt: skip
         if values:
             raise TypeError(f"unknown config fields: {', '.join(sorted(values))}")
+        self._check_user_world()  # before the sections: a Box user env has no learner yet
         own = "ppo" if self.on_policy else "dqn"
         other = "dqn" if own == "ppo" else "ppo"
         if given[other]:
@@ -250,6 +252,34 @@ class TrainConfig:
         self._resolve_method_flags()
         if self.on_policy:
             self._check_on_policy()
+
+    def _check_user_world(self) -> None:
+        """Your own Gymnasium env (``module:Id``; docs/envs.md, "Your own world") is built once
+        here to check it: its errors name what it lacks. DQN options (or the formula DQN) train
+        it, on vector observations, so without goal planes (image channels)."""
+        from fdo.envs.gym_adapter import describe_gym_env
+        from fdo.envs.registry import is_user_env, resolve_env_id
+
+        if not isinstance(self.env, str) or not self.env:
+            return  # the checks of __post_init__ name it
+        try:
+            if not is_user_env(self.env):
+                return
+        except ValueError:
+            return  # no world at all: named where it is built (fdo train names it first)
+        info = describe_gym_env(resolve_env_id(self.env))
+        if info.action_kind != "discrete":
+            raise ValueError(
+                f"invalid training config: {self.env} has Box actions; training your own "
+                "Gymnasium env with Box actions (PPO options) is not supported yet: fdo trains "
+                "your own env with Discrete actions (docs/envs.md, 'Your own world')"
+            )
+        if self.goal_planes:
+            raise ValueError(
+                f"invalid training config: goal_planes={self.goal_planes}: {self.env}'s "
+                f"observations are vectors ({info.observation_shape[0]} floats, read by an MLP), "
+                "which have no image channels to draw subgoals on: goal_planes must be 0"
+            )
 
     def _check_on_policy(self) -> None:
         """A continuous world trains with PPO (options: ``fdo.agents.options.ppo``; GCN-LTL /
@@ -421,6 +451,13 @@ def _episode_limit(env) -> int | None:
     except (TypeError, ValueError, AttributeError):
         return None
     spec = ENV_SPECS.get(env_id) or ROBOT_SPECS.get(env_id)
+    if spec is None:  # your own Gymnasium env: its registered limit
+        from fdo.envs.gym_adapter import describe_gym_env
+
+        try:
+            return describe_gym_env(env_id).max_episode_steps
+        except ValueError:
+            return None  # what it lacks is named by _check_user_world
     return spec.max_episode_steps if spec else None
 
 

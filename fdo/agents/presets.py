@@ -82,7 +82,25 @@ TRAIN_PRESETS: dict[str, dict] = {
 }
 
 
+USER_ENV_PRESET: dict = dict(total_steps=2_000_000)
+"""Your own Gymnasium env (``module:Id``, docs/envs.md "Your own world"): Letter's preset, that
+is Table 2's DQN values and Letter's budget, with no goal planes (its vector observations are
+read by an MLP, `fdo.nets.perception.VectorMLP`). ``preset("module:Id")`` starts from it."""
+
+
+def is_user_preset(name) -> bool:
+    """Whether ``name`` is your own Gymnasium env (`USER_ENV_PRESET`), not a preset."""
+    from fdo.envs.registry import is_user_env
+
+    try:
+        return isinstance(name, str) and name not in TRAIN_PRESETS and is_user_env(name)
+    except ValueError:
+        return False
+
+
 def preset(name: str, **overrides) -> TrainConfig:
+    if is_user_preset(name):
+        return TrainConfig(**{**USER_ENV_PRESET, "env": name, **overrides})
     if name not in TRAIN_PRESETS:
         raise ValueError(f"unknown preset {name!r}; known: {', '.join(sorted(TRAIN_PRESETS))}")
     values = dict(TRAIN_PRESETS[name])
@@ -94,4 +112,4 @@ def preset(name: str, **overrides) -> TrainConfig:
     return TrainConfig(**values)
 
 
-__all__ = ["TRAIN_PRESETS", "preset"]
+__all__ = ["TRAIN_PRESETS", "USER_ENV_PRESET", "is_user_preset", "preset"]

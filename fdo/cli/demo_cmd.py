@@ -88,7 +88,8 @@ def demo(
                               True)
             )  # fmt: skip
             continue
-        table.add_row(str(formula), "yes" if ok else "no", str(int(n)), str(opt))
+        shown = "–" if opt is None else str(opt)  # None: no optimum (your own Gymnasium env)
+        table.add_row(str(formula), "yes" if ok else "no", str(int(n)), shown)
         records.append(
             EpisodeRecord(
                 str(formula),
@@ -109,6 +110,8 @@ def demo(
             f"accepting visits {summary.visits[0]:.2f} per episode, violation rate "
             f"{summary.violation[0]:.2f}{best}"
         )
+    elif all(d[2] is None for d in drawn):  # your own Gymnasium env: no optimum to report
+        console.print(f"success {summary.success[0]:.2f}")
     else:
         console.print(f"success {summary.success[0]:.2f}, {figure} {summary.optimality[0]:.2f}")
     console.print(f"planner: {describe_planner(agent, config)}")

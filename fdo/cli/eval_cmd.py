@@ -106,6 +106,9 @@ def eval(
         ("steps", s.steps),
         ("optimality" if exact else "bound / steps (lower bound's)", s.optimality),
     ]
+    finite = [r for r in records if not r.infinite]
+    if finite and all(r.optimal_steps is None for r in finite):
+        rows = rows[:3]  # a world with no optimum (your own Gymnasium env): none reported
     if s.infinite:  # tasks that never end: accepting visits within the horizon
         rows = [("accepting visits", s.visits), ("violation rate", s.violation)]
         rows += [("visits / exact maximum", s.optimality)] if exact else []
@@ -162,7 +165,8 @@ def _per_task_table(agent, env_id, name, episodes, seed, members, per_task) -> N
         s = summarize(records)
         won = [r for r in records if r.success]
         steps = np.mean([r.steps for r in won]) if won else float("nan")
-        best = np.mean([r.optimal_steps for r in won]) if won else float("nan")
+        known = [r.optimal_steps for r in won if r.optimal_steps is not None]  # None: no optimum
+        best = np.mean(known) if known else float("nan")
         table.add_row(
             text.removeprefix("ltl:"),
             f"{s.success[0]:.3f}",

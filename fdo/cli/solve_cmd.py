@@ -62,6 +62,7 @@ def solve(
 
     from fdo.agents import load_agent
     from fdo.envs import ExactWorld, make_batch
+    from fdo.envs.gym_adapter import GymBatch
     from fdo.evaluate.zero_shot import (
         UnsolvableTask,
         draw_episode,
@@ -129,7 +130,8 @@ def solve(
     else:
         verdict = "solved" if success[0] else "FAILED"
         what = "optimum" if exact else "lower bound"
-        typer.echo(f"{verdict} in {int(steps[0])} steps ({what} {optimum})")
+        known = "" if optimum is None else f" ({what} {optimum})"  # None: your own env's
+        typer.echo(f"{verdict} in {int(steps[0])} steps{known}")
     if episode is not None and episode.get("infinite") and "visits" in episode:
         same = (int(episode["visits"]), int(episode["steps"])) == (visits, int(steps[0]))
         typer.echo(
@@ -144,7 +146,7 @@ def solve(
             + ("" if same else " (a different result: other settings or code)")
         )
     if gif:
-        if exact:
+        if exact or isinstance(world, GymBatch):  # a frame a step (your own env's too)
             data = imageio.mimsave("<bytes>", frames, format="GIF", duration=0.25, loop=0)
         else:  # a continuous world's 20 ms steps: every 4th, in real time
             data = imageio.mimsave("<bytes>", frames[::4], format="GIF", duration=0.08, loop=0)

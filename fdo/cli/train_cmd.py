@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import inspect
 import json
+import math
 from pathlib import Path
 
 import typer
 
 from fdo.agents.config import DQNConfig, PPOConfig, TrainConfig
-from fdo.agents.presets import TRAIN_PRESETS, preset
+from fdo.agents.presets import TRAIN_PRESETS, USER_ENV_PRESET, is_user_preset, preset
 from fdo.cli.common import check_writable, device_option, fail, fail_write, resolve_device_option
 from fdo.cli.config_options import config_parameters, overrides
 
@@ -82,8 +83,10 @@ def _train(
     torch_device = resolve_device_option(device)  # a run option: not in the config
     if config_file is not None:
         base = _load_config_file(config_file)
-    else:
-        base = dict(TRAIN_PRESETS.get(env or "letter", {}))
+    else:  # a preset, or your own Gymnasium env (module:Id) with USER_ENV_PRESET
+        base = dict(
+            USER_ENV_PRESET if is_user_preset(env) else TRAIN_PRESETS.get(env or "letter", {})
+        )
     clash = conflicts(values, base, no_her, no_value)
     if clash:
         fail("; ".join(clash))
@@ -94,7 +97,7 @@ def _train(
     try:
         if config_file is not None:  # a run's config.json, then the options given here
             config = TrainConfig.from_dict({**base, **values, **({"env": env} if env else {})})
-        elif (env or "letter") in TRAIN_PRESETS:
+        elif (env or "letter") in TRAIN_PRESETS or is_user_preset(env):
             config = preset(env or "letter", **values)
         else:
             config = TrainConfig(env=env, **values)
@@ -106,7 +109,8 @@ def _train(
         resolve_env_id(config.env)
     except ValueError as err:
         fail(str(err))
-    out = out or Path("runs") / f"{config.env.replace('/', '_')}-{config.method}-s{config.seed}"
+    name = config.env.replace("/", "_").replace(":", "_")  # module:Id of your own env too
+    out = out or Path("runs") / f"{name}-{config.method}-s{config.seed}"
     check_writable(out, directory=True)
     if resume and not (Path(out) / "checkpoint.pt").exists():
         fail(f"nothing to resume in {out} (no checkpoint.pt there); drop --resume to start a run")
@@ -180,7 +184,7 @@ def run_summary(out: Path, config: TrainConfig) -> list[str]:
 
 
 def _with_ci(row: dict, metric: str) -> str:
-    if metric not in row:
+    if metric not in row or math.isnan(row[metric]):  # nan: no optimum (your own env)
         return "–"
     ci = row.get(f"{metric}_ci")
     return f"{row[metric]:.2f}" + (f" ± {ci:.2f}" if ci is not None else "")

@@ -21,13 +21,16 @@ optimum to score steps against, so no optimality is reported for such a world.
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
 
 import gymnasium as gym
 import numpy as np
 
 from fdo.envs.batching import fixed_layouts, reset_mask
-from fdo.envs.labels import MAX_PROPOSITIONS, check_propositions, symbols_of
+from fdo.envs.labels import MAX_PROPOSITIONS, symbols_of
 
 DOCS = "docs/envs.md, 'Your own world'"
 PLACEHOLDER_SIZE = 64
@@ -144,7 +147,8 @@ class GymBatch:
         if len(set(names)) < len(names):
             raise ValueError(f"{self.env_id}: propositions {names} repeat a name")
         if len(names) > MAX_PROPOSITIONS:
-            check_propositions(names)
+            raise ValueError(f"{self.env_id}: {len(names)} propositions, at most "
+                             f"{MAX_PROPOSITIONS} (one bit each of a label mask)")  # fmt: skip
         return names
 
     @property
@@ -223,8 +227,9 @@ class GymBatch:
 
     def failed(self) -> np.ndarray:
         """``(num_envs,)`` bool: the envs whose wrapped env terminated or truncated on its own
-        (and has not been reset since). The task layer ends their episodes as failures."""
-        return self._dead.copy()
+        before the episode limit (and has not been reset since; at the limit, its time limit is
+        fdo's own). The task layer ends their episodes as failures."""
+        return self._dead & (self._steps < self.max_episode_steps)
 
     def observe(self) -> np.ndarray:
         return self._obs.copy()
@@ -341,11 +346,62 @@ class GymBatch:
             env.close()
 
 
+def user_env_id(name: str) -> str | None:
+    """``name`` if fdo builds it as a `GymBatch`: Gymnasium's ``"module:Id"`` (the module is
+    imported now and must register ``Id``; ValueError if not) or a registered Gymnasium id that
+    is no fdo world; None for any other name. The id is kept as given, so that a later process
+    (``fdo eval`` on the agent) imports the module again."""
+    if not isinstance(name, str) or not name:
+        return None
+    if ":" in name:
+        module, _, gym_id = name.partition(":")
+        try:
+            importlib.import_module(module)
+        except ImportError as err:
+            raise ValueError(
+                f"cannot import {module!r}, the module of the world {name!r} ({err}); is its "
+                f"folder on the Python path (PYTHONPATH=folder)? ({DOCS})"
+            ) from None
+        if gym_id not in gym.registry:
+            raise ValueError(
+                f"importing {module!r} registered no Gymnasium env {gym_id!r}: call "
+                f"gymnasium.register(id={gym_id!r}, entry_point=..., max_episode_steps=...) "
+                f"when the module is imported ({DOCS})"
+            )
+        return name
+    return name if name in gym.registry else None
+
+
+@dataclass(frozen=True)
+class GymEnvInfo:
+    """What a config needs to know of your own env before a batch of it is built."""
+
+    action_kind: str
+    observation_shape: tuple[int, ...]
+    propositions: tuple[str, ...]
+    max_episode_steps: int
+
+
+@lru_cache(maxsize=64)
+def describe_gym_env(env_id: str) -> GymEnvInfo:
+    """One env of ``env_id`` built and checked (`GymBatch`'s ValueErrors), then closed."""
+    world = GymBatch(env_id, 1)
+    try:
+        return GymEnvInfo(
+            world.action_kind, world.observation_shape, world.propositions,
+            world.max_episode_steps,
+        )  # fmt: skip
+    finally:
+        world.close()
+
+
 def _short(value, limit: int = 120) -> str:
-    text = np.array2string(value, precision=3, threshold=20) if isinstance(
-        value, np.ndarray
-    ) else repr(value)
+    text = (
+        np.array2string(value, precision=3, threshold=32, max_line_width=10**6)
+        if isinstance(value, np.ndarray)
+        else repr(value)
+    )
     return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
-__all__ = ["GymBatch"]
+__all__ = ["GymBatch", "GymEnvInfo", "describe_gym_env", "user_env_id"]

@@ -30,6 +30,8 @@ class BatchedWorld(Protocol):
     `fdo.agents.LEARNERS` trains in it."""
     num_envs: int
     propositions: tuple[str, ...]
+    # a world whose steps may hold several propositions at once sets ``single_label = False``
+    # (FlatWorld): its tasks' automata then read every subset as an event; absent means True
     """The world's symbols; a task formula may use these names only."""
     observation_shape: tuple[int, ...]
     """Shape of one env's observation (``observe()`` returns ``(num_envs, *shape)``)."""

@@ -3,7 +3,9 @@
 Episode limits: 75 steps on the 7x7 Letter worlds (as LTL2Action's letter world), ``15 * n``
 on the long-horizon Letter worlds of Appendix A.6 (150, 225, 300), 100 on the 9x9 Room, 1000 on
 the Navigation worlds (continuous: MuJoCo robots, Box actions), which live in `ROBOT_SPECS`
-(`ENV_SPECS` holds the exact, discrete worlds); `resolve_env_id` and `make_batch` take both.
+(`ENV_SPECS` holds the exact, discrete worlds); `resolve_env_id` and `make_batch` take both, and
+your own registered Gymnasium env (``"module:Id"``, or any Gymnasium id that is no fdo world),
+built as a `fdo.envs.gym_adapter.GymBatch` (docs/envs.md, "Your own world").
 """
 
 from __future__ import annotations
@@ -15,7 +17,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from fdo.envs.flat.world import BatchedFlatWorld
 from fdo.envs.grid.letter import BatchedLetterWorld
+from fdo.envs.gym_adapter import GymBatch, describe_gym_env, user_env_id
 from fdo.envs.protocol import BatchedWorld
 
 
@@ -127,6 +131,11 @@ def _add_nav() -> None:
 
 _add_nav()
 
+# DeepLTL's FlatWorld (docs/envs.md, "FlatWorld"): continuous positions, no exact optimum, so
+# with the continuous worlds, though its actions are Discrete(9).
+ROBOT_SPECS["fdo/FlatWorld-v0"] = EnvSpec(BatchedFlatWorld, "fdo.envs.flat:FlatEnv", {}, 500)
+ENV_ALIASES["flatworld"] = "fdo/FlatWorld-v0"
+
 
 def resolve_env_id(name_or_id: str) -> str:
     """``"letter"`` -> ``"fdo/Letter-v0"``; a registered id is returned as is."""
@@ -140,12 +149,25 @@ def resolve_env_id(name_or_id: str) -> str:
             f"{name_or_id!r} is a Navigation world, which needs MuJoCo: pip install 'fdo[nav]' "
             f"(importing it failed: {NAV_MISSING[key]})"
         )
+    user = user_env_id(name_or_id)  # your own Gymnasium env ("module:Id"): a GymBatch
+    if user is not None:
+        return user
     names = [*ENV_SPECS, *ROBOT_SPECS, *ENV_ALIASES]
     cased = {n.lower(): n for n in reversed(names)}  # a spelling's registered id or alias
     close = difflib.get_close_matches(key, list(cased), n=1, cutoff=0.6)
     hint = f"did you mean {cased[close[0]]!r}? " if close else ""
     known = ", ".join(names)
-    raise ValueError(f"unknown environment {clip(name_or_id)!r}; {hint}known: {known}")
+    raise ValueError(
+        f"unknown environment {clip(name_or_id)!r}; {hint}known: {known}, or your own "
+        "registered Gymnasium env as module:Id (docs/envs.md, 'Your own world')"
+    )
+
+
+def is_user_env(env: str) -> bool:
+    """Whether ``env`` (an id or preset name) is a Gymnasium env of your own, built as a
+    `GymBatch`, not a world of ``ENV_SPECS`` / ``ROBOT_SPECS``."""
+    env_id = resolve_env_id(env)
+    return env_id not in ENV_SPECS and env_id not in ROBOT_SPECS
 
 
 def action_kind(env: str) -> str:
@@ -158,6 +180,8 @@ def action_kind(env: str) -> str:
         if isinstance(env, str) and env.lower() in NAV_MISSING:
             return "box"
         raise
+    if env_id not in ENV_SPECS and env_id not in ROBOT_SPECS:
+        return describe_gym_env(env_id).action_kind  # built once to ask its action space
     spec = ENV_SPECS[env_id] if env_id in ENV_SPECS else ROBOT_SPECS[env_id]
     return spec.world_cls.action_kind
 
@@ -187,6 +211,8 @@ def make_batch(env_id: str, num_envs: int, **overrides: Any) -> BatchedWorld:
             f"takes about 18 kB, so {num_envs:,} would need about {num_envs * 18e3 / 1e9:.1f} GB)"
         )
     num_envs = int(num_envs)
+    if env_id not in ENV_SPECS and env_id not in ROBOT_SPECS:  # your own Gymnasium env
+        return GymBatch(env_id, num_envs, **overrides)
     spec = ENV_SPECS[env_id] if env_id in ENV_SPECS else ROBOT_SPECS[env_id]
     kwargs = {**spec.kwargs, "max_episode_steps": spec.max_episode_steps, **overrides}
     if "propositions" in overrides and "k" not in overrides:

@@ -25,6 +25,7 @@ class OneWorldEnv(gym.Env):
         self.render_mode = render_mode
         self.world = self.world_cls(num_envs=1, **world_kwargs)
         self.propositions = self.world.propositions
+        self.single_label = getattr(self.world, "single_label", True)  # `TaskEnv` reads it
         self.observation_space, self.action_space = self._spaces()
 
     def _spaces(self) -> tuple[spaces.Space, spaces.Space]:

@@ -69,8 +69,9 @@ class TaskEnv(gym.Wrapper):
         if task is None:
             return None
         vocabulary = getattr(self.env.unwrapped, "propositions", None)
-        if isinstance(task, str):
-            task = parse_task(task, vocabulary)
+        if isinstance(task, str):  # over every subset of them where several hold at once
+            single = getattr(self.env.unwrapped, "single_label", True)
+            task = parse_task(task, vocabulary, single_event=single)
         unknown = sorted(propositions(task) - set(vocabulary or propositions(task)))
         if unknown:
             raise ValueError(

@@ -6,7 +6,7 @@ caller (``fdo train``, the experiment grids) instead of importing it.
 
 from __future__ import annotations
 
-from fdo.envs import resolve_env_id
+from fdo.envs import ExactWorld, resolve_env_id
 from fdo.evaluate.zero_shot import evaluate, summarize
 from fdo.planner.safety import calibrate_kappa
 
@@ -18,7 +18,9 @@ def evaluate_trainer(trainer, episodes: int) -> dict:
     config = trainer.config
     env_id = resolve_env_id(config.env)
     if not config.is_formula and hasattr(trainer.agent, "kappa"):  # grid option agents
-        trainer.agent.kappa = calibrate_kappa(trainer.agent, env_id)[0]
+        if isinstance(trainer.world, ExactWorld):  # fitted on its transition tables; a world
+            trainer.agent.kappa = calibrate_kappa(trainer.agent, env_id)[0]  # without them
+            # (your own Gymnasium env) keeps the analytic kappa (`default_kappa`)
     return {
         family: summarize(evaluate(trainer.agent, env_id, family, episodes, config.eval_seed))
         for family in config.eval_tasks

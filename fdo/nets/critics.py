@@ -53,12 +53,18 @@ def _leading(seq: torch.Tensor, h: int, pad: int) -> torch.Tensor:
 
 
 def _with_planes(obs_shape, planes: int):
+    if planes and len(obs_shape) != 3:
+        raise ValueError(
+            f"goal_planes={planes}: goal planes are image channels, and observations of shape "
+            f"{tuple(obs_shape)} are vectors (read by an MLP): goal_planes must be 0"
+        )
     c, *rest = obs_shape
     return (c + planes, *rest)
 
 
 class OptionCritic(nn.Module):
-    """Q_g(s, a; xi): CNN(s) ++ one-hot(g) ++ enc(xi) -> MLP [64, 64, |A|].
+    """Q_g(s, a; xi): CNN(s) ++ one-hot(g) ++ enc(xi) -> MLP [64, 64, |A|] (a vector
+    observation: the MLP perception of `fdo.nets.perception.VectorMLP` for the CNN).
 
     With ``use_future=False`` (the myopic Option baseline, A.4) there is no sequence module and
     xi is ignored.

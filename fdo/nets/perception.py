@@ -1,4 +1,6 @@
-"""Perception for image observations (paper A.9): 3 conv layers, 16/32/64 channels, stride 1."""
+"""Perception: for image observations the paper's CNN (A.9: 3 conv layers, 16/32/64 channels,
+stride 1); for vector observations (your own Gymnasium env, docs/envs.md "Your own world") an
+MLP of two hidden layers of 128 ReLU units (not in the paper)."""
 
 from __future__ import annotations
 
@@ -71,8 +73,33 @@ class CNN(nn.Module):
         return self._features(obs.float())
 
 
+class VectorMLP(nn.Module):
+    """Perception of a vector observation: ``hidden`` Linear + ReLU layers (two of 128 units);
+    the features are the last layer's ``out_dim`` activations. Input of any dtype is cast to
+    float32."""
+
+    def __init__(self, dim: int, hidden=(128, 128)):
+        super().__init__()
+        layers: list[nn.Module] = []
+        for width in hidden:
+            layers += [nn.Linear(dim, width), nn.ReLU()]
+            dim = width
+        self.net = nn.Sequential(*layers)
+        self.out_dim = int(dim)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.net(obs.float())
+
+
+VECTOR_HIDDEN = (128, 128)
+"""The hidden widths of `VectorMLP`, the perception of vector observations."""
+
+
 def perception_for(obs_shape: tuple[int, ...], bf16: bool = False) -> nn.Module:
-    """The perception module the paper uses for an observation space (A.9)."""
+    """The perception module for an observation space: the paper's CNN for images (A.9),
+    `VectorMLP` for vectors (``bf16`` is the CNN's only)."""
     if len(obs_shape) == 3:
         return CNN(tuple(obs_shape), bf16=bf16)
+    if len(obs_shape) == 1 and obs_shape[0] >= 1:
+        return VectorMLP(int(obs_shape[0]), VECTOR_HIDDEN)
     raise ValueError(f"no perception module for observations of shape {obs_shape}")

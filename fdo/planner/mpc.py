@@ -23,7 +23,7 @@ import torch
 
 from fdo.agents.options.dqn.agent import DQNAgent
 from fdo.envs.labels import symbols_of
-from fdo.logic import Literal, Task, advance, candidates, is_open
+from fdo.logic import FALSE, Literal, Task, advance, candidates, is_open
 from fdo.planner.config import CONTINUOUS_ONLY, PlannerConfig
 from fdo.planner.safety import avoided_symbols, default_kappa, safe_actions
 from fdo.planner.symmetry import SymmetricCritic
@@ -109,6 +109,12 @@ class OptionPlanner:
     @property
     def done(self) -> np.ndarray:
         return np.array([not is_open(f) for f in self.formulas])
+
+    def fail(self, mask: np.ndarray) -> None:
+        """End the episodes of ``mask`` as failures (their world failed: a user env ended on
+        its own, a robot left a bounded world)."""
+        for b in np.flatnonzero(mask):
+            self.formulas[b] = FALSE
 
     @property
     def width(self) -> int:

@@ -18,7 +18,7 @@ import torch
 from fdo.agents.config import TrainConfig
 from fdo.agents.export import AgentBase
 from fdo.envs.labels import symbols_of
-from fdo.logic import Formula, advance, is_open
+from fdo.logic import FALSE, Formula, advance, is_open
 from fdo.nets import FormulaCritic
 from fdo.nets.device import as_device_tensor
 
@@ -79,6 +79,11 @@ class TaskExecution:
     @property
     def done(self) -> np.ndarray:
         return np.array([not is_open(f) for f in self.formulas])
+
+    def fail(self, mask: np.ndarray) -> None:
+        """End the episodes of ``mask`` as failures (their world failed)."""
+        for b in np.flatnonzero(mask):
+            self.formulas[b] = FALSE
 
     def live_conditions(self) -> tuple[np.ndarray, list[Formula]]:
         """The episodes not yet over, and what the nets are conditioned on in each."""

@@ -31,8 +31,23 @@ def discrete_actions(world: BatchedWorld) -> int:
 
 
 class OffPolicyTrainer(BaseTrainer):
+    @property
+    def obs_dtype(self):
+        """How episodes and the replay keep observations: the grids' 0/1 planes as uint8,
+        vectors (your own Gymnasium env, FlatWorld) as float32."""
+        return np.float32 if len(self.world.observation_shape) == 1 else np.uint8
+
     def action_size(self) -> int:
         return discrete_actions(self.world)
+
+    def world_failures(self) -> np.ndarray:
+        """The envs whose world failed this step (``failed``: left a bounded world, or a user
+        env ended on its own) before the episode limit, where a failure is just the limit: they
+        end their episodes, as failures. None fail in a world without ``failed`` (the grids)."""
+        failed = getattr(self.world, "failed", None)
+        if failed is None:
+            return np.zeros(self.config.num_envs, dtype=bool)
+        return failed() & (self.ep_len < self.limit)
 
     def parameters(self) -> list[torch.nn.Parameter]:
         """Every online net of the agent: Q, and V where there is one (not the lagged copies)."""

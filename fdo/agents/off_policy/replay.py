@@ -21,16 +21,19 @@ from fdo.agents.options.rows import Rows
 class FrameRing:
     """The ring of frames: where an episode's rows go, and which rows may be sampled."""
 
-    def __init__(self, capacity: int, obs_shape: tuple[int, ...], packed: bool = False):
+    def __init__(
+        self, capacity: int, obs_shape: tuple[int, ...], packed: bool = False, dtype=np.uint8
+    ):
         """``packed``: the observations are 0/1 planes and are stored as bits, 8 cells a byte
         (Room's 13x17x17 egocentric view: 3,757 bytes a frame -> 470; a 1M-row ring 3.5 GiB ->
-        0.44 GiB); a sampled batch is unpacked (docs/agent.md, "Option training")."""
+        0.44 GiB); a sampled batch is unpacked (docs/agent.md, "Option training"). ``dtype``:
+        how unpacked frames are kept (uint8 for the grids' planes, float32 for vectors)."""
         self.capacity = capacity
         self.obs_shape = tuple(obs_shape)
         self.packed = packed
         cells = int(np.prod(obs_shape))
         shape = ((cells + 7) // 8,) if packed else tuple(obs_shape)
-        self.frames = np.zeros((capacity, *shape), dtype=np.uint8)
+        self.frames = np.zeros((capacity, *shape), dtype=np.uint8 if packed else dtype)
         self.valid = np.zeros(capacity, dtype=bool)
         self.pos = 0
         self.size = 0
@@ -60,7 +63,8 @@ class FrameRing:
         return np.packbits(frames.reshape(len(frames), -1), axis=1)
 
     def frame(self, idx: np.ndarray) -> np.ndarray:
-        """The observations stored at rows ``idx``, as (len(idx), *obs_shape) uint8."""
+        """The observations stored at rows ``idx``, as (len(idx), *obs_shape) of the ring's
+        dtype."""
         rows = self.frames[idx]
         if not self.packed:
             return rows
@@ -153,8 +157,14 @@ class EpisodeReplay(FrameRing):
         seq_len: int,
         pad: int,
         packed: bool = False,
+        dtype=np.uint8,
+        dead_ends: bool = False,
     ):
-        super().__init__(capacity, obs_shape, packed)
+        """``dead_ends``: the world can fail (``failed``), and a row marks the last transition
+        of an episode that ended so (``dead``: nothing to bootstrap from after it)."""
+        super().__init__(capacity, obs_shape, packed, dtype)
+        if dead_ends:  # a column only where a world can fail: other checkpoints keep theirs
+            self.dead = np.zeros(capacity, dtype=bool)
         self.actions = np.zeros(capacity, dtype=np.int64)
         self.rewards = np.zeros(capacity, dtype=np.float32)
         self.sequences = np.full((capacity, seq_len), pad, dtype=np.int64)
@@ -164,12 +174,16 @@ class EpisodeReplay(FrameRing):
         self.mc_sub = np.zeros(capacity, dtype=np.float32)
         self.mc_end = np.zeros(capacity, dtype=np.float32)
 
-    def add(self, frames: np.ndarray, rows: Rows) -> None:
-        """Store an episode: ``frames`` are s_0 .. s_n, ``rows`` its n transitions."""
+    def add(self, frames: np.ndarray, rows: Rows, dead_end: bool = False) -> None:
+        """Store an episode: ``frames`` are s_0 .. s_n, ``rows`` its n transitions;
+        ``dead_end``: its last transition ended in a failure of the world."""
         n = len(rows.actions)
         if n == 0:
             return
         t = self._claim(frames, n)[:n]
+        if hasattr(self, "dead"):
+            self.dead[t] = False
+            self.dead[t[-1]] = dead_end
         self.actions[t] = rows.actions
         self.rewards[t] = rows.rewards
         self.sequences[t] = rows.sequences
@@ -195,6 +209,7 @@ class EpisodeReplay(FrameRing):
             has_boot=self.has_boot[idx],
             mc_sub=self.mc_sub[idx],
             mc_end=self.mc_end[idx],
+            **({"dead": self.dead[idx]} if hasattr(self, "dead") else {}),
         )
 
 
@@ -202,8 +217,10 @@ class FormulaReplay(FrameRing):
     """Episodes of the formula-conditioned baselines. Each row also holds the formula the
     Q-network was conditioned on at its frame, so the next state's formula is the next row's."""
 
-    def __init__(self, capacity: int, obs_shape: tuple[int, ...], packed: bool = False):
-        super().__init__(capacity, obs_shape, packed)
+    def __init__(
+        self, capacity: int, obs_shape: tuple[int, ...], packed: bool = False, dtype=np.uint8
+    ):
+        super().__init__(capacity, obs_shape, packed, dtype)
         self.formulas = np.empty(capacity, dtype=object)
         self.actions = np.zeros(capacity, dtype=np.int64)
         self.rewards = np.zeros(capacity, dtype=np.float32)

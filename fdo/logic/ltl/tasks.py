@@ -103,12 +103,14 @@ def is_ltl(text: str) -> bool:
     return isinstance(text, str) and text.lstrip().startswith(LTL_PREFIX)
 
 
-def parse_task(text: str, propositions: Iterable[str] | None = None):
+def parse_task(text: str, propositions: Iterable[str] | None = None, single_event: bool = True):
     """A task from text: LTL after the prefix ``ltl:`` (an `AutomatonTask` over the events of
     ``propositions``, default the ones it mentions; ``TRUE`` if it holds before any step), else
     TTL (`fdo.logic.parse`). LTL that no finite trace satisfies for good, or whose automaton is
     too big, is refused with a `FormulaError` saying why; LTL naming a proposition outside
-    ``propositions`` raises ``ValueError``."""
+    ``propositions`` raises ``ValueError``. ``single_event``: the world's steps hold at most
+    one proposition (the grid and zone worlds; False for FlatWorld, whose circles overlap):
+    the automaton's events are then the single propositions, else every subset."""
     if not is_ltl(text):
         return parse(text)
     formula = ltl_of(text)
@@ -117,21 +119,24 @@ def parse_task(text: str, propositions: Iterable[str] | None = None):
     cosafe = formula
     if release:  # G, R, W: it may never end; Spot tells (docs/logic.md)
         try:
-            return infinite_task(formula, vocabulary)
+            return infinite_task(formula, vocabulary, single_event=single_event)
         except CoSafe as guarantee:  # every satisfying trace has a good prefix: a finite task,
             cosafe = guarantee.formula  # of Spot's simplification (no G, R, W left)
     try:
-        automaton = to_automaton(cosafe, vocabulary)
+        automaton = to_automaton(cosafe, vocabulary, single_event)
     except NotCoSafe:
         if not release:  # U, F, X only: no good prefix means no satisfying trace
             raise FormulaError(f"{str(formula)!r} can never be satisfied") from None
         # a guarantee that progression does not see as one (G F true): Spot's automaton
-        return infinite_task(formula, vocabulary, finite_ok=False)
+        return infinite_task(formula, vocabulary, finite_ok=False, single_event=single_event)
     return task_of(automaton, automaton.initial)
 
 
 def infinite_task(
-    formula: LTL, vocabulary: tuple[str, ...] | None = None, finite_ok: bool = True
+    formula: LTL,
+    vocabulary: tuple[str, ...] | None = None,
+    finite_ok: bool = True,
+    single_event: bool = True,
 ) -> BuchiTask:
     """The infinite-horizon task of ``formula`` (`fdo.logic.ltl.buchi`) at its start."""
     mentioned = atoms(formula)
@@ -142,7 +147,7 @@ def infinite_task(
             f"the task names {', '.join(map(repr, unknown))}, not among the propositions "
             f"{', '.join(vocabulary)}"
         )
-    automaton = to_buchi(formula, vocabulary, True, finite_ok)
+    automaton = to_buchi(formula, vocabulary, single_event, finite_ok)
     return BuchiTask(automaton, frozenset((automaton.initial,)))
 
 
