@@ -7,6 +7,15 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 
+def refuse_actions(a: np.ndarray, bad: np.ndarray, expected: str) -> None:
+    """Raise the ValueError that names the invalid actions ``a[bad]`` (the first five) and
+    what was ``expected``; nothing if ``bad`` is empty."""
+    if len(bad):
+        shown = ", ".join(f"env {int(b)}: {a[b].tolist()!r}" for b in bad[:5])
+        more = f" and {len(bad) - 5} more" if len(bad) > 5 else ""
+        raise ValueError(f"invalid actions {shown}{more} (dtype {a.dtype}); {expected}")
+
+
 def fixed_layouts(
     world, seed: int | None, layouts: Sequence | None, check: Callable
 ) -> list | None:

@@ -32,7 +32,13 @@ class OneWorldEnv(gym.Env):
         return self.world.observation_space, self.world.action_space
 
     def _info(self) -> dict[str, Any]:
-        return {"propositions": self.world.symbols(0)}
+        """``propositions``: the frozenset that holds; in a bounded world (one with
+        ``failed``: Navigation, FlatWorld) also ``out_of_bounds``, the agent left it."""
+        info: dict[str, Any] = {"propositions": self.world.symbols(0)}
+        failed = getattr(self.world, "failed", None)
+        if failed is not None:
+            info["out_of_bounds"] = bool(failed()[0])
+        return info
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

@@ -47,9 +47,3 @@ class FlatEnv(OneWorldEnv):
         obs, _ = self.world.step(np.array([action], dtype=np.int64))
         info = self._info()
         return obs[0], 0.0, info["out_of_bounds"], False, info
-
-    def _info(self) -> dict[str, Any]:
-        return {
-            "propositions": self.world.symbols(0),
-            "out_of_bounds": bool(self.world.failed()[0]),
-        }

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from fdo.envs.batching import fixed_layouts, reset_mask
+from fdo.envs.batching import fixed_layouts, refuse_actions, reset_mask
 from fdo.envs.labels import check_propositions, symbols_of
 
 BOUND = 2.0
@@ -269,10 +269,7 @@ class BatchedFlatWorld:
             bad = np.flatnonzero((a < 0) | (a >= n))
         else:  # booleans, floats (even 2.0), objects: no actions
             bad = np.arange(B)
-        if len(bad):
-            shown = ", ".join(f"env {int(b)}: {a[b].tolist()!r}" for b in bad[:5])
-            more = f" and {len(bad) - 5} more" if len(bad) > 5 else ""
-            raise ValueError(f"invalid actions {shown}{more} (dtype {a.dtype}); {expected}")
+        refuse_actions(a, bad, expected)
         return a.astype(np.int64)
 
     def observe(self) -> np.ndarray:

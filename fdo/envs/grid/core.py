@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from fdo.envs.batching import fixed_layouts, reset_mask
+from fdo.envs.batching import fixed_layouts, refuse_actions, reset_mask
 from fdo.envs.grid import render
 from fdo.envs.grid.layout import KEY_COLOURS as KEY_COLOURS  # re-exported
 from fdo.envs.grid.layout import Cell, Layout, layout_from_dict
@@ -248,10 +248,7 @@ class BatchedGridWorld(abc.ABC):
                     bad = np.flatnonzero(~((x >= 0) & (x < n) & (x == np.floor(x))))
                 if not len(bad):  # whole numbers of another type, e.g. 2.0
                     bad = np.arange(B)
-        if len(bad):
-            shown = ", ".join(f"env {int(b)}: {a[b].tolist()!r}" for b in bad[:5])
-            more = f" and {len(bad) - 5} more" if len(bad) > 5 else ""
-            raise ValueError(f"invalid actions {shown}{more} (dtype {a.dtype}); {expected}")
+        refuse_actions(a, bad, expected)
         return a.astype(np.int64)
 
     def observe(self) -> np.ndarray:

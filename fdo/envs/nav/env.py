@@ -53,11 +53,5 @@ class NavEnv(OneWorldEnv):
         info = self._info()
         return obs[0], 0.0, info["out_of_bounds"], False, info
 
-    def _info(self) -> dict[str, Any]:
-        return {
-            "propositions": self.world.symbols(0),
-            "out_of_bounds": bool(self.world.failed()[0]),
-        }
-
     def close(self) -> None:
         self.world.close()
