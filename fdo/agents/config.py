@@ -14,8 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
+from fdo.agents.fields import check_user_world, episode_limit, trains_on_policy, widths_check
 from fdo.agents.fields import has_type as _has_type
-from fdo.agents.fields import widths_check
 from fdo.agents.off_policy.config import DQN_FIELDS, DQNConfig
 from fdo.agents.on_policy.config import PPO_FIELDS, PPOConfig
 from fdo.logic.ttl.sampling import family_sampler
@@ -161,7 +161,8 @@ class TrainConfig:
                  for name, cls in SECTIONS.items()}  # fmt: skip
         if values:
             raise TypeError(f"unknown config fields: {', '.join(sorted(values))}")
-        self._check_user_world()  # before the sections: a Box user env has no learner yet
+        check_user_world(self.env, self.goal_planes)  # before the sections: a Box user env
+        # has no learner yet
         own = "ppo" if self.on_policy else "dqn"
         other = "dqn" if own == "ppo" else "ppo"
         if given[other]:
@@ -185,7 +186,7 @@ class TrainConfig:
         c = self
         from fdo.envs.registry import MAX_BATCH
 
-        deepest = _episode_limit(c.env)  # a longer sequence can never be completed
+        deepest = episode_limit(c.env)  # a longer sequence can never be completed
         batch = c.dqn.batch_size if c.dqn else None
         checks = {
             "env": (isinstance(c.env, str) and bool(c.env), "a world's name"),
@@ -252,34 +253,6 @@ class TrainConfig:
         self._resolve_method_flags()
         if self.on_policy:
             self._check_on_policy()
-
-    def _check_user_world(self) -> None:
-        """Your own Gymnasium env (``module:Id``; docs/envs.md, "Your own world") is built once
-        here to check it: its errors name what it lacks. DQN options (or the formula DQN) train
-        it, on vector observations, so without goal planes (image channels)."""
-        from fdo.envs.gym_adapter import describe_gym_env
-        from fdo.envs.registry import is_user_env, resolve_env_id
-
-        if not isinstance(self.env, str) or not self.env:
-            return  # the checks of __post_init__ name it
-        try:
-            if not is_user_env(self.env):
-                return
-        except ValueError:
-            return  # no world at all: named where it is built (fdo train names it first)
-        info = describe_gym_env(resolve_env_id(self.env))
-        if info.action_kind != "discrete":
-            raise ValueError(
-                f"invalid training config: {self.env} has Box actions; training your own "
-                "Gymnasium env with Box actions (PPO options) is not supported yet: fdo trains "
-                "your own env with Discrete actions (docs/envs.md, 'Your own world')"
-            )
-        if self.goal_planes:
-            raise ValueError(
-                f"invalid training config: goal_planes={self.goal_planes}: {self.env}'s "
-                f"observations are vectors ({info.observation_shape[0]} floats, read by an MLP), "
-                "which have no image channels to draw subgoals on: goal_planes must be 0"
-            )
 
     def _check_on_policy(self) -> None:
         """A continuous world trains with PPO (options: ``fdo.agents.options.ppo``; GCN-LTL /
@@ -352,7 +325,7 @@ class TrainConfig:
     def on_policy(self) -> bool:
         """The world has continuous (Box) actions (its ``action_kind``), so a PPO learner trains
         it (the rows of `fdo.agents.LEARNERS` for ``box``), not the DQN."""
-        return _on_policy(self.env)
+        return trains_on_policy(self.env)
 
     @property
     def progresses_task(self) -> bool:
@@ -399,7 +372,7 @@ class TrainConfig:
         for key in ("adam_betas", "hidden", "perception_hidden", "eval_tasks"):
             if key in data and isinstance(data[key], list):
                 data[key] = tuple(data[key])
-        other = DQNConfig if _on_policy(data.get("env", cls.env)) else PPOConfig
+        other = DQNConfig if trains_on_policy(data.get("env", cls.env)) else PPOConfig
         for f in dataclasses.fields(other):  # an older file's settings of the other learner
             if f.name in data and _same(data[f.name], f.default):
                 del data[f.name]
@@ -440,36 +413,6 @@ def _check_type(name: str, value, tp) -> None:
 
 def _same(a, b) -> bool:
     return (tuple(a) if isinstance(a, list) else a) == b
-
-
-def _episode_limit(env) -> int | None:
-    """The registered episode limit of the world ``env``, None if it is no known world."""
-    from fdo.envs.registry import ENV_SPECS, ROBOT_SPECS, resolve_env_id
-
-    try:
-        env_id = resolve_env_id(env)
-    except (TypeError, ValueError, AttributeError):
-        return None
-    spec = ENV_SPECS.get(env_id) or ROBOT_SPECS.get(env_id)
-    if spec is None:  # your own Gymnasium env: its registered limit
-        from fdo.envs.gym_adapter import describe_gym_env
-
-        try:
-            return describe_gym_env(env_id).max_episode_steps
-        except ValueError:
-            return None  # what it lacks is named by _check_user_world
-    return spec.max_episode_steps if spec else None
-
-
-def _on_policy(env) -> bool:
-    """Whether the world ``env`` has Box actions (its class's ``action_kind``), so PPO trains
-    it; False for a world that is not registered (the config's checks name it)."""
-    from fdo.envs.registry import action_kind
-
-    try:
-        return isinstance(env, str) and action_kind(env) == "box"
-    except ValueError:
-        return False
 
 
 _WHY = {

@@ -1,5 +1,6 @@
 """What the config sections share: ``isinstance`` for the annotations they use (which Python's
-own cannot check), and the checks of values several sections hold."""
+own cannot check), the checks of values several sections hold, and what the ``env`` field's
+world says (its episode limit, whether PPO trains it, whether your own env can be trained)."""
 
 from __future__ import annotations
 
@@ -48,4 +49,75 @@ def widths_check(widths: tuple[int, ...]) -> tuple[bool, str]:
     return ok, f"1 to {MAX_LAYERS} widths, each in 1..{MAX_WIDTH}"
 
 
-__all__ = ["MAX_LAYERS", "MAX_WIDTH", "has_type", "one_of", "widths_check"]
+# ----------------------------------------------------------------- the env field's world
+
+
+def check_user_world(env, goal_planes: int) -> None:
+    """Your own Gymnasium env (``module:Id``; docs/envs.md, "Your own world") is built once
+    here to check it: its errors name what it lacks. DQN options (or the formula DQN) train
+    it, on vector observations, so without goal planes (image channels)."""
+    from fdo.envs.gym_adapter import describe_gym_env
+    from fdo.envs.registry import is_user_env, resolve_env_id
+
+    if not isinstance(env, str) or not env:
+        return  # the checks of __post_init__ name it
+    try:
+        if not is_user_env(env):
+            return
+    except ValueError:
+        return  # no world at all: named where it is built (fdo train names it first)
+    info = describe_gym_env(resolve_env_id(env))
+    if info.action_kind != "discrete":
+        raise ValueError(
+            f"invalid training config: {env} has Box actions; training your own "
+            "Gymnasium env with Box actions (PPO options) is not supported yet: fdo trains "
+            "your own env with Discrete actions (docs/envs.md, 'Your own world')"
+        )
+    if goal_planes:
+        raise ValueError(
+            f"invalid training config: goal_planes={goal_planes}: {env}'s "
+            f"observations are vectors ({info.observation_shape[0]} floats, read by an MLP), "
+            "which have no image channels to draw subgoals on: goal_planes must be 0"
+        )
+
+
+def episode_limit(env) -> int | None:
+    """The registered episode limit of the world ``env``, None if it is no known world."""
+    from fdo.envs.registry import ENV_SPECS, ROBOT_SPECS, resolve_env_id
+
+    try:
+        env_id = resolve_env_id(env)
+    except (TypeError, ValueError, AttributeError):
+        return None
+    spec = ENV_SPECS.get(env_id) or ROBOT_SPECS.get(env_id)
+    if spec is None:  # your own Gymnasium env: its registered limit
+        from fdo.envs.gym_adapter import describe_gym_env
+
+        try:
+            return describe_gym_env(env_id).max_episode_steps
+        except ValueError:
+            return None  # what it lacks is named by check_user_world
+    return spec.max_episode_steps if spec else None
+
+
+def trains_on_policy(env) -> bool:
+    """Whether the world ``env`` has Box actions (its class's ``action_kind``), so PPO trains
+    it; False for a world that is not registered (the config's checks name it)."""
+    from fdo.envs.registry import action_kind
+
+    try:
+        return isinstance(env, str) and action_kind(env) == "box"
+    except ValueError:
+        return False
+
+
+__all__ = [
+    "MAX_LAYERS",
+    "MAX_WIDTH",
+    "check_user_world",
+    "episode_limit",
+    "has_type",
+    "one_of",
+    "trains_on_policy",
+    "widths_check",
+]

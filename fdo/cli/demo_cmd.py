@@ -30,9 +30,9 @@ def demo(
     from fdo.envs import ExactWorld, make_batch
     from fdo.evaluate import summarize
     from fdo.evaluate.zero_shot import (
-        EpisodeRecord,
         UnsolvableTask,
         draw_episode,
+        episode_records,
         episode_seed,
         make_policy,
         propositions_of,
@@ -76,30 +76,16 @@ def demo(
         cols = ("task", "violated", "accepting visits", "exact maximum" if grid else "steps")
     for col in cols:
         table.add_column(col)
-    records = []
-    c = agent.config
-    for i, (s, (_, formula, opt), n, ok) in enumerate(zip(seeds, drawn, steps, success)):
+    records = episode_records(
+        agent.config, policy, [d[1] for d in drawn], seeds, [d[2] for d in drawn], steps, success
+    )
+    for r in records:
         if infinite:
-            visits = int(policy.visits[i])
-            table.add_row(str(formula), "no" if ok else "yes", str(visits), str(opt or int(n)))
-            records.append(
-                EpisodeRecord(str(formula), s, bool(ok), int(n), None,
-                              -c.step_cost * int(n) + c.reward_final * visits, "", visits, opt,
-                              True)
-            )  # fmt: skip
+            shown = str(r.max_visits if r.max_visits is not None else r.steps)
+            table.add_row(r.task, "no" if r.success else "yes", str(r.visits), shown)
             continue
-        shown = "–" if opt is None else str(opt)  # None: no optimum (your own Gymnasium env)
-        table.add_row(str(formula), "yes" if ok else "no", str(int(n)), shown)
-        records.append(
-            EpisodeRecord(
-                str(formula),
-                s,
-                bool(ok),
-                int(n),
-                opt,
-                -c.step_cost * int(n) + (c.reward_final if ok else 0.0),
-            )
-        )
+        shown = "–" if r.optimal_steps is None else str(r.optimal_steps)  # none: your own env
+        table.add_row(r.task, "yes" if r.success else "no", str(r.steps), shown)
     console = Console()
     console.print(table)
     summary = summarize(records)

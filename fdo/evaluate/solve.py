@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fdo.logic import Task, is_infinite, is_rejected
+from fdo.logic import Task
 from fdo.planner import PlannerConfig
 
 
@@ -75,6 +75,7 @@ def solve(
     the ones the agent ships with). `ValueError` for a world or task the agent cannot run."""
     from fdo.evaluate.zero_shot import (
         draw_episode,
+        episode_records,
         make_policy,
         propositions_of,
         resolve_world,
@@ -97,23 +98,17 @@ def solve(
         agent, env_id, [layout], [formula], policy, frames=pictures, cells=positions,
         seeds=[seed], labels=labels,
     )  # fmt: skip
-    infinite = is_infinite(formula)
-    visits = int(getattr(policy, "visits", np.array([int(success[0])]))[0])
-    if infinite:
-        outcome = "horizon" if success[0] else "violated"
-    else:
-        falsified = is_rejected(policy.formulas[0])
-        outcome = "success" if success[0] else "falsified" if falsified else "timeout"
+    (record,) = episode_records(agent.config, policy, [formula], [seed], [optimum], steps, success)
     return Episode(
         task=str(formula),
         env=env_id,
         seed=int(seed),
-        success=bool(success[0]),
-        steps=int(steps[0]),
-        visits=visits,
-        infinite=infinite,
+        success=record.success,
+        steps=record.steps,
+        visits=record.visits,
+        infinite=record.infinite,
         optimum=None if optimum is None else int(optimum),
-        outcome=outcome,
+        outcome=record.outcome,
         positions=positions,
         labels=labels,
         plans=list(history[0]),

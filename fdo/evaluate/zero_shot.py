@@ -349,23 +349,30 @@ def _evaluate_batch(agent, env_id, sample, seed, idx, planner, records) -> None:
     formulas = [d[1] for d in drawn]
     policy = make_policy(agent, planner, env_id)
     steps, success, _ = run_episodes(agent, env_id, layouts, formulas, policy, seeds=seeds)
-    visits = getattr(policy, "visits", np.zeros(len(seeds), dtype=np.int64))
-    for i, (s, (_, formula, opt), n, ok) in enumerate(zip(seeds, drawn, steps, success)):
+    records += episode_records(c, policy, formulas, seeds, [d[2] for d in drawn], steps, success)
+
+
+def episode_records(config, policy, formulas, seeds, optima, steps, success) -> list[EpisodeRecord]:
+    """The records of episodes `run_episodes` ran with ``policy``: a finite task's success,
+    steps and outcome (success / falsified / timeout), an infinite one's accepting visits and
+    outcome (horizon / violated); the return as the critics are trained (-c per step, R_F per
+    accepting visit)."""
+    visits = getattr(policy, "visits", None)
+    if visits is None:  # a formula baseline: one visit where a task is done
+        visits = np.asarray(success, dtype=np.int64)
+    out = []
+    for i, (s, formula, opt, n, ok) in enumerate(zip(seeds, formulas, optima, steps, success)):
+        ret = float(-config.step_cost * int(n) + config.reward_final * int(visits[i]))
         if is_infinite(formula):
-            ret = -c.step_cost * int(n) + c.reward_final * int(visits[i])
             outcome = "horizon" if ok else "violated"
-            records.append(
-                EpisodeRecord(str(formula), s, bool(ok), int(n), None, float(ret), outcome,
-                              int(visits[i]), opt, True)
-            )  # fmt: skip
+            out.append(EpisodeRecord(str(formula), int(s), bool(ok), int(n), None, ret, outcome,
+                                     int(visits[i]), opt, True))  # fmt: skip
             continue
-        ret = -c.step_cost * int(n) + (c.reward_final if ok else 0.0)
-        falsified = is_rejected(policy.formulas[i])
-        outcome = "success" if ok else "falsified" if falsified else "timeout"
-        records.append(
-            EpisodeRecord(str(formula), s, bool(ok), int(n), None if opt is None else int(opt),
-                          float(ret), outcome, int(ok))
-        )  # fmt: skip
+        outcome = "success" if ok else "falsified" if is_rejected(policy.formulas[i]) else "timeout"
+        optimum = None if opt is None else int(opt)
+        out.append(EpisodeRecord(str(formula), int(s), bool(ok), int(n), optimum, ret, outcome,
+                                 int(ok)))  # fmt: skip
+    return out
 
 
 def eval_settings(

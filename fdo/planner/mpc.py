@@ -96,10 +96,8 @@ class OptionPlanner:
         seeds = range(len(formulas)) if seeds is None else seeds
         self.rngs = [np.random.default_rng([self.config.seed, int(s)]) for s in seeds]
         self.plans: list[tuple[Literal, ...] | None] = [None] * len(formulas)
-        self.holds: list[Literal | None] = [None] * len(formulas)
         self.visits = np.zeros(len(formulas), dtype=np.int64)
         """Accepting visits of each episode so far (a finite task: 1 once it is done)."""
-        self.labels = np.zeros(len(formulas), dtype=np.int64)  # the last step's label masks
         self.unsafe: list[list[int]] = [[] for _ in formulas]
         self.history: list[list[Plan]] = [[] for _ in formulas]
         self.needs_plan = np.ones(len(formulas), dtype=bool)
@@ -146,13 +144,11 @@ class OptionPlanner:
         owners, cands, holds = [], [], []
         for b in envs:
             plans = candidates(self.formulas[b], self.width)
-            hold_of = {c.sequence: c.hold for c in plans}
+            hold_of = {c.sequence: c.hold for c in plans if c.sequence}
             seqs = undominated(list(hold_of))
-            if not any(seqs):  # nothing to reach: stay safe (an infinite task's safety loop)
-                self.plans[b], self.holds[b] = (), None
+            if not seqs:  # nothing to reach: stay safe (an infinite task's safety loop)
+                self.plans[b] = ()
                 self.history[b].append(Plan(self.t, self.formulas[b], (), float("nan")))
-                seqs = []
-            seqs = [q for q in seqs if q]
             owners += [b] * len(seqs)
             cands += seqs
             holds += [hold_of[q] for q in seqs]
@@ -174,7 +170,7 @@ class OptionPlanner:
             if len(idx) == 0:
                 continue
             best = idx[np.argmax(values[idx])]  # line 5 / 14: xi* = argmax V(s; xi)
-            self.plans[b], self.holds[b] = cands[best], holds[best]
+            self.plans[b] = cands[best]
             self.history[b].append(
                 Plan(self.t, self.formulas[b], cands[best], float(values[best]), holds[best])
             )
@@ -248,7 +244,6 @@ class OptionPlanner:
         """Line 11: advance every live task on its step's label (count its accepting visits);
         re-plan those whose task changed."""
         self.t += 1
-        self.labels = np.asarray(labels, dtype=np.int64).copy()
         for b, label in enumerate(labels):
             f = self.formulas[b]
             if not is_open(f):

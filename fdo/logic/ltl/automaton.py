@@ -44,6 +44,7 @@ from itertools import product
 import numpy as np
 
 from fdo.logic.ltl.dfa import _acceptance, _explore, _minimise
+from fdo.logic.ltl.events import MAX_SUBSET_PROPS, EventIndex, alphabet
 from fdo.logic.ltl.progress import (
     MAX_WORK,
     _Budget,
@@ -53,9 +54,6 @@ from fdo.logic.ltl.progress import (
 from fdo.logic.ltl.syntax import LTL, atoms, nnf, parse_ltl
 from fdo.logic.ttl.formula import FALSE, TRUE, FormulaError, Literal
 
-MAX_SINGLE_EVENT_PROPS = 64
-MAX_SUBSET_PROPS = 10
-"""``single_event=False`` has ``2^n`` events: at most this many mentioned propositions."""
 MAX_STATES = 4096
 """The most states (before minimisation) an automaton may have; a bigger one is refused."""
 MAX_SEQUENCES = 512
@@ -92,7 +90,7 @@ class ReachAvoid:
 
 
 @dataclass(eq=False)
-class Automaton:
+class Automaton(EventIndex):
     """A minimal deterministic automaton of a co-safe task (module docstring): states
     ``0 .. n_states - 1``, `initial`, `step`, `accepting`, `rejecting`."""
 
@@ -127,16 +125,6 @@ class Automaton:
     @property
     def n_states(self) -> int:
         return len(self.delta)
-
-    def event(self, true_props) -> int:
-        """The event index of a step whose true propositions are ``true_props``."""
-        mine = frozenset(true_props) & frozenset(self.mentioned)
-        if self.single_event and len(mine) > 1:
-            raise ValueError(
-                f"a step holds {', '.join(sorted(mine))} at once, but this automaton was built "
-                "for worlds where at most one proposition holds (single_event=True)"
-            )
-        return self._index[mine]
 
     def step(self, state: int, true_props) -> int:
         return int(self.delta[state, self.event(true_props)])
@@ -264,20 +252,7 @@ def _build(
     formula: LTL, vocabulary: tuple[str, ...], single_event: bool, budget: int = MAX_WORK
 ) -> Automaton:
     mentioned = sorted(atoms(formula))
-    if single_event:
-        if len(mentioned) > MAX_SINGLE_EVENT_PROPS:
-            raise FormulaError(f"the task mentions more than {MAX_SINGLE_EVENT_PROPS} propositions")
-        events = (frozenset(),) + tuple(frozenset((p,)) for p in mentioned)
-    else:
-        if len(mentioned) > MAX_SUBSET_PROPS:
-            raise FormulaError(
-                f"single_event=False has 2^n events: at most MAX_SUBSET_PROPS = "
-                f"{MAX_SUBSET_PROPS} propositions, the task mentions {len(mentioned)}"
-            )
-        events = tuple(
-            frozenset(p for p, bit in zip(mentioned, bits) if bit)
-            for bits in product((0, 1), repeat=len(mentioned))
-        )
+    events = alphabet(mentioned, single_event)
     _Budget.reset(budget)
     states, delta = _explore(_dnf(nnf(formula)), events)
     accept, reject = _acceptance(states, delta)

@@ -31,8 +31,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
-from itertools import product
 
+from fdo.logic.ltl.events import EventIndex, alphabet
 from fdo.logic.ltl.spot import EXTRA, TRANSLATE_SECONDS, translate
 from fdo.logic.ltl.syntax import LTL, atoms
 from fdo.logic.task import Candidate, Status
@@ -42,7 +42,6 @@ MAX_MARKS = 12
 """The most acceptance marks (``G F`` conjuncts, roughly) a task may need: nodes are ``2^k``."""
 MAX_NODES = 8192
 """The most nodes (Spot's states times the rounds' marks) a task's graph may have."""
-MAX_SUBSET_PROPS = 10
 MAX_LASSOS = 256
 """The most lassos one node hands the planner."""
 MAX_UNROLL = 16
@@ -53,7 +52,7 @@ MAX_UNROLL = 16
 
 
 @dataclass(eq=False)
-class BuchiAutomaton:
+class BuchiAutomaton(EventIndex):
     """The graph of an infinite-horizon task (module docstring): nodes ``0 .. n - 1``, node
     `initial`; ``trans[p][e]`` the ``(node, visit)`` pairs event ``e`` leads ``p`` to."""
 
@@ -86,15 +85,6 @@ class BuchiAutomaton:
     @property
     def n_nodes(self) -> int:
         return len(self.trans)
-
-    def event(self, true_props) -> int:
-        mine = frozenset(true_props) & frozenset(self.mentioned)
-        if self.single_event and len(mine) > 1:
-            raise ValueError(
-                f"a step holds {', '.join(sorted(mine))} at once, but this automaton was built "
-                "for worlds where at most one proposition holds (single_event=True)"
-            )
-        return self._index[mine]
 
     def step(self, nodes: frozenset[int], true_props) -> tuple[frozenset[int], bool]:
         e = self.event(true_props)
@@ -278,18 +268,7 @@ def to_buchi(
     a world with ``vocabulary``; `FormulaError` if it can never be satisfied, is too big, or
     Spot is missing; `CoSafe` if it is a guarantee and ``finite_ok`` (a finite task)."""
     mentioned = sorted(atoms(formula))
-    if single_event:
-        events = (frozenset(),) + tuple(frozenset((p,)) for p in mentioned)
-    else:
-        if len(mentioned) > MAX_SUBSET_PROPS:
-            raise FormulaError(
-                f"single_event=False has 2^n events: at most {MAX_SUBSET_PROPS} propositions, "
-                f"the task mentions {len(mentioned)}"
-            )
-        events = tuple(
-            frozenset(p for p, bit in zip(mentioned, bits) if bit)
-            for bits in product((0, 1), repeat=len(mentioned))
-        )
+    events = alphabet(mentioned, single_event)
     tables = translate(str(formula), events, finite_ok)
     if isinstance(tables, LTL):
         raise CoSafe(tables)
