@@ -38,6 +38,7 @@ class Exportable:
             "obs_shape": list(self.obs_shape),
             "n_actions": self.n_actions,
             "propositions": list(self.propositions),
+            **({"assignments": [list(a) for a in self.assignments]} if self.assignments else {}),
             "state_dict": weights,
             **{name: getattr(self, name) for name in self.EXTRA},
             **self.build_extras(),
@@ -70,6 +71,9 @@ class Exportable:
                 tuple(int(x) for x in data["obs_shape"]),
                 int(data["n_actions"]),
                 tuple(str(p) for p in data["propositions"]),
+                assignments=tuple(
+                    tuple(str(p) for p in a) for a in data.get("assignments") or ()
+                ),
                 **cls.build_kwargs(data),
             )
         except (KeyError, TypeError, ValueError, AttributeError, RuntimeError) as err:
@@ -118,11 +122,13 @@ def _check_extra(name: str, value):
 
 class AgentBase(Exportable, torch.nn.Module):
     """What every agent is built from: ``cls(config, obs_shape, n_actions, propositions,
-    device=None, **extras)``; a kind of agent says what it is for (``OPTIONS``, ``VECTOR_OBS``)
+    assignments=(), device=None, **extras)``; a kind of agent says what it is for (``OPTIONS``, ``VECTOR_OBS``)
     and builds its nets in `build` (``extras``: what its ``build_kwargs`` reads from a file),
     on the CPU, then moved to ``device`` if one is given (``auto``, ``cpu``, ``cuda``). Option
     agents also get the subgoal set G of the propositions (``space``,
-    `fdo.agents.options.subgoals.SubgoalSpace`); the formula baselines read formulas."""
+    `fdo.agents.options.subgoals.SubgoalSpace`) and of ``assignments``, the world's sets of
+    several propositions that hold at once (`world_assignments` of its ``label_sets``); the
+    formula baselines read formulas."""
 
     OPTIONS = True
     """An agent of options (methods fdo / option); False: a formula baseline (gcn-ltl, gru-ltl)."""
@@ -130,7 +136,15 @@ class AgentBase(Exportable, torch.nn.Module):
     """Its nets read vector observations (the continuous worlds)."""
 
     def __init__(
-        self, config: TrainConfig, obs_shape, n_actions: int, propositions, *, device=None, **extras
+        self,
+        config: TrainConfig,
+        obs_shape,
+        n_actions: int,
+        propositions,
+        *,
+        assignments=(),
+        device=None,
+        **extras,
     ):
         from fdo.agents.config import FORMULA_METHODS
         from fdo.agents.options.subgoals import SubgoalSpace
@@ -146,8 +160,9 @@ class AgentBase(Exportable, torch.nn.Module):
         self.obs_shape = tuple(obs_shape)
         self.n_actions = int(n_actions)  # Discrete actions, or the length of a Box's vector
         self._propositions = tuple(propositions)
+        self._assignments = tuple(tuple(a) for a in assignments)
         if self.OPTIONS:
-            self.space = SubgoalSpace(self._propositions)
+            self.space = SubgoalSpace(self._propositions, self._assignments)
         self.build(**extras)  # on the CPU (its initial weights are the same on every device)
         if device is not None:
             self.to(resolve_device(device))
@@ -171,6 +186,14 @@ class AgentBase(Exportable, torch.nn.Module):
     def _apply(self, fn, recurse=True):
         self.__dict__.pop("_device", None)  # .to() and the like: look it up again
         return super()._apply(fn, recurse)
+
+    @property
+    def assignments(self) -> tuple[tuple[str, ...], ...]:
+        """The subgoals of several propositions at once (`SubgoalSpace.assignments`): the
+        world's label sets of two or more; none in a world of one proposition per step."""
+        if self.OPTIONS:
+            return getattr(self.space, "assignments", ())  # an older pickled space has none
+        return self._assignments
 
     @property
     def propositions(self) -> tuple[str, ...]:

@@ -68,6 +68,10 @@ TRAIN_PRESETS: dict[str, dict] = {
     "letter20": dict(
         env="letter20", total_steps=10_000_000, eval_tasks=("long:4", "long:6", "long:8")
     ),
+    # DeepLTL's FlatWorld (Discrete(9) moves of a point among overlapping circles): Table 2's
+    # DQN values with a wider MLP for the position, a 500-step episode and this project's
+    # budget (at most 5M steps; DeepLTL trains 15M).
+    "flatworld": dict(env="flatworld", total_steps=5_000_000, hidden=(256, 256)),
     # Navigation's four worlds, trained with PPO. Nav1-Point's V regresses to the on-policy
     # TD(lambda) return of the whole remaining sequence, not eq. 2 (not in the paper; the other
     # worlds keep eq. 2: docs/agent.md, "v_target lambda").

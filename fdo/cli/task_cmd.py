@@ -47,9 +47,9 @@ def _path(sequence: list[Literal]) -> str:
     return " → ".join(map(str, sequence)) if sequence else "(nothing left to reach)"
 
 
-def _show(console: Console, text: str, vocabulary: list[str]) -> None:
+def _show(console: Console, text: str, vocabulary: list[str], single: bool = True) -> None:
     try:
-        formula = parse_task(text)
+        formula = parse_task(text, vocabulary if not single else None, single_event=single)
     except FormulaError as error:
         errors.print(f"[red]error:[/red] {escape(str(error))}")
         if error.position is not None:
@@ -57,10 +57,10 @@ def _show(console: Console, text: str, vocabulary: list[str]) -> None:
             errors.print(f"  {' ' * error.position}[red]^[/red]")
         raise typer.Exit(code=2) from None
     if is_infinite(formula):
-        _show_infinite(console, text, vocabulary)
+        _show_infinite(console, text, vocabulary, single)
         return
     if isinstance(formula, AutomatonTask) or formula == TRUE and text.lstrip().startswith("ltl:"):
-        _show_ltl(console, text, formula, vocabulary)
+        _show_ltl(console, text, formula, vocabulary, single)
         return
     props = propositions(formula)
     sequences = decompose(formula)
@@ -74,17 +74,17 @@ def _show(console: Console, text: str, vocabulary: list[str]) -> None:
         console.print(f"  {i}. {escape(_path(sequence))}")
 
 
-def _show_ltl(console: Console, text: str, task, vocabulary: list[str]) -> None:
+def _show_ltl(console: Console, text: str, task, vocabulary: list[str], single: bool) -> None:
     if task == TRUE:
         console.print(f"[bold]task[/bold]     {escape(text)}   (holds before any step)")
         return
     vocab = sorted(set(vocabulary) | propositions(task))
-    task = parse_task(text, vocab)
+    task = parse_task(text, vocab, single_event=single)
     aut = task.automaton
+    per_step = "one proposition per step" if single else "any set of propositions per step"
     console.print(f"[bold]task[/bold]     {escape(str(task))}")
     console.print(
-        f"[bold]automaton[/bold] {aut.n_states} states (minimal, deterministic, one proposition "
-        "per step)"
+        f"[bold]automaton[/bold] {aut.n_states} states (minimal, deterministic, {per_step})"
     )
     console.print(f"[bold]depth[/bold]    {depth(task)}")
     unsafe = ", ".join(sorted(unsafe_symbols(task, vocab))) or "none"
@@ -103,12 +103,12 @@ def _show_ltl(console: Console, text: str, task, vocabulary: list[str]) -> None:
         console.print(f"  ... and {len(sequences) - 20} more")
 
 
-def _show_infinite(console: Console, text: str, vocabulary: list[str]) -> None:
+def _show_infinite(console: Console, text: str, vocabulary: list[str], single: bool) -> None:
     """An infinite-horizon task: its Büchi graph (nodes, the transitions of each proposition,
     accepting visits marked), the symbols that falsify it, its lassos and the plans ranked."""
-    first = parse_task(text)
+    first = parse_task(text, vocabulary if not single else None, single_event=single)
     vocab = sorted(set(vocabulary) | first.mentioned)
-    task = parse_task(text, vocab)
+    task = parse_task(text, vocab, single_event=single)
     aut = task.automaton
     kind = "deterministic" if aut.deterministic else "nondeterministic (runs tracked as a set)"
     console.print(f"[bold]task[/bold]     {escape(str(task))}   (never ends: infinite horizon)")
@@ -170,6 +170,14 @@ def task(
     length: Annotated[
         int, typer.Option("--length", min=1, help="Length of sampled sequences.")
     ] = 3,
+    env: Annotated[
+        str | None,
+        typer.Option(
+            "--env",
+            help="A world (id or preset name): its propositions replace --props, and a world "
+            "whose steps hold several at once (flatworld) reads every set as an event.",
+        ),
+    ] = None,
 ) -> None:
     """Show a task's subgoal sequences, depth, unsafe symbols and LTLf form (TTL) or its
     automaton and reach-avoid sequences (LTL), or sample tasks."""
@@ -178,8 +186,17 @@ def task(
         errors.print("[red]error:[/red] give either a FORMULA or --sample, not both or neither")
         raise typer.Exit(code=2)
     names = [p.strip() for p in props.split(",") if p.strip()]
+    single = True
+    if env is not None:
+        from fdo.envs import make_batch, single_label
+
+        try:
+            names, single = list(make_batch(env, 1).propositions), single_label(env)
+        except ValueError as error:
+            errors.print(f"[red]error:[/red] {escape(str(error))}")
+            raise typer.Exit(code=2) from None
     if formula is not None:
-        _show(console, formula, names)
+        _show(console, formula, names, single)
         return
     rng = np.random.default_rng(seed)
     for i in range(1, n + 1):

@@ -27,6 +27,7 @@ from fdo.envs.registry import (
     make_batch,
     register_envs,
     resolve_env_id,
+    single_label,
 )
 from fdo.envs.task import TaskEnv, make_task_env
 
@@ -35,6 +36,7 @@ register_envs()
 __all__ = [
     "ACTION_NAMES",
     "action_kind",
+    "single_label",
     "DOWN",
     "ENV_SPECS",
     "LEFT",

@@ -6,7 +6,9 @@ propositions it has and which of them hold after every reset and step:
 - ``env.unwrapped.propositions``: the names a task may use (a sequence of ``[a-z_][a-z0-9_]*``
   names, at most 62), or the ``propositions=`` keyword of `GymBatch` / ``make_batch``;
 - ``info["propositions"]``: the names true in the state entered, a set or list (empty: none),
-  in the info of ``reset`` and of every ``step``;
+  in the info of ``reset`` and of every ``step``; at most one unless the env sets
+  ``single_label = False`` (then tasks read every subset as an event), and the env may name
+  ``label_sets``, the sets that can hold together (a subgoal for each of two or more);
 - a ``Discrete`` action space (DQN options; ``Box`` actions are not trained yet) and an
   observation space Gymnasium can flatten (``Box``, ``Discrete``, ``MultiBinary``, ``Dict``,
   ...): the nets read the flattened float32 vector through an MLP (`fdo.nets.perception`);
@@ -72,6 +74,8 @@ class GymBatch:
         self._act_space = env.action_space
         self._check_spaces()
         self.propositions = self._propositions(env, propositions)
+        self.single_label = bool(getattr(env.unwrapped, "single_label", True))
+        self.label_sets = self._label_sets(getattr(env.unwrapped, "label_sets", None))
         limit = max_episode_steps or (env.spec.max_episode_steps if env.spec else None)
         if not limit or limit < 1:
             raise ValueError(
@@ -122,6 +126,31 @@ class GymBatch:
         low, high = flat.low.astype(np.float32), flat.high.astype(np.float32)
         self._flat_space = gym.spaces.Box(low, high, flat.shape, dtype=np.float32)
         self.observation_shape = (int(flat.shape[0]),)
+
+    def _label_sets(self, given) -> tuple[frozenset[str], ...] | None:
+        if given is None:
+            return None
+        try:
+            sets = tuple(frozenset(s) for s in given if not isinstance(s, str))
+        except TypeError:
+            sets = ()
+        if not sets or len(sets) != len(tuple(given)):
+            raise ValueError(
+                f"{self.env_id}: label_sets must be a sequence of sets of proposition names "
+                f"(the sets that can hold together), not {_short(given)}"
+            )
+        for s in sets:
+            if not s <= set(self.propositions):
+                raise ValueError(
+                    f"{self.env_id}: label_sets names {', '.join(sorted(s - set(self.propositions)))}, "
+                    f"not among its propositions ({', '.join(self.propositions)})"
+                )
+        if self.single_label and any(len(s) > 1 for s in sets):
+            raise ValueError(
+                f"{self.env_id}: label_sets has sets of several propositions but single_label "
+                "is True: set single_label = False on the env"
+            )
+        return sets
 
     def _propositions(self, env: gym.Env, given) -> tuple[str, ...]:
         from fdo.logic import Literal
@@ -283,6 +312,12 @@ class GymBatch:
                     f"{self.env_id}: {when}() gave info['propositions'] with {_short(name)}, "
                     f"not one of its declared propositions ({', '.join(self.propositions)})"
                 ) from None
+        if self.single_label and mask & (mask - 1):
+            raise ValueError(
+                f"{self.env_id}: {when}() gave info['propositions'] = {_short(names)}, several "
+                f"at once; a world whose steps hold several propositions sets "
+                f"single_label = False on its env ({DOCS})"
+            )
         return mask
 
     # ----- pictures -----
@@ -380,6 +415,7 @@ class GymEnvInfo:
     observation_shape: tuple[int, ...]
     propositions: tuple[str, ...]
     max_episode_steps: int
+    single_label: bool = True
 
 
 @lru_cache(maxsize=64)
@@ -389,7 +425,7 @@ def describe_gym_env(env_id: str) -> GymEnvInfo:
     try:
         return GymEnvInfo(
             world.action_kind, world.observation_shape, world.propositions,
-            world.max_episode_steps,
+            world.max_episode_steps, world.single_label,
         )  # fmt: skip
     finally:
         world.close()

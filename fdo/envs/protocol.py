@@ -30,9 +30,12 @@ class BatchedWorld(Protocol):
     `fdo.agents.LEARNERS` trains in it."""
     num_envs: int
     propositions: tuple[str, ...]
-    # a world whose steps may hold several propositions at once sets ``single_label = False``
-    # (FlatWorld): its tasks' automata then read every subset as an event; absent means True
     """The world's symbols; a task formula may use these names only."""
+    # a world whose steps may hold several propositions at once sets ``single_label = False``
+    # (FlatWorld): its tasks' automata then read every subset as an event; absent means True.
+    # It may also name ``label_sets``, the sets of propositions that can hold together (its
+    # option agents get a subgoal for each set of two or more: docs/agent.md, "Subgoals of
+    # several propositions"); absent means any, and no such subgoal.
     observation_shape: tuple[int, ...]
     """Shape of one env's observation (``observe()`` returns ``(num_envs, *shape)``)."""
     binary_observations: bool

@@ -186,6 +186,17 @@ def action_kind(env: str) -> str:
     return spec.world_cls.action_kind
 
 
+def single_label(env: str) -> bool:
+    """Whether a step of the world ``env`` (an id or preset name) holds at most one proposition
+    (its class's or env's ``single_label``, True if it says nothing): tasks in it are parsed
+    with ``single_event`` set to it (`fdo.logic.parse_task`)."""
+    env_id = resolve_env_id(env)
+    if env_id not in ENV_SPECS and env_id not in ROBOT_SPECS:
+        return describe_gym_env(env_id).single_label
+    spec = ENV_SPECS[env_id] if env_id in ENV_SPECS else ROBOT_SPECS[env_id]
+    return bool(getattr(spec.world_cls, "single_label", True))
+
+
 def clip(text: str, limit: int = 80) -> str:
     """``text`` cut to ``limit`` characters with an ellipsis: what a message echoes of input."""
     text = str(text)

@@ -22,7 +22,7 @@ from fdo.agents.formula.agent import FormulaAgent, FormulaPolicy
 from fdo.agents.formula.ppo_agent import FormulaGaussianPolicy, FormulaPPOAgent
 from fdo.agents.options.dqn.agent import DQNAgent
 from fdo.agents.options.ppo.agent import PPOAgent
-from fdo.envs import ExactWorld, make_batch, resolve_env_id
+from fdo.envs import ExactWorld, make_batch, resolve_env_id, single_label
 from fdo.envs.grid.oracle import optimal_steps, optimal_visits
 from fdo.envs.labels import symbols_of
 from fdo.evaluate.records import (  # noqa: F401  (re-exported: where they were)
@@ -35,6 +35,8 @@ from fdo.evaluate.records import (  # noqa: F401  (re-exported: where they were)
     write_records,
 )
 from fdo.logic import (
+    AutomatonTask,
+    Conjunction,
     Formula,
     Literal,
     decompose,
@@ -59,19 +61,21 @@ def task_sampler(
 ) -> Callable[[np.random.Generator], Formula]:
     """A task family, 'dnf', 'recursive', 'long:D', an LTL family or set
     (``fdo.logic.family_sampler``), or a task in text (TTL, or LTL after ``ltl:``) over the
-    propositions ``props`` (of the world ``world``, named in errors).
+    propositions ``props`` of the world ``world`` (named in errors; LTL is read with the
+    world's ``single_label``, `fdo.envs.single_label`).
     Checked now, so that errors surface early: a malformed family, a ``long:D`` deeper than the
     propositions or a formula naming a symbol the world does not have raises ``ValueError``, a
     formula that does not parse ``FormulaError``."""
+    single = single_label(world) if world is not None else True
     if is_family(tasks):
-        draw = family_sampler(tasks)
+        draw = family_sampler(tasks, single_event=single)
         draw(np.random.default_rng(0), props)  # raises if the vocabulary cannot carry it
         return lambda rng: draw(rng, props)
     if is_ltl(tasks):  # names checked before the automaton is built over the world's events
         mentioned = atoms(ltl_of(tasks))
         if not mentioned <= set(props):
             _unknown(tasks, mentioned, props, world)
-    formula = parse_task(tasks, props)
+    formula = parse_task(tasks, props, single_event=single)
     if not is_open(formula):
         why = "holds before any step" if is_accepted(formula) else "can never be satisfied"
         raise ValueError(f"task {tasks!r} {why}: nothing to evaluate")
@@ -140,9 +144,19 @@ def yardstick_steps(world, formula: Formula) -> int | None:
     any zone of another colour); None if no sequence can be met."""
     props = world.propositions
 
-    def colours(lit: Literal) -> tuple[str, ...]:
+    def colours(lit: Literal | Conjunction) -> tuple:
+        if isinstance(lit, Conjunction):
+            return (frozenset(lit.names),)  # all of them at once
         return tuple(p for p in props if p != lit.name) if lit.negated else (lit.name,)
 
+    if isinstance(formula, AutomatonTask) and not formula.automaton.single_event:
+        # where a step holds several propositions: every simple path of the automaton (each
+        # accepting trace meets one in order), each step met by any of its minimal events
+        seqs = [
+            [(*sorted(ra.reach), *ra.sets) for ra in path if ra.empty != "reach"]
+            for path in formula.automaton.reach_avoid(formula.state, limit=4096)
+        ]
+        return world.step_lower_bound(seqs, b=0)
     seqs = [[colours(lit) for lit in seq] for seq in decompose(formula) if seq]
     if not seqs:
         return None

@@ -54,6 +54,7 @@ from fdo.logic.ttl.formula import (
     TRUE,
     AnyOf,
     Choice,
+    Conjunction,
     Constant,
     Formula,
     FormulaError,
@@ -68,6 +69,8 @@ from fdo.logic.ttl.formula import (
     nesting,
     propositions,
     seq,
+    subgoal_names,
+    subgoal_of,
     size,
 )
 from fdo.logic.ttl.ltlf import to_ltlf
@@ -148,6 +151,7 @@ __all__ = [
     "TRUE",
     "AnyOf",
     "Choice",
+    "Conjunction",
     "Constant",
     "Formula",
     "FormulaError",
@@ -158,6 +162,8 @@ __all__ = [
     "Until",
     "any_of",
     "choice",
+    "subgoal_names",
+    "subgoal_of",
     "clear_caches",
     "decompose",
     "depth",

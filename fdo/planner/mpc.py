@@ -25,7 +25,7 @@ from fdo.agents.options.dqn.agent import DQNAgent
 from fdo.envs.labels import symbols_of
 from fdo.logic import FALSE, Literal, Task, advance, candidates, is_open
 from fdo.planner.config import CONTINUOUS_ONLY, PlannerConfig
-from fdo.planner.safety import avoided_symbols, default_kappa, safe_actions
+from fdo.planner.safety import avoided_subgoals, default_kappa, exempt, safe_actions
 from fdo.planner.symmetry import SymmetricCritic
 
 
@@ -99,6 +99,8 @@ class OptionPlanner:
         self.visits = np.zeros(len(formulas), dtype=np.int64)
         """Accepting visits of each episode so far (a finite task: 1 once it is done)."""
         self.unsafe: list[list[int]] = [[] for _ in formulas]
+        self.avoid: list[list] = [[] for _ in formulas]
+        """Each episode's avoided subgoals (`avoided_subgoals`); ``unsafe`` their indices."""
         self.history: list[list[Plan]] = [[] for _ in formulas]
         self.needs_plan = np.ones(len(formulas), dtype=bool)
         self.visited: list[set] = [set() for _ in formulas]
@@ -144,7 +146,11 @@ class OptionPlanner:
         owners, cands, holds = [], [], []
         for b in envs:
             plans = candidates(self.formulas[b], self.width)
-            hold_of = {c.sequence: c.hold for c in plans if c.sequence}
+            hold_of = {  # the plans of subgoals the agent has (not `red & yellow` in FlatWorld)
+                c.sequence: c.hold
+                for c in plans
+                if c.sequence and all(self.space.knows(g) for g in c.sequence)
+            }
             seqs = undominated(list(hold_of))
             if not seqs:  # nothing to reach: stay safe (an infinite task's safety loop)
                 self.plans[b] = ()
@@ -152,14 +158,10 @@ class OptionPlanner:
             owners += [b] * len(seqs)
             cands += seqs
             holds += [hold_of[q] for q in seqs]
-            self.unsafe[b] = [
-                self.space.index(Literal(q))
-                for q in sorted(
-                    avoided_symbols(
-                        self.formulas[b], self.space.propositions, self.config.avoid_setbacks
-                    )
-                )
-            ]
+            self.avoid[b] = avoided_subgoals(
+                self.formulas[b], self.space, self.config.avoid_setbacks
+            )
+            self.unsafe[b] = [self.space.index(g) for g in self.avoid[b]]
         self.needs_plan[envs] = False
         if not cands:
             return
@@ -171,6 +173,9 @@ class OptionPlanner:
                 continue
             best = idx[np.argmax(values[idx])]  # line 5 / 14: xi* = argmax V(s; xi)
             self.plans[b] = cands[best]
+            if self.space.m:  # a part of the plan's next conjunction is no unsafe symbol
+                kept = exempt(self.avoid[b], cands[best][0])
+                self.unsafe[b] = [self.space.index(g) for g in kept]
             self.history[b].append(
                 Plan(self.t, self.formulas[b], cands[best], float(values[best]), holds[best])
             )

@@ -13,11 +13,22 @@ action enters q"); training stores the fitted value with the agent, and the plan
 from __future__ import annotations
 
 from collections.abc import Iterable
+from itertools import combinations
 
 import numpy as np
 import torch
 
-from fdo.logic import Task, advance, falsifying, is_open
+from fdo.logic import (
+    Conjunction,
+    Literal,
+    Task,
+    advance,
+    falsifying,
+    is_open,
+    is_rejected,
+    subgoal_names,
+    subgoal_of,
+)
 
 
 def avoided_symbols(formula: Task, propositions: Iterable[str], setbacks: bool = True) -> set[str]:
@@ -43,6 +54,72 @@ def avoided_symbols(formula: Task, propositions: Iterable[str], setbacks: bool =
         if q not in unsafe and not visit and is_open(after) and after.distance() > now:
             setback.add(q)
     return set(unsafe) | setback
+
+
+def label_sets(space) -> tuple[frozenset[str], ...] | None:
+    """The non-empty labels a world of ``space`` can show, if it may hold several propositions
+    at once (its agent has assignments: each proposition alone and every assignment); None in a
+    world of one proposition per step."""
+    if not getattr(space, "m", 0):
+        return None
+    singles = [frozenset((p,)) for p in space.propositions]
+    return tuple(singles + [frozenset(a) for a in space.assignments])
+
+
+def avoided_subgoals(
+    formula: Task, space, setbacks: bool = True
+) -> list[Literal | Conjunction]:
+    """The subgoals whose reaching the low level must prevent, as subgoals of ``space`` (the
+    shield asks their options' critics, Q_g(s, a; empty)).
+
+    In a world of one proposition per step: the literals of `avoided_symbols`. Where a step may
+    hold several (docs/logic.md, "Several propositions at once"), every label the world can show
+    (`label_sets`) is judged by itself (it falsifies the task, or sets it back); a bad label is
+    avoided through the smallest part of it that every possible label holding it is bad for
+    (``green`` when every label with green is; ``blue & green`` when ``blue`` alone is fine). A
+    falsifying label with no such part is avoided as itself (a proposition that some larger
+    label needs, say ``blue`` in ``!blue U (blue & green)``, is still avoided: the planner lets
+    the plan's own subgoal through, `exempt`); a setback with none is not avoided."""
+    sets = label_sets(space)
+    if sets is None:
+        names = avoided_symbols(formula, space.propositions, setbacks)
+        return [Literal(q) for q in sorted(names)]
+    now = formula.distance() if is_open(formula) else 0
+    bad, falsify = set(), set()
+    for label in sets:
+        after, visit = advance(formula, label)
+        if is_rejected(after):
+            bad.add(label)
+            falsify.add(label)
+        elif setbacks and not visit and is_open(after) and after.distance() > now:
+            bad.add(label)
+    out: set[frozenset[str]] = set()
+    for label in bad:
+        part = next(
+            (
+                frozenset(c)
+                for size in range(1, len(label) + 1)
+                for c in combinations(sorted(label), size)
+                if (len(c) == 1 or space.knows(subgoal_of(c)))
+                and all(t in bad for t in sets if frozenset(c) <= t)
+            ),
+            None,
+        )
+        if part is not None:
+            out.add(part)
+        elif label in falsify:
+            out.add(label)
+    kept = [a for a in out if not any(b < a for b in out)]  # covered by a smaller one
+    return sorted((subgoal_of(a) for a in kept), key=str)
+
+
+def exempt(avoid: list, subgoal) -> list:
+    """``avoid`` less what reaching ``subgoal`` (the plan's next) reaches by itself: a part of a
+    conjunction it needs, so that the shield does not forbid the plan's own goal."""
+    if not isinstance(subgoal, Conjunction):
+        return avoid
+    need = subgoal_names(subgoal)
+    return [a for a in avoid if not subgoal_names(a) < need]
 
 
 def default_kappa(gamma: float, step_cost: float, reward_final: float) -> float:

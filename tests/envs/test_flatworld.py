@@ -257,3 +257,42 @@ def test_a_task_env_on_flatworld_reads_several_colours_at_one_step():
             break
     assert {"red", "magenta"} <= info["propositions"]
     assert terminated and is_accepted(info["formula"]) and info["visits"] == 1
+
+
+def test_the_step_bound_never_exceeds_a_real_path():
+    """The lower bound (`fdo.envs.flat.bound`) against paths that do meet the subgoals: a
+    walk straight at a point of each region, from 200 random starts."""
+    from fdo.envs.flat.bound import step_lower_bound
+
+    world = BatchedFlatWorld(1)
+    rng = np.random.default_rng(0)
+    targets = {"yellow": (-1.0, -1.2), ("magenta", "red"): (-1.3, 0.85), "orange": (-1.53, -0.5)}
+    for _ in range(200):
+        start = world._draw(rng, 1)[0]
+        for goal, (tx, ty) in targets.items():
+            pos, steps = start.copy(), 0
+            want = {goal} if isinstance(goal, str) else set(goal)
+            while not want <= symbols_of(label_masks(pos[None])[0], PROPOSITIONS):
+                d = np.array([tx, ty]) - pos
+                pos = pos + 0.08 * d / max(np.linalg.norm(d), 1e-9) * min(1.0, np.linalg.norm(d) / 0.08)
+                steps += 1
+            bound = step_lower_bound(start, [[(goal,)]])
+            assert 1 <= bound <= steps, (start, goal)
+    # one circle's edge 0.8 away takes at least 10 steps; subgoals that never meet, None
+    assert step_lower_bound(np.array([0.1, 1.6]), [[("blue",)]]) == 10
+    assert step_lower_bound(np.array([1.5, 1.5]), [[(("red", "yellow"),)]]) is None
+    assert step_lower_bound(np.array([1.5, 1.5]), [[]]) == 0
+
+
+def test_the_evaluation_bounds_the_deepltl_tasks():
+    from fdo.evaluate.zero_shot import task_sampler, yardstick_steps
+    from fdo.logic import TASK_SETS
+
+    world = make_batch("flatworld", 1)
+    world.reset(layouts=[FlatLayout(-1.66, -1.05)])
+    got = []
+    for text in TASK_SETS["deepltl-flat"]:
+        task = task_sampler(text, PROPOSITIONS, "flatworld")(np.random.default_rng(0))
+        got.append(yardstick_steps(world, task))
+    # yellow (-1, -1.2) r 0.3 is 0.38 away: task 5 meets it in 5 steps; the others are longer
+    assert got[4] == 5 and all(g >= 5 for g in got) and got[0] > got[1]

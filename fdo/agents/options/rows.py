@@ -113,8 +113,8 @@ def hindsight_sequence(
     """A subgoal sequence of 1..max_length subgoals (padded to ``width``) that the labels do
     satisfy (A.10 HER), or None if the episode reached no letter at all.
 
-    Built left to right: each next subgoal is drawn among the literals reached after the
-    previous one, and is placed at its *first* reach, so that the option switches of the
+    Built left to right: each next subgoal is drawn among the literals (and, in a world with
+    assignments, the assignments) reached after the previous one, and is placed at its *first* reach, so that the option switches of the
     relabelled episode are exactly the ones an agent following it would have made.
     """
     labels = np.asarray(labels, dtype=np.int64)  # label masks (fdo.envs.labels)
@@ -137,6 +137,14 @@ def hindsight_sequence(
             if len(hits) == 0:
                 continue
             goal, prev = space.k + x, int(hits[0])
+        elif space.m:  # a letter or an assignment whose propositions all held together
+            need = space.assignment_masks
+            seen = np.flatnonzero(
+                ((labels[later][:, None] & need[None, :]) == need[None, :]).any(0)
+            )
+            goal = int(rng.choice(np.concatenate([letters, 2 * space.k + seen])))
+            want = bits[goal] if goal < space.k else need[goal - 2 * space.k]
+            prev = int(later[(labels[later] & want) == want][0])
         else:
             letter = int(rng.choice(letters))
             goal, prev = letter, int(later[(labels[later] & bits[letter]) != 0][0])

@@ -149,6 +149,7 @@ class BatchedFlatWorld:
 
     action_kind = "discrete"  # fdo.envs.protocol
     single_label = False  # overlapping circles: a step may hold several colours
+    label_sets = ASSIGNMENTS  # the 13 sets of colours that can hold together
     n_actions = 9
     binary_observations = False
     observation_shape = (2,)
@@ -289,6 +290,14 @@ class BatchedFlatWorld:
         edge is still inside). The batch does not end the episode; the task layer treats it as
         a failure (DeepLTL's env terminates there with reward -1)."""
         return (np.abs(self._pos) > BOUND).any(axis=1)
+
+    def step_lower_bound(self, sequences, b: int = 0) -> int | None:
+        """A lower bound on the steps env ``b`` needs from its start to meet one of
+        ``sequences`` (each a list of subgoals, a subgoal a tuple of options: a colour, or a
+        set of colours that all hold): `fdo.envs.flat.bound.step_lower_bound`."""
+        from fdo.envs.flat.bound import step_lower_bound
+
+        return step_lower_bound(self._start[b], sequences)
 
     def robot_xy(self) -> np.ndarray:
         """``(B, 2)`` float64: every agent's position (the name the evaluation reads)."""

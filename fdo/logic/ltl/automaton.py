@@ -52,7 +52,7 @@ from fdo.logic.ltl.progress import (
     _show_dnf,
 )
 from fdo.logic.ltl.syntax import LTL, atoms, nnf, parse_ltl
-from fdo.logic.ttl.formula import FALSE, TRUE, FormulaError, Literal
+from fdo.logic.ttl.formula import FALSE, TRUE, FormulaError, Literal, subgoal_of
 
 MAX_STATES = 4096
 """The most states (before minimisation) an automaton may have; a bigger one is refused."""
@@ -82,9 +82,14 @@ class ReachAvoid:
     reach: frozenset[str]
     avoid: frozenset[str]
     empty: str = "stay"
+    sets: tuple[frozenset[str], ...] = ()
+    """Where a step may hold several propositions (``single_event=False``): the sets of two or
+    more that reach the next state while none of their non-empty subsets does (``red &
+    magenta`` in ``F (red & magenta)``), each a subgoal beside those of ``reach``."""
 
     def __str__(self) -> str:
-        reach = "|".join(sorted(self.reach)) or ("∅" if self.empty == "reach" else "-")
+        options = sorted(self.reach) + [" & ".join(sorted(s)) for s in self.sets]
+        reach = "|".join(options) or ("∅" if self.empty == "reach" else "-")
         avoid = f" avoid {'|'.join(sorted(self.avoid))}" if self.avoid else ""
         return f"reach {reach}{avoid}"
 
@@ -194,10 +199,18 @@ class Automaton(EventIndex):
         where = {p: int(self.delta[q, self.event_of(p)]) for p in props}
         empty_to = int(self.delta[q, self.event_of(None)])
         empty = "reach" if empty_to == t else "stay" if empty_to == q else "avoid"
+        reach = frozenset(p for p in props if where[p] == t)
+        sets: list[frozenset[str]] = []
+        if not self.single_event:
+            to_t = [e for e in self.events if len(e) and int(self.delta[q, self._index[e]]) == t]
+            sets = [
+                e for e in to_t if len(e) > 1 and not any(f < e for f in to_t) and not e & reach
+            ]
         return ReachAvoid(
-            frozenset(p for p in props if where[p] == t),
+            reach,
             frozenset(p for p in props if where[p] not in (q, t)),
             empty,
+            tuple(sorted(sets, key=lambda e: (len(e), sorted(e)))),
         )
 
     def reach_avoid(
@@ -369,7 +382,8 @@ class AutomatonTask:
     def sequences(self, limit: int = MAX_SEQUENCES) -> tuple[tuple[Literal, ...], ...]:
         """The subgoal sequences of Algorithm 3 for this state: the reach-avoid sequences that
         never step back or aside (``forward_only``), cut at `PLAN_HORIZON` subgoals, with their
-        reach sets split into one sequence per proposition (as TTL splits a disjunction); a step
+        reach sets split into one sequence per proposition or set of them (`ReachAvoid.sets`;
+        as TTL splits a disjunction); a step
         that an empty step takes by itself is no subgoal. Shortest first, at most ``limit``."""
         return _literal_sequences(self, limit)
 
@@ -379,11 +393,15 @@ def _literal_sequences(task: AutomatonTask, limit: int) -> tuple[tuple[Literal, 
     out: dict[tuple[Literal, ...], None] = {}
     paths = task.automaton.reach_avoid(task.state, horizon=PLAN_HORIZON, forward_only=True)
     for path in paths:
-        steps = [sorted(ra.reach) for ra in path if ra.empty != "reach"]
+        steps = [
+            [Literal(p) for p in sorted(ra.reach)] + [subgoal_of(e) for e in ra.sets]
+            for ra in path
+            if ra.empty != "reach"
+        ]
         if any(not s for s in steps):
             continue
         for combo in product(*steps):
-            out[tuple(Literal(p) for p in combo)] = None
+            out[tuple(combo)] = None
             if len(out) >= limit:
                 return tuple(sorted(out, key=len))
     return tuple(sorted(out, key=len))

@@ -36,7 +36,7 @@ from fdo.logic.ltl.events import EventIndex, alphabet
 from fdo.logic.ltl.spot import EXTRA, TRANSLATE_SECONDS, translate
 from fdo.logic.ltl.syntax import LTL, atoms
 from fdo.logic.task import Candidate, Status
-from fdo.logic.ttl.formula import FormulaError, Literal
+from fdo.logic.ttl.formula import Conjunction, FormulaError, Literal, subgoal_of
 
 MAX_MARKS = 12
 """The most acceptance marks (``G F`` conjuncts, roughly) a task may need: nodes are ``2^k``."""
@@ -128,7 +128,7 @@ class BuchiAutomaton(EventIndex):
             for path, edges in frontier:
                 expanded += 1
                 p = path[-1]
-                for e, outs in enumerate(self.trans[p]):
+                for e, outs in self._edges_of(p):
                     for t, v in outs:
                         edge = (p, e, t, v)
                         if t in path:
@@ -143,9 +143,28 @@ class BuchiAutomaton(EventIndex):
         out.sort(key=lambda pc: sum(ed[1] != empty for ed in pc[0] + pc[1]))
         return out[:limit]
 
-    def literal(self, e: int) -> Literal | None:
+    def _edges_of(self, p: int) -> list[tuple[int, list]]:
+        """``(event, outs)`` of node ``p`` for the lassos, less the edges of an event of several
+        propositions that a non-empty part of it takes too (``{red, magenta}`` where ``{red}``
+        goes to the same node with the same visit): one subgoal per way forward."""
+        cache = self.__dict__.setdefault("_edge_cache", {})
+        if p not in cache:
+            rows = list(enumerate(self.trans[p]))
+            if not self.single_event:
+                taken = [(self.events[e], set(outs)) for e, outs in rows if self.events[e]]
+                rows = [
+                    (e, [o for o in outs if not any(f < self.events[e] and o in got
+                                                    for f, got in taken)])
+                    for e, outs in rows
+                ]
+            cache[p] = rows
+        return cache[p]
+
+    def literal(self, e: int) -> Literal | Conjunction | None:
+        """The subgoal of event ``e``: its proposition, all of its propositions (a
+        `Conjunction`), or None for the empty event."""
         ev = self.events[e]
-        return Literal(next(iter(ev))) if len(ev) == 1 else None
+        return subgoal_of(ev) if ev else None
 
 
 def _sccs(n: int, succ: list[list[int]]) -> list[int]:
@@ -376,8 +395,6 @@ def _candidates(task: BuchiTask, width: int) -> tuple[Candidate, ...]:
     out: dict[Candidate, None] = {}
     for prefix, cycle in task.lassos():
         pre = [a.literal(e) for _, e, _, _ in prefix if a.literal(e) is not None]
-        if any(len(a.events[e]) > 1 for _, e, _, _ in prefix + cycle):
-            continue  # a step needing several propositions at once: no literal subgoal
         hold = None
         if len(cycle) == 1 and cycle[0][0] == cycle[0][2] and a.literal(cycle[0][1]) is not None:
             hold = a.literal(cycle[0][1])  # a self-loop on one proposition: reach it and stay

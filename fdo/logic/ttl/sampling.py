@@ -168,20 +168,25 @@ def is_family(spec: str) -> bool:
     )
 
 
-def family_sampler(spec: str) -> Callable[[np.random.Generator, Iterable[str]], Formula]:
+def family_sampler(
+    spec: str, single_event: bool = True
+) -> Callable[[np.random.Generator, Iterable[str]], Formula]:
     """The sampler ``(rng, propositions) -> Formula`` of a task family spec.
 
     ``dnf`` and ``recursive`` are the A.3 families with their default ranges; ``long:D`` is A.6's
     ``sample_long_horizon`` of depth ``D`` with 3 terms; ``ltl2action-eventually`` and
     ``ltl2action-until`` LTL2Action's LTL families; a named task set (``deepltl-letter``) one
-    of its tasks, uniformly. Raises ``ValueError`` on any other spec.
+    of its tasks, uniformly (LTL read with ``single_event``: False in a world whose steps may
+    hold several propositions, `fdo.logic.parse_task`). Raises ``ValueError`` on any other spec.
     Whether the propositions suffice (``D`` of them for ``long:D``) is checked when drawing.
     """
     if spec in LTL_FAMILIES:
         return LTL_FAMILIES[spec]
     if spec in TASK_SETS:
         texts = TASK_SETS[spec]
-        return lambda rng, props: parse_task(texts[int(rng.integers(len(texts)))], props)
+        return lambda rng, props: parse_task(
+            texts[int(rng.integers(len(texts)))], props, single_event=single_event
+        )
     if spec == "dnf":
         return lambda rng, props: sample_dnf(rng, props)
     if spec == "recursive":

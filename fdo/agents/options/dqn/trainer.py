@@ -24,6 +24,7 @@ from fdo.agents.off_policy.replay import EpisodeReplay
 from fdo.agents.options.dqn.agent import DQNAgent
 from fdo.agents.options.episodes import OptionEpisodes
 from fdo.agents.options.rows import episode_rows
+from fdo.agents.options.subgoals import world_assignments
 from fdo.agents.options.targets import (
     clip_target,
     myopic_reward,
@@ -40,7 +41,13 @@ class DQNTrainer(OptionEpisodes, OffPolicyTrainer):
 
     def make_agent(self) -> DQNAgent:
         w = self.world
-        agent = DQNAgent(self.config, w.observation_shape, self.n_actions, w.propositions)
+        agent = DQNAgent(
+            self.config,
+            w.observation_shape,
+            self.n_actions,
+            w.propositions,
+            assignments=world_assignments(getattr(w, "label_sets", None)),
+        )
         self.space = agent.space
         return agent
 
