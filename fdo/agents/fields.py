@@ -54,8 +54,9 @@ def widths_check(widths: tuple[int, ...]) -> tuple[bool, str]:
 
 def check_user_world(env, goal_planes: int) -> None:
     """Your own Gymnasium env (``module:Id``; docs/envs.md, "Your own world") is built once
-    here to check it: its errors name what it lacks. DQN options (or the formula DQN) train
-    it, on vector observations, so without goal planes (image channels)."""
+    here to check it: its errors name what it lacks. DQN options (Discrete actions) or PPO
+    options (Box actions) train it, on vector observations, so without goal planes (image
+    channels or lidar rings)."""
     from fdo.envs.gym_adapter import describe_gym_env
     from fdo.envs.registry import is_user_env, resolve_env_id
 
@@ -67,12 +68,6 @@ def check_user_world(env, goal_planes: int) -> None:
     except ValueError:
         return  # no world at all: named where it is built (fdo train names it first)
     info = describe_gym_env(resolve_env_id(env))
-    if info.action_kind != "discrete":
-        raise ValueError(
-            f"invalid training config: {env} has Box actions; training your own "
-            "Gymnasium env with Box actions (PPO options) is not supported yet: fdo trains "
-            "your own env with Discrete actions (docs/envs.md, 'Your own world')"
-        )
     if goal_planes:
         raise ValueError(
             f"invalid training config: goal_planes={goal_planes}: {env}'s "

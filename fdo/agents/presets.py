@@ -87,9 +87,27 @@ TRAIN_PRESETS: dict[str, dict] = {
 
 
 USER_ENV_PRESET: dict = dict(total_steps=2_000_000)
-"""Your own Gymnasium env (``module:Id``, docs/envs.md "Your own world"): Letter's preset, that
-is Table 2's DQN values and Letter's budget, with no goal planes (its vector observations are
-read by an MLP, `fdo.nets.perception.VectorMLP`). ``preset("module:Id")`` starts from it."""
+"""Your own Gymnasium env (``module:Id``, docs/envs.md "Your own world") with Discrete actions:
+Letter's preset, that is Table 2's DQN values and Letter's budget, with no goal planes (its
+vector observations are read by an MLP, `fdo.nets.perception.VectorMLP`).
+``preset("module:Id")`` starts from it."""
+
+USER_BOX_PRESET: dict = {
+    **{k: v for k, v in _NAVIGATION.items() if k != "goal_planes"},
+    "num_envs": 16,
+    "total_steps": 1_000_000,
+    "eval_every": 100_000,
+}
+"""Your own env with Box actions: Navigation's PPO values (Table 1) without goal rings, 16
+worlds (a Gymnasium env steps in Python, one at a time) and a budget of 1M steps."""
+
+
+def user_preset(env: str) -> dict:
+    """The preset of your own env ``env``: `USER_BOX_PRESET` for Box actions, else
+    `USER_ENV_PRESET`."""
+    from fdo.envs.registry import action_kind
+
+    return USER_BOX_PRESET if action_kind(env) == "box" else USER_ENV_PRESET
 
 
 def is_user_preset(name) -> bool:
@@ -104,7 +122,7 @@ def is_user_preset(name) -> bool:
 
 def preset(name: str, **overrides) -> TrainConfig:
     if is_user_preset(name):
-        return TrainConfig(**{**USER_ENV_PRESET, "env": name, **overrides})
+        return TrainConfig(**{**user_preset(name), "env": name, **overrides})
     if name not in TRAIN_PRESETS:
         raise ValueError(f"unknown preset {name!r}; known: {', '.join(sorted(TRAIN_PRESETS))}")
     values = dict(TRAIN_PRESETS[name])
@@ -116,4 +134,11 @@ def preset(name: str, **overrides) -> TrainConfig:
     return TrainConfig(**values)
 
 
-__all__ = ["TRAIN_PRESETS", "USER_ENV_PRESET", "is_user_preset", "preset"]
+__all__ = [
+    "TRAIN_PRESETS",
+    "USER_BOX_PRESET",
+    "USER_ENV_PRESET",
+    "is_user_preset",
+    "preset",
+    "user_preset",
+]

@@ -10,7 +10,7 @@ from pathlib import Path
 import typer
 
 from fdo.agents.config import DQNConfig, PPOConfig, TrainConfig
-from fdo.agents.presets import TRAIN_PRESETS, USER_ENV_PRESET, is_user_preset, preset
+from fdo.agents.presets import TRAIN_PRESETS, is_user_preset, preset, user_preset
 from fdo.cli.common import check_writable, device_option, fail, fail_write, resolve_device_option
 from fdo.cli.config_options import config_parameters, overrides
 
@@ -84,9 +84,12 @@ def _train(
     if config_file is not None:
         base = _load_config_file(config_file)
     else:  # a preset, or your own Gymnasium env (module:Id) with USER_ENV_PRESET
-        base = dict(
-            USER_ENV_PRESET if is_user_preset(env) else TRAIN_PRESETS.get(env or "letter", {})
-        )
+        try:
+            base = dict(
+                user_preset(env) if is_user_preset(env) else TRAIN_PRESETS.get(env or "letter", {})
+            )
+        except ValueError as err:  # your own env, built to ask its actions: what it lacks
+            fail(str(err))
     clash = conflicts(values, base, no_her, no_value)
     if clash:
         fail("; ".join(clash))

@@ -9,7 +9,8 @@ propositions it has and which of them hold after every reset and step:
   in the info of ``reset`` and of every ``step``; at most one unless the env sets
   ``single_label = False`` (then tasks read every subset as an event), and the env may name
   ``label_sets``, the sets that can hold together (a subgoal for each of two or more);
-- a ``Discrete`` action space (DQN options; ``Box`` actions are not trained yet) and an
+- a ``Discrete`` action space (DQN options) or a ``Box`` vector (PPO options; fdo acts in
+  ``[-1, 1]`` per dimension, mapped onto the Box's bounds where they are finite) and an
   observation space Gymnasium can flatten (``Box``, ``Discrete``, ``MultiBinary``, ``Dict``,
   ...): the nets read the flattened float32 vector through an MLP (`fdo.nets.perception`);
 - an episode limit: the registered ``max_episode_steps`` or the keyword.
@@ -108,10 +109,13 @@ class GymBatch:
         elif isinstance(space, gym.spaces.Box) and len(space.shape) == 1:
             self.action_kind = "box"
             self.n_actions = int(space.shape[0])
+            self._box_low = space.low.astype(np.float64)
+            self._box_high = space.high.astype(np.float64)
+            self._box_finite = np.isfinite(self._box_low) & np.isfinite(self._box_high)
         else:
             raise ValueError(
                 f"{self.env_id}: unsupported action space {space}; fdo trains Discrete actions "
-                f"(and Box vectors: not yet for your own world) ({DOCS})"
+                f"(DQN options) and Box vectors (PPO options) ({DOCS})"
             )
         try:
             flat = gym.spaces.flatten_space(self._obs_space)
@@ -252,7 +256,12 @@ class GymBatch:
         space = self._act_space
         if isinstance(space, gym.spaces.Discrete):
             return int(a) + int(space.start)
-        return np.asarray(a, dtype=space.dtype)
+        # fdo's continuous actions lie in [-1, 1] per dimension: onto the Box's bounds
+        a = np.asarray(a, dtype=np.float64)
+        low, high = self._box_low, self._box_high
+        return np.where(self._box_finite, low + (a + 1.0) * 0.5 * (high - low), a).astype(
+            space.dtype
+        )
 
     def failed(self) -> np.ndarray:
         """``(num_envs,)`` bool: the envs whose wrapped env terminated or truncated on its own

@@ -18,9 +18,10 @@ def evaluate_trainer(trainer, episodes: int) -> dict:
     config = trainer.config
     env_id = resolve_env_id(config.env)
     if not config.is_formula and hasattr(trainer.agent, "kappa"):  # grid option agents
-        if isinstance(trainer.world, ExactWorld):  # fitted on its transition tables; a world
-            trainer.agent.kappa = calibrate_kappa(trainer.agent, env_id)[0]  # without them
-            # (your own Gymnasium env) keeps the analytic kappa (`default_kappa`)
+        if isinstance(trainer.world, ExactWorld) or hasattr(trainer.world, "one_step"):
+            # fitted on its transition tables, or on the one-step labels it samples (FlatWorld);
+            # a world with neither (your own Gymnasium env) keeps the analytic `default_kappa`
+            trainer.agent.kappa = calibrate_kappa(trainer.agent, env_id)[0]
     return {
         family: summarize(evaluate(trainer.agent, env_id, family, episodes, config.eval_seed))
         for family in config.eval_tasks

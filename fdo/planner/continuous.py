@@ -148,7 +148,8 @@ def waypoint(goal: np.ndarray, zones: np.ndarray, radius: float) -> np.ndarray:
 
 class ContinuousOptionPlanner(OptionPlanner):
     """Algorithm 2 for a batch of episodes of a Navigation world ``env_id`` (`OptionPlanner`'s
-    ``reset`` / ``act`` / ``observe``), acting with ``(B, 2)`` continuous actions."""
+    ``reset`` / ``act`` / ``observe``), acting with ``(B, 2)`` continuous actions. A world with
+    Box actions but no ``senses`` (your own Gymnasium env) runs the options unshielded."""
 
     def __init__(self, agent, env_id: str, config: PlannerConfig | None = None):
         config = PlannerConfig() if config is None else config
@@ -162,12 +163,13 @@ class ContinuousOptionPlanner(OptionPlanner):
         self.config, self.agent, self.critic, self.space = config, agent, agent, agent.space
         self.kappa = None
         world = make_batch(env_id, 1)
-        if not hasattr(world, "senses"):
-            raise ValueError(f"{env_id} is no continuous world with senses for the shield")
-        self.senses = world.senses()  # the world's seam: nothing of it is imported here
-        self.radius, self.boundary = self.senses.radius, self.senses.boundary
+        sensed = hasattr(world, "senses")
+        self.senses = world.senses() if sensed else None  # the world's seam: nothing of it
+        # is imported here; a world without senses (your own env) runs without a shield
+        self.radius = self.senses.radius if sensed else None
+        self.boundary = self.senses.boundary if sensed else None
         world.close()
-        self.motion = MotionModel.fit(env_id)
+        self.motion = MotionModel.fit(env_id) if sensed else None
         self.shielded = 0
         """Actions the shield changed since ``reset`` (the option's mean was unsafe)."""
 
@@ -214,7 +216,7 @@ class ContinuousOptionPlanner(OptionPlanner):
             noise = np.stack([self.rngs[e].standard_normal(mean.shape[1]) for e in envs])
             mean = mean + std * noise
         actions[envs] = self.agent.to_world(mean)
-        if self.config.avoid_unsafe:
+        if self.config.avoid_unsafe and self.senses is not None:
             bounded = self.boundary is not None
             rows = [i for i, b in enumerate(envs) if self.unsafe[b] or bounded]
             if rows:

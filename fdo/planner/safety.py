@@ -146,7 +146,8 @@ def calibrate_kappa(
 ) -> tuple[float, float, float]:
     """Empirical kappa: the threshold at which ``Q_q(s, a; empty) >= kappa`` best predicts
     "action a enters q" (highest F1) on random layouts, judged against the world's own
-    transition table. Returns (kappa, precision, recall).
+    transition table (a grid), or on states a world without one samples with the labels after
+    each action (``one_step``: FlatWorld, 200 per layout). Returns (kappa, precision, recall).
 
     The analytic midpoint (`default_kappa`) assumes an exact critic; a learned one blurs the
     one-step / two-step gap by a few hundredths (measured:
@@ -158,7 +159,14 @@ def calibrate_kappa(
     world = make_batch(env_id, layouts)
     world.reset(seed=seed)
     values, truth = [], []
-    for b in range(layouts):
+    if not hasattr(world, "tabular"):  # a world that samples its one-step labels (FlatWorld)
+        obs, after = world.one_step(200 * layouts, np.random.default_rng(seed))
+        for q in range(agent.space.k):
+            seq = np.full((len(obs), 2), agent.space.pad)
+            seq[:, 0] = q
+            values.append(agent.q_values(obs, seq).cpu().numpy())
+            truth.append((after >> q) & 1 == 1)
+    for b in range(layouts if hasattr(world, "tabular") else 0):
         model = world.tabular(b)
         states = np.flatnonzero(model.label < 0)
         obs = model.observe(states)

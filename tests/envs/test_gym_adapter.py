@@ -15,11 +15,13 @@ from tests.cli.helpers import invoke
 
 ROOT = Path(__file__).resolve().parents[2]
 CORRIDOR = "corridor:Corridor-v0"
+REACH = "reach:Reach-v0"
 
 
 @pytest.fixture(autouse=True)
 def examples_on_path(monkeypatch):
-    """``corridor:Corridor-v0`` imports examples/corridor.py (PYTHONPATH=examples)."""
+    """``corridor:Corridor-v0`` imports examples/corridor.py, ``reach:Reach-v0`` reach.py
+    (PYTHONPATH=examples)."""
     monkeypatch.syspath_prepend(str(ROOT / "examples"))
 
 
@@ -172,9 +174,39 @@ def test_user_env_configs_refuse_what_they_cannot_train():
     box = "fdo-test/BoxActions-v0"
     if box not in gym.registry:
         gym.register(box, entry_point=_box_env, max_episode_steps=10)
-    with pytest.raises(ValueError, match="Box actions.*not supported yet"):
-        TrainConfig(env=box)
+    with pytest.raises(ValueError, match="goal_planes=2.*vectors"):
+        TrainConfig(env=box, goal_planes=2)
+    assert TrainConfig(env=box).ppo is not None  # Box: PPO options
     assert TrainConfig(env=CORRIDOR).dqn is not None  # Discrete: DQN options
+
+
+def test_box_actions_in_minus_one_one_land_on_the_boxs_bounds():
+    world = make_batch(REACH, 1)
+    world.reset(seed=0)
+    env = world.envs[0].unwrapped
+    env.pos = np.zeros(2)
+    world.step(np.array([[1.0, -1.0]]))  # the Box is [-0.1, 0.1]²: the step (0.1, -0.1)
+    assert np.allclose(env.pos, [0.1, -0.1], atol=1e-6)
+    world.step(np.array([[0.0, 0.5]]))  # the middle of the box, and three quarters up
+    assert np.allclose(env.pos, [0.1, -0.05], atol=1e-6)
+
+
+def test_train_then_solve_a_world_of_box_actions(tmp_path):
+    """examples/reach.py: Box actions train PPO options (no shield: the world has no senses)."""
+    from fdo import solve
+    from fdo.agents import load_agent
+
+    out = tmp_path / "reach"
+    result = invoke("train", "--env", REACH, "--out", out, "--quiet", "--total-steps", 4096,
+                    "--num-envs", 8, "--ppo-steps", 512, "--ppo-minibatch", 128,
+                    "--ppo-epochs", 2, "--gcn-steps", 2, "--max-level", 2, "--eval-every",
+                    4096, "--eval-episodes", 4, "--threads", 1)  # fmt: skip
+    assert result.exit_code == 0, result.output
+    agent = load_agent(out / "agent.pt")
+    assert agent.EXECUTOR != "options" and agent.n_actions == 2
+    episode = solve(agent, "a ; b", env=REACH, seed=3)
+    assert episode.env == REACH and len(episode.labels) == episode.steps
+    assert episode.steps <= 100 and len(episode.positions) == episode.steps + 1
 
 
 def _box_env():

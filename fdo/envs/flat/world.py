@@ -299,6 +299,24 @@ class BatchedFlatWorld:
 
         return step_lower_bound(self._start[b], sequences)
 
+    def one_step(self, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """``n`` positions where no colour holds, half of them within two steps of a circle's
+        edge, as observations ``(n, 2)`` float32, and the label mask after each action from each
+        ``(n, 9)`` int64: what an unsafe-action threshold is fitted on
+        (`fdo.planner.safety.calibrate_kappa`). The batch's own state is untouched."""
+        far = self._draw(rng, n - n // 2)
+        near = np.zeros((0, 2))
+        while len(near) < n // 2:
+            c = rng.integers(len(CIRCLES), size=n)
+            angle = rng.uniform(0, 2 * np.pi, size=n)
+            radius = _R[c] + rng.uniform(0, 2 * STEP, size=n)
+            pts = np.stack([_CX[c] + radius * np.cos(angle), _CY[c] + radius * np.sin(angle)], 1)
+            ok = (label_masks(pts) == 0) & (np.abs(pts) <= BOUND).all(1)
+            near = np.concatenate([near, pts[ok]])[: n // 2]
+        pos = np.concatenate([far, near])
+        after = label_masks((pos[:, None, :] + _MOVES[None]).reshape(-1, 2))
+        return pos.astype(np.float32), after.reshape(len(pos), self.n_actions)
+
     def robot_xy(self) -> np.ndarray:
         """``(B, 2)`` float64: every agent's position (the name the evaluation reads)."""
         return self._pos.copy()
