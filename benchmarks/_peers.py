@@ -22,7 +22,18 @@ def peer_cells(table: str) -> dict[str, tuple[str, ...]]:
     if table not in tables:
         raise ValueError(f"{FILE.name} has no table {table!r}; known: {', '.join(tables)}")
     t = tables[table]
-    return {
-        key: tuple(row.get("cell", t["cell"]).format(*row[peer]) for peer in t["peers"])
-        for key, row in t["tasks"].items()
-    }
+    return {key: tuple(_cell(row, peer, t["cell"]) for peer in t["peers"]) for key, row in
+            t["tasks"].items()}  # fmt: skip
+
+
+def _cell(row: dict, peer: str, cell: str) -> str:
+    """One peer's numbers in the cell format; a peer without them (null) is "–", and a
+    number the peer could not have (the steps of a task it never solved) is "–" too."""
+    values = row.get(peer)
+    if values is None:
+        return "–"
+    fmt = row.get("cell", cell)
+    parts = fmt.split(" / ")
+    if len(values) < fmt.count("{"):  # e.g. success 0.000 and no steps
+        return " / ".join(p.format(v) for p, v in zip(parts, values)) + " / –"
+    return fmt.format(*values)

@@ -1,5 +1,5 @@
 """Tasks that never end beside the peers: DeepLTL's infinite-horizon tasks, scored by accepting
-visits within the world's horizon (LetterWorld 75 steps, PointLtl2 1,000).
+visits within the world's horizon (LetterWorld 75 steps, PointLtl2 1,000, FlatWorld 500).
 
     .venv/bin/python benchmarks/infinite_eval.py --checkpoint checkpoints/letterworld.pt \\
         --tasks deepltl-letter-infinite --seeds 1001 1002 1003 --episodes 100 \\
@@ -7,6 +7,9 @@ visits within the world's horizon (LetterWorld 75 steps, PointLtl2 1,000).
     .venv/bin/python benchmarks/infinite_eval.py --checkpoint checkpoints/pointltl2.pt \\
         --tasks deepltl-zones-infinite --seeds 1001 1002 1003 --episodes 50 \\
         --out docs/results/pointltl2-infinite
+    .venv/bin/python benchmarks/infinite_eval.py --checkpoint checkpoints/flatworld.pt \\
+        --tasks deepltl-flat-infinite --seeds 1001 1002 1003 --episodes 50 \\
+        --out docs/results/flatworld-infinite
 
 Writes ``<set>-<k>-<seed>.json`` (``fdo eval --json`` files: every episode's visits, its exact
 maximum on the grids, its outcome) and ``summary.md``: per task the accepting visits (mean ±
@@ -27,7 +30,7 @@ import numpy as np
 from _peers import peer_cells
 
 from fdo.agents import load_agent
-from fdo.envs import ExactWorld, make_batch
+from fdo.envs import ExactWorld, make_batch, single_label
 from fdo.evaluate.zero_shot import eval_settings, evaluate, resolve_world, write_records
 from fdo.logic import TASK_SETS, parse_task
 from fdo.planner import PlannerConfig
@@ -57,7 +60,7 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     for text in TASK_SETS[args.tasks]:
-        parse_task(text, agent.space.propositions)
+        parse_task(text, agent.space.propositions, single_event=single_label(env_id))
     translate_ms = 1000 * (time.perf_counter() - t0) / len(TASK_SETS[args.tasks])
     rows = []
     total_s = total_steps = 0.0

@@ -28,7 +28,7 @@ NAV_EVAL = "nav_eval.py"
 PPO = "speed/bench_ppo.py"
 SUBCOMMANDS = {
     NAV_EVAL: ["eval", "shield", "curve", "summary", "motion", "reach", "probe", "actor"],
-    "letterworld_ltl.py": ["eval", "curve", "automata"],
+    "deepltl_finite.py": ["eval", "curve", "automata"],
 }
 HELPS = [[s] for s in SCRIPTS] + [[s, c] for s, cs in SUBCOMMANDS.items() for c in cs]
 GRID_CKPT = "checkpoints/letter.pt"

@@ -39,3 +39,20 @@ def test_the_planner_runs_plans_of_assignments_and_shields_them():
     assert planner.history[1][0].sequence == (Conjunction(("blue", "green")),)
     # red falsifies the first task before green & blue & aqua: its option is shielded
     assert agent.space.index(Literal("red")) in planner.unsafe[0]
+
+
+def test_kappa_is_fitted_on_flatworlds_sampled_one_step_labels():
+    from fdo.envs.flat import BatchedFlatWorld, label_masks
+    from fdo.envs.flat.world import DIRECTIONS, STEP
+    from fdo.planner.safety import calibrate_kappa
+
+    obs, after = BatchedFlatWorld(1).one_step(400, np.random.default_rng(0))
+    assert obs.shape == (400, 2) and after.shape == (400, 9)
+    assert (label_masks(obs.astype(np.float64)) == 0).all()  # starts where nothing holds
+    expect = label_masks((obs[:, None].astype(np.float64) + DIRECTIONS * STEP).reshape(-1, 2))
+    assert np.array_equal(after.ravel(), expect)
+    assert (after != 0).any(1).mean() > 0.3  # half are drawn next to a circle
+    config = preset("flatworld", hidden=(16, 16), gcn_steps=1)
+    agent = DQNAgent(config, (2,), 9, PROPOSITIONS, assignments=world_assignments(ASSIGNMENTS))
+    kappa, precision, recall = calibrate_kappa(agent, "flatworld", layouts=2)
+    assert np.isfinite(kappa) and 0 <= precision <= 1 and 0 <= recall <= 1

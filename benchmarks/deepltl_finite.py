@@ -1,23 +1,26 @@
-"""LetterWorld LTL tasks beside the peers: DeepLTL's five finite tasks and LTL2Action's families.
+"""DeepLTL's finite tasks beside the peers: its five LetterWorld tasks (and LTL2Action's
+families), its five FlatWorld tasks.
 
-Headline (three evaluation seeds no tuning used, 500 episodes per task and seed, per-episode
-files beside the table):
+Headline (three evaluation seeds no tuning used, per-episode files beside the table):
 
-    .venv/bin/python benchmarks/letterworld_ltl.py eval --checkpoint checkpoints/letterworld.pt \\
+    .venv/bin/python benchmarks/deepltl_finite.py eval --checkpoint checkpoints/letterworld.pt \\
         --out docs/results/letterworld --seeds 1001 1002 1003 --episodes 500
+    .venv/bin/python benchmarks/deepltl_finite.py eval --world flatworld \\
+        --checkpoint checkpoints/flatworld.pt --out docs/results/flatworld --episodes 200
 
 Learning curve of a run and its wall-clock to solution (each snapshot of ``fdo train
 --snapshot-every N`` on the five tasks; development seed 7, 100 episodes per task):
 
-    .venv/bin/python benchmarks/letterworld_ltl.py curve --run RUN --out docs/results/letterworld
+    .venv/bin/python benchmarks/deepltl_finite.py curve --run RUN --out docs/results/letterworld
 
-Automaton sizes and build times (the five tasks, 500 draws of each family):
+Automaton sizes and build times (the LetterWorld tasks, 500 draws of each family):
 
-    .venv/bin/python benchmarks/letterworld_ltl.py automata
+    .venv/bin/python benchmarks/deepltl_finite.py automata
 
 ``eval`` writes ``<task>-<seed>.json`` (``fdo eval --json`` files) and ``summary.md``; ``curve``
 writes ``curve.csv``, ``curve.png`` and prints the first snapshot at which every task reaches
-success 0.95 with the run's wall-clock seconds at that step (from its ``progress.csv``).
+success 0.95 with the run's wall-clock seconds at that step (from its ``progress.csv``). In
+FlatWorld "optimal steps" is a lower bound (`fdo.envs.flat.bound`), not the optimum.
 """
 
 from __future__ import annotations
@@ -34,13 +37,24 @@ from _peers import peer_cells
 
 from fdo.agents import load_agent
 from fdo.evaluate.zero_shot import eval_settings, evaluate, write_records
-from fdo.logic import DEEPLTL_LETTER
+from fdo.logic import DEEPLTL_FLAT, DEEPLTL_LETTER
 from fdo.planner import PlannerConfig
 
-ENV = "fdo/LetterWorld-v0"
-TASKS = {f"deepltl-{i + 1}": "ltl:" + t for i, t in enumerate(DEEPLTL_LETTER)}
-FAMILIES = {name: name for name in ("ltl2action-eventually", "ltl2action-until")}
-PEERS = peer_cells("letterworld")  # DeepLTL, GCRL-LTL, LTL2Action: success / steps (peers.json)
+WORLDS = {  # env, its tasks, the families run beside them, the peers' table (peers.json)
+    "letterworld": (
+        "fdo/LetterWorld-v0",
+        {f"deepltl-{i + 1}": "ltl:" + t for i, t in enumerate(DEEPLTL_LETTER)},
+        {name: name for name in ("ltl2action-eventually", "ltl2action-until")},
+        "LetterWorld",
+    ),
+    "flatworld": (
+        "fdo/FlatWorld-v0",
+        {f"deepltl-flat-{i + 1}": "ltl:" + t for i, t in enumerate(DEEPLTL_FLAT)},
+        {},
+        "FlatWorld",
+    ),
+}
+ENV, TASKS, FAMILIES, _ = WORLDS["letterworld"]
 
 
 def _ci(x) -> tuple[float, float]:
@@ -64,18 +78,20 @@ def _row(name: str, text: str, records: list) -> dict:
 
 
 def cmd_eval(args) -> None:
+    env, tasks, families, title = WORLDS[args.world]
+    peers_of = peer_cells(args.world)  # DeepLTL, GCRL-LTL, LTL2Action: success / steps
     agent = load_agent(args.checkpoint)
     planner = PlannerConfig.for_agent(agent)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rows, per_seed = [], {}
-    for name, text in {**TASKS, **FAMILIES}.items():
+    for name, text in {**tasks, **families}.items():
         pooled = []
         for seed in args.seeds:
             t0 = time.time()
-            records = evaluate(agent, ENV, text, args.episodes, seed, planner=planner)
+            records = evaluate(agent, env, text, args.episodes, seed, planner=planner)
             settings = eval_settings(
-                agent, args.checkpoint, ENV, text, args.episodes, seed, planner
+                agent, args.checkpoint, env, text, args.episodes, seed, planner
             )
             write_records(out / f"{name}-{seed}.json", settings, records)
             pooled += records
@@ -84,20 +100,22 @@ def cmd_eval(args) -> None:
             print(f"{name} seed {seed}: success {s:.3f} ({time.time() - t0:.0f} s)", flush=True)
         rows.append(_row(name, text, pooled))
     lines = [
-        f"# LetterWorld LTL tasks: `{args.checkpoint}`",
+        f"# {title} LTL tasks: `{args.checkpoint}`",
         "",
-        f"Command: `python benchmarks/letterworld_ltl.py eval --checkpoint {args.checkpoint} "
+        f"Command: `python benchmarks/deepltl_finite.py eval --world {args.world} "
+        f"--checkpoint {args.checkpoint} "
         f"--seeds {' '.join(map(str, args.seeds))} --episodes {args.episodes}`; planner "
         f"{planner.to_dict()}. Success and optimality: mean ± 95% CI over all episodes; steps: "
-        "mean over successful episodes (as the peers count them), beside the exact optimum of "
-        "those episodes. Per seed: success of each seed.",
+        "mean over successful episodes (as the peers count them), beside the "
+        + ("exact optimum" if args.world == "letterworld" else "lower bound (not the optimum)")
+        + " of those episodes. Per seed: success of each seed.",
         "",
         "| task | success | steps | optimal steps | optimality | per seed | DeepLTL | GCRL-LTL "
         "| LTL2Action |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
-        peers = PEERS.get(r["name"], ("", "", ""))
+        peers = peers_of.get(r["name"], ("", "", ""))
         task = r["task"].removeprefix("ltl:").replace("|", "\\|")
         seeds = " / ".join(f"{s:.3f}" for s in per_seed[r["name"]])
         lines.append(
@@ -117,6 +135,7 @@ def _wall_clock(run: Path) -> list[tuple[int, float]]:
 
 
 def cmd_curve(args) -> None:
+    env, tasks, _, title = WORLDS[args.world]
     run, out = Path(args.run), Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     clock = _wall_clock(run)
@@ -130,8 +149,8 @@ def cmd_curve(args) -> None:
         planner = PlannerConfig.for_agent(agent)
         seconds = np.interp(steps, [c[0] for c in clock], [c[1] for c in clock])
         row = {"env_steps": steps, "seconds": round(float(seconds), 1)}
-        for name, text in TASKS.items():
-            records = evaluate(agent, ENV, text, args.episodes, args.seed, planner=planner)
+        for name, text in tasks.items():
+            records = evaluate(agent, env, text, args.episodes, args.seed, planner=planner)
             row[name] = round(float(np.mean([r.success for r in records])), 3)
             won = [r.steps for r in records if r.success]
             row[name + "-steps"] = round(float(np.mean(won)), 1) if won else ""
@@ -141,7 +160,7 @@ def cmd_curve(args) -> None:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    solved = next((r for r in rows if all(r[n] >= 0.95 for n in TASKS)), None)
+    solved = next((r for r in rows if all(r[n] >= 0.95 for n in tasks)), None)
     if solved:
         print(
             f"every task >= 0.95 first at {solved['env_steps']:,} env steps, "
@@ -156,12 +175,12 @@ def cmd_curve(args) -> None:
 
     fig, ax = plt.subplots(figsize=(7, 4))
     x = [r["env_steps"] / 1e6 for r in rows]
-    for i, (name, text) in enumerate(TASKS.items()):
+    for i, (name, text) in enumerate(tasks.items()):
         ax.plot(x, [r[name] for r in rows], marker="o", label=f"{i + 1}: {text[4:]}")
     ax.axhline(0.95, color="grey", lw=0.8, ls="--")
     ax.set_xlabel("env steps (M)")
     ax.set_ylabel(f"success ({args.episodes} episodes, seed {args.seed})")
-    ax.set_title("FDO on LetterWorld, DeepLTL's five tasks (zero-shot)")
+    ax.set_title(f"FDO on {title}, DeepLTL's five tasks (zero-shot)")
     ax.legend(fontsize=6, loc="lower right")
     fig.tight_layout()
     fig.savefig(out / "curve.png", dpi=120)
@@ -207,11 +226,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     e = sub.add_parser("eval")
+    e.add_argument("--world", choices=sorted(WORLDS), default="letterworld")
     e.add_argument("--checkpoint", default="checkpoints/letterworld.pt")
     e.add_argument("--out", default="docs/results/letterworld")
     e.add_argument("--seeds", type=int, nargs="+", default=[1001, 1002, 1003])
     e.add_argument("--episodes", type=int, default=500)
     c = sub.add_parser("curve")
+    c.add_argument("--world", choices=sorted(WORLDS), default="letterworld")
     c.add_argument("--run", required=True)
     c.add_argument("--out", default="docs/results/letterworld")
     c.add_argument("--seed", type=int, default=7)
