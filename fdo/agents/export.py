@@ -71,9 +71,7 @@ class Exportable:
                 tuple(int(x) for x in data["obs_shape"]),
                 int(data["n_actions"]),
                 tuple(str(p) for p in data["propositions"]),
-                assignments=tuple(
-                    tuple(str(p) for p in a) for a in data.get("assignments") or ()
-                ),
+                assignments=tuple(tuple(str(p) for p in a) for a in data.get("assignments") or ()),
                 **cls.build_kwargs(data),
             )
         except (KeyError, TypeError, ValueError, AttributeError, RuntimeError) as err:
@@ -122,7 +120,8 @@ def _check_extra(name: str, value):
 
 class AgentBase(Exportable, torch.nn.Module):
     """What every agent is built from: ``cls(config, obs_shape, n_actions, propositions,
-    assignments=(), device=None, **extras)``; a kind of agent says what it is for (``OPTIONS``, ``VECTOR_OBS``)
+    assignments=(), device=None, **extras)``; a kind of agent says what it is for
+    (``OPTIONS``, ``VECTOR_OBS``)
     and builds its nets in `build` (``extras``: what its ``build_kwargs`` reads from a file),
     on the CPU, then moved to ``device`` if one is given (``auto``, ``cpu``, ``cuda``). Option
     agents also get the subgoal set G of the propositions (``space``,

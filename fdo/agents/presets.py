@@ -33,41 +33,22 @@ _NAVIGATION = dict(
     entropy_std_cap=1.0,
 )
 
+_ROOM = dict(total_steps=3_000_000, q_update_every=5, v_update_every=5,
+             target_update_every=1500, her_ratio=1.0, lr=2e-4)  # fmt: skip
+
 TRAIN_PRESETS: dict[str, dict] = {
     # Table 2's Letter values (the defaults) and this project's budget (held to its targets)
     "letter": dict(env="letter", total_steps=2_000_000),
     "letterworld": dict(env="letterworld", total_steps=2_000_000),
-    # Table 2's Room values and this project's budget
-    "room": dict(
-        env="room",
-        total_steps=3_000_000,
-        q_update_every=5,
-        v_update_every=5,
-        target_update_every=1500,
-        her_ratio=1.0,
-        lr=2e-4,
-    ),
-    # Room seen from the agent (fdo/RoomEgo-v0): the Room values, another observation
-    "room-ego": dict(
-        env="room-ego",
-        total_steps=3_000_000,
-        q_update_every=5,
-        v_update_every=5,
-        target_update_every=1500,
-        her_ratio=1.0,
-        lr=2e-4,
-    ),
+    # Table 2's Room values and this project's budget; Room seen from the agent
+    # (fdo/RoomEgo-v0): the same values, another observation
+    **{name: dict(env=name, **_ROOM) for name in ("room", "room-ego")},
     # The long-horizon Letter maps of A.6 (8 letters, each twice; n x n tori): Letter's values,
     # the paper's 10M steps (Figure 9 evaluates at 3M, 5M and 10M) and A.6's task family.
-    "letter10": dict(
-        env="letter10", total_steps=10_000_000, eval_tasks=("long:4", "long:6", "long:8")
-    ),
-    "letter15": dict(
-        env="letter15", total_steps=10_000_000, eval_tasks=("long:4", "long:6", "long:8")
-    ),
-    "letter20": dict(
-        env="letter20", total_steps=10_000_000, eval_tasks=("long:4", "long:6", "long:8")
-    ),
+    **{
+        name: dict(env=name, total_steps=10_000_000, eval_tasks=("long:4", "long:6", "long:8"))
+        for name in ("letter10", "letter15", "letter20")
+    },
     # DeepLTL's FlatWorld (Discrete(9) moves of a point among overlapping circles): Table 2's
     # DQN values with a wider MLP for the position, a 500-step episode and this project's
     # budget (at most 5M steps; DeepLTL trains 15M).

@@ -16,6 +16,32 @@ def refuse_actions(a: np.ndarray, bad: np.ndarray, expected: str) -> None:
         raise ValueError(f"invalid actions {shown}{more} (dtype {a.dtype}); {expected}")
 
 
+def checked_actions(a: np.ndarray, n: int, num_envs: int) -> np.ndarray:
+    """``a`` as int64 actions if it holds one valid action in ``0..n-1`` per env, else
+    ValueError naming the bad ones and the allowed range (the slow path of a discrete world's
+    ``step``): booleans and numbers of another type (even ``2.0``) are no actions."""
+    B = num_envs
+    expected = f"expected one integer action in 0..{n - 1} per env"
+    if a.shape != (B,):
+        raise ValueError(f"actions must have shape ({B},), got {a.shape}; {expected}")
+    if a.dtype.kind in "iu":
+        bad = np.flatnonzero((a < 0) | (a >= n))
+    elif a.dtype.kind == "b":
+        bad = np.arange(B)  # True/False are no actions
+    else:
+        try:
+            x = a.astype(np.float64)
+        except (TypeError, ValueError):
+            bad = np.arange(B)
+        else:
+            with np.errstate(invalid="ignore"):
+                bad = np.flatnonzero(~((x >= 0) & (x < n) & (x == np.floor(x))))
+            if not len(bad):  # whole numbers of another type, e.g. 2.0
+                bad = np.arange(B)
+    refuse_actions(a, bad, expected)
+    return a.astype(np.int64)
+
+
 def fixed_layouts(
     world, seed: int | None, layouts: Sequence | None, check: Callable
 ) -> list | None:

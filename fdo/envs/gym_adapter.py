@@ -146,7 +146,8 @@ class GymBatch:
         for s in sets:
             if not s <= set(self.propositions):
                 raise ValueError(
-                    f"{self.env_id}: label_sets names {', '.join(sorted(s - set(self.propositions)))}, "
+                    f"{self.env_id}: label_sets names "
+                    f"{', '.join(sorted(s - set(self.propositions)))}, "
                     f"not among its propositions ({', '.join(self.propositions)})"
                 )
         if self.single_label and any(len(s) > 1 for s in sets):

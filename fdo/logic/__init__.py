@@ -10,6 +10,8 @@ extra). Every kind speaks the task protocol of `fdo.logic.task` (status, advance
 accepting visits, candidates, falsifying), the one way tasks reach the rest of fdo.
 """
 
+from types import ModuleType as _ModuleType
+
 from fdo.logic.ltl.automaton import (
     Automaton,
     AutomatonTask,
@@ -69,9 +71,9 @@ from fdo.logic.ttl.formula import (
     nesting,
     propositions,
     seq,
+    size,
     subgoal_names,
     subgoal_of,
-    size,
 )
 from fdo.logic.ttl.ltlf import to_ltlf
 from fdo.logic.ttl.parser import parse
@@ -109,80 +111,10 @@ def clear_caches() -> None:
         cached.cache_clear()
 
 
-__all__ = [
-    "DEEPLTL_FLAT",
-    "DEEPLTL_FLAT_INFINITE",
-    "DEEPLTL_LETTER",
-    "DEEPLTL_LETTER_INFINITE",
-    "DEEPLTL_ZONES_INFINITE",
-    "DEEPLTL_ZONES",
-    "FALSE",
-    "LTL",
-    "LTL_FAMILIES",
-    "TASK_SETS",
-    "Automaton",
-    "AutomatonTask",
-    "BuchiAutomaton",
-    "BuchiTask",
-    "Candidate",
-    "NotCoSafe",
-    "Status",
-    "Task",
-    "accepts_lasso",
-    "advance",
-    "candidates",
-    "falsifying",
-    "is_accepted",
-    "is_infinite",
-    "is_open",
-    "is_rejected",
-    "to_buchi",
-    "ReachAvoid",
-    "is_ltl",
-    "nnf",
-    "parse_ltl",
-    "parse_task",
-    "sample_ltl2action_eventually",
-    "sample_ltl2action_until",
-    "task_of",
-    "to_automaton",
-    "MAX_NESTING",
-    "P_NEGATED",
-    "TRUE",
-    "AnyOf",
-    "Choice",
-    "Conjunction",
-    "Constant",
-    "Formula",
-    "FormulaError",
-    "Literal",
-    "LiteralLike",
-    "Reach",
-    "Sequence",
-    "Until",
-    "any_of",
-    "choice",
-    "subgoal_names",
-    "subgoal_of",
-    "clear_caches",
-    "decompose",
-    "depth",
-    "family_sampler",
-    "implies",
-    "is_family",
-    "literals",
-    "nesting",
-    "parse",
-    "progress",
-    "propositions",
-    "sample_dnf",
-    "sample_long_horizon",
-    "sample_recursive",
-    "sample_sequence",
-    "satisfies",
-    "seq",
-    "simplify",
-    "size",
-    "to_ltlf",
-    "unsafe_symbols",
-]
+# everything imported above and `clear_caches`: the submodules' names are listed once, where
+# they are defined
+__all__ = sorted(
+    name
+    for name, value in dict(globals()).items()
+    if not name.startswith("_") and not isinstance(value, _ModuleType)
+)

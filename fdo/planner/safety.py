@@ -66,9 +66,7 @@ def label_sets(space) -> tuple[frozenset[str], ...] | None:
     return tuple(singles + [frozenset(a) for a in space.assignments])
 
 
-def avoided_subgoals(
-    formula: Task, space, setbacks: bool = True
-) -> list[Literal | Conjunction]:
+def avoided_subgoals(formula: Task, space, setbacks: bool = True) -> list[Literal | Conjunction]:
     """The subgoals whose reaching the low level must prevent, as subgoals of ``space`` (the
     shield asks their options' critics, Q_g(s, a; empty)).
 

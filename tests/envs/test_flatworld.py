@@ -274,7 +274,9 @@ def test_the_step_bound_never_exceeds_a_real_path():
             want = {goal} if isinstance(goal, str) else set(goal)
             while not want <= symbols_of(label_masks(pos[None])[0], PROPOSITIONS):
                 d = np.array([tx, ty]) - pos
-                pos = pos + 0.08 * d / max(np.linalg.norm(d), 1e-9) * min(1.0, np.linalg.norm(d) / 0.08)
+                pos = pos + 0.08 * d / max(np.linalg.norm(d), 1e-9) * min(
+                    1.0, np.linalg.norm(d) / 0.08
+                )
                 steps += 1
             bound = step_lower_bound(start, [[(goal,)]])
             assert 1 <= bound <= steps, (start, goal)

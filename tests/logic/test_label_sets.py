@@ -39,7 +39,10 @@ def test_a_finite_task_plans_through_assignments():
 def test_an_infinite_task_unrolls_its_cycle_of_assignments():
     pytest.importorskip("spot")
     got = plans("ltl:GF (blue & green) & GF (red & magenta)")
-    assert ("magenta & red", "blue & green") * 3 in got or ("blue & green", "magenta & red") * 3 in got
+    assert ("magenta & red", "blue & green") * 3 in got or (
+        "blue & green",
+        "magenta & red",
+    ) * 3 in got
     for p in plans("ltl:GF (aqua & blue) & GF red & GF yellow & G !green"):
         assert not any("green" in g.split(" & ") for g in p)
 

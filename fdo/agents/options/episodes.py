@@ -17,13 +17,26 @@ import torch
 from fdo.agents.base import to_tensor
 from fdo.agents.options.curriculum import choose_sequences
 from fdo.agents.options.rows import hindsight_sequence
-from fdo.agents.options.subgoals import remaining
+from fdo.agents.options.subgoals import remaining, world_assignments
 from fdo.envs.labels import masks_of_indices
 
 
 class OptionEpisodes:
     """A mixin before an option learner's layer (``class T(OptionEpisodes, OffPolicyTrainer)``);
     the learner's agent has a ``space`` (`fdo.agents.options.subgoals.SubgoalSpace`)."""
+
+    def build_agent(self, agent_class, **extras):
+        """The learner's agent of ``agent_class``, over the world's propositions and the
+        assignments of its ``label_sets`` (a world of one proposition per step has none), with
+        its subgoal set as ``self.space``."""
+        w = self.world
+        assignments = world_assignments(getattr(w, "label_sets", None))
+        agent = agent_class(
+            self.config, w.observation_shape, self.n_actions, w.propositions,
+            assignments=assignments, **extras,
+        )  # fmt: skip
+        self.space = agent.space
+        return agent
 
     def make_episode_arrays(self) -> None:
         B, pad = self.config.num_envs, self.space.pad

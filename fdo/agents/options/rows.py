@@ -114,8 +114,9 @@ def hindsight_sequence(
     satisfy (A.10 HER), or None if the episode reached no letter at all.
 
     Built left to right: each next subgoal is drawn among the literals (and, in a world with
-    assignments, the assignments) reached after the previous one, and is placed at its *first* reach, so that the option switches of the
-    relabelled episode are exactly the ones an agent following it would have made.
+    assignments, the assignments) reached after the previous one, and is placed at its *first*
+    reach, so that the option switches of the relabelled episode are exactly the ones an agent
+    following it would have made.
     """
     labels = np.asarray(labels, dtype=np.int64)  # label masks (fdo.envs.labels)
     events = np.flatnonzero(labels != 0)

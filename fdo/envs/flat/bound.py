@@ -2,13 +2,13 @@
 
 A subgoal is met where its colours hold: a colour holds inside any of its circles, several
 colours inside the intersection of one circle of each. The distance from a point to such an
-intersection is at least its distance to each circle, and the distance between two
-intersections at least the gap between any circle of one and any circle of the other (zero
-where they overlap; circles that do not pairwise overlap meet nowhere); a tour of the subgoals in order is at least the sum of those gaps,
-minimised over the circles chosen for each subgoal (a shortest path over the sequence). One
-step moves `STEP`, so the bound is that length over `STEP`, rounded up, and at least one step.
-It is a bound, not the optimum: the optimum's path may bend around circles the task avoids,
-and an intersection may lie farther than its circles' gaps say.
+intersection is at least its distance to each circle, and the distance between two intersections
+at least the gap between any circle of one and any circle of the other (zero where they overlap;
+circles that do not pairwise overlap meet nowhere); a tour of the subgoals in order is at least
+the sum of those gaps, minimised over the circles chosen for each subgoal (a shortest path over
+the sequence). One step moves `STEP`, so the bound is that length over `STEP`, rounded up, and
+at least one step. It is a bound, not the optimum: the optimum's path may bend around circles
+the task avoids, and an intersection may lie farther than its circles' gaps say.
 """
 
 from __future__ import annotations
@@ -72,7 +72,9 @@ def tour_length(start: np.ndarray, sequence: Sequence[Sequence[Option]]) -> floa
     return min(cost)
 
 
-def step_lower_bound(start: np.ndarray, sequences: Sequence[Sequence[Sequence[Option]]]) -> int | None:
+def step_lower_bound(
+    start: np.ndarray, sequences: Sequence[Sequence[Sequence[Option]]]
+) -> int | None:
     """The fewest steps any trace from ``start`` can take to meet one of ``sequences`` in order
     (module docstring), None if none can be met; 0 for an empty sequence."""
     best = None

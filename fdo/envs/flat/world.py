@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from fdo.envs.batching import fixed_layouts, refuse_actions, reset_mask
+from fdo.envs.batching import checked_actions, fixed_layouts, reset_mask
 from fdo.envs.labels import check_propositions, symbols_of
 
 BOUND = 2.0
@@ -261,17 +261,8 @@ class BatchedFlatWorld:
         return pos.astype(np.float32), self._labels.copy()
 
     def _checked_actions(self, a: np.ndarray) -> np.ndarray:
-        """``a`` as int64 actions if it holds one valid action per env, else ValueError."""
-        n, B = self.n_actions, self.num_envs
-        expected = f"expected one integer action in 0..{n - 1} per env"
-        if a.shape != (B,):
-            raise ValueError(f"actions must have shape ({B},), got {a.shape}; {expected}")
-        if a.dtype.kind in "iu":
-            bad = np.flatnonzero((a < 0) | (a >= n))
-        else:  # booleans, floats (even 2.0), objects: no actions
-            bad = np.arange(B)
-        refuse_actions(a, bad, expected)
-        return a.astype(np.int64)
+        """``a`` as int64 actions, or ValueError naming the bad ones (`checked_actions`)."""
+        return checked_actions(a, self.n_actions, self.num_envs)
 
     def observe(self) -> np.ndarray:
         """Observations ``(B, 2)`` float32: every agent's position."""

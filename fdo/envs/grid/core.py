@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from fdo.envs.batching import fixed_layouts, refuse_actions, reset_mask
+from fdo.envs.batching import checked_actions, fixed_layouts, reset_mask
 from fdo.envs.grid import render
 from fdo.envs.grid.layout import KEY_COLOURS as KEY_COLOURS  # re-exported
 from fdo.envs.grid.layout import Cell, Layout, layout_from_dict
@@ -228,28 +228,8 @@ class BatchedGridWorld(abc.ABC):
         return self._observe_global(self._state), self._mask[self._state]
 
     def _checked_actions(self, a: np.ndarray) -> np.ndarray:
-        """``a`` as int64 actions if it holds one valid action per env, else ValueError naming
-        the bad ones and the allowed range (the slow path of ``step``)."""
-        n, B = self.n_actions, self.num_envs
-        expected = f"expected one integer action in 0..{n - 1} per env"
-        if a.shape != (B,):
-            raise ValueError(f"actions must have shape ({B},), got {a.shape}; {expected}")
-        if a.dtype.kind in "iu":
-            bad = np.flatnonzero((a < 0) | (a >= n))
-        elif a.dtype.kind == "b":
-            bad = np.arange(B)  # True/False are no actions
-        else:
-            try:
-                x = a.astype(np.float64)
-            except (TypeError, ValueError):
-                bad = np.arange(B)
-            else:
-                with np.errstate(invalid="ignore"):
-                    bad = np.flatnonzero(~((x >= 0) & (x < n) & (x == np.floor(x))))
-                if not len(bad):  # whole numbers of another type, e.g. 2.0
-                    bad = np.arange(B)
-        refuse_actions(a, bad, expected)
-        return a.astype(np.int64)
+        """``a`` as int64 actions, or ValueError naming the bad ones (`checked_actions`)."""
+        return checked_actions(a, self.n_actions, self.num_envs)
 
     def observe(self) -> np.ndarray:
         """Observations ``(B, C, H, W)`` uint8 of the current states."""

@@ -44,7 +44,7 @@ from itertools import product
 import numpy as np
 
 from fdo.logic.ltl.dfa import _acceptance, _explore, _minimise
-from fdo.logic.ltl.events import MAX_SUBSET_PROPS, EventIndex, alphabet
+from fdo.logic.ltl.events import MAX_SUBSET_PROPS, EventIndex, alphabet, vocabulary_of
 from fdo.logic.ltl.progress import (
     MAX_WORK,
     _Budget,
@@ -111,18 +111,10 @@ class Automaton(EventIndex):
     mentioned: tuple[str, ...] = field(init=False)
 
     def __post_init__(self) -> None:
-        self.mentioned = tuple(sorted(atoms(self.formula)))
-        self._index = {e: i for i, e in enumerate(self.events)}
-        self._key = (str(self.formula), self.vocabulary, self.single_event)
+        self.index_events()
         self._distance = self._distances()
         self._edges: dict[tuple[int, int], ReachAvoid] = {}
         self._inclusion: np.ndarray | None = None
-
-    def __eq__(self, other) -> bool:
-        return isinstance(other, Automaton) and self._key == other._key
-
-    def __hash__(self) -> int:
-        return hash(self._key)
 
     def __repr__(self) -> str:
         return f"Automaton({str(self.formula)!r}, {self.n_states} states)"
@@ -294,13 +286,7 @@ def to_automaton(
     prefix raises `FormulaError` saying why."""
     f = parse_ltl(formula) if isinstance(formula, str) else formula
     mentioned = atoms(f)
-    vocabulary = tuple(sorted(mentioned)) if propositions is None else tuple(propositions)
-    unknown = sorted(mentioned - set(vocabulary))
-    if unknown:
-        raise ValueError(
-            f"the task names {', '.join(map(repr, unknown))}, not among the propositions "
-            f"{', '.join(vocabulary)}"
-        )
+    vocabulary = vocabulary_of(mentioned, propositions)
     automaton = _build(f, vocabulary, bool(single_event))
     if cosafe and automaton.residuals[automaton.initial] == "false":
         raise FormulaError(f"{str(f)!r} can never be satisfied")

@@ -68,16 +68,8 @@ class BuchiAutomaton(EventIndex):
     mentioned: tuple[str, ...] = field(init=False)
 
     def __post_init__(self) -> None:
-        self.mentioned = tuple(sorted(atoms(self.formula)))
-        self._index = {e: i for i, e in enumerate(self.events)}
-        self._key = (str(self.formula), self.vocabulary, self.single_event)
+        self.index_events()
         self._distance = self._distances()
-
-    def __eq__(self, other) -> bool:
-        return isinstance(other, BuchiAutomaton) and self._key == other._key
-
-    def __hash__(self) -> int:
-        return hash(self._key)
 
     def __repr__(self) -> str:
         return f"BuchiAutomaton({str(self.formula)!r}, {self.n_nodes} nodes)"
@@ -153,8 +145,14 @@ class BuchiAutomaton(EventIndex):
             if not self.single_event:
                 taken = [(self.events[e], set(outs)) for e, outs in rows if self.events[e]]
                 rows = [
-                    (e, [o for o in outs if not any(f < self.events[e] and o in got
-                                                    for f, got in taken)])
+                    (
+                        e,
+                        [
+                            o
+                            for o in outs
+                            if not any(f < self.events[e] and o in got for f, got in taken)
+                        ],
+                    )
                     for e, outs in rows
                 ]
             cache[p] = rows

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from itertools import product
 
+from fdo.logic.ltl.syntax import atoms
 from fdo.logic.ttl.formula import FormulaError
 
 MAX_SINGLE_EVENT_PROPS = 64
@@ -36,9 +37,35 @@ def alphabet(mentioned, single_event: bool) -> tuple[frozenset[str], ...]:
     )
 
 
+def vocabulary_of(mentioned, propositions) -> tuple[str, ...]:
+    """The vocabulary of a task that mentions ``mentioned``, in a world with ``propositions``
+    (None: the mentioned ones, sorted); ValueError naming what the world lacks."""
+    vocabulary = tuple(sorted(mentioned)) if propositions is None else tuple(propositions)
+    unknown = sorted(set(mentioned) - set(vocabulary))
+    if unknown:
+        raise ValueError(
+            f"the task names {', '.join(map(repr, unknown))}, not among the propositions "
+            f"{', '.join(vocabulary)}"
+        )
+    return vocabulary
+
+
 class EventIndex:
-    """``event(true_props)``: the index of a step's event, for an automaton with ``events``,
-    ``mentioned`` and ``single_event`` (set ``_index`` in its ``__post_init__``)."""
+    """``event(true_props)``: the index of a step's event, for an automaton with ``formula``,
+    ``vocabulary``, ``events`` and ``single_event``; `index_events` (from its
+    ``__post_init__``) sets ``mentioned`` and the lookup. Two automata of one kind are equal
+    when they are of the same formula over the same events."""
+
+    def index_events(self) -> None:
+        self.mentioned = tuple(sorted(atoms(self.formula)))
+        self._index = {e: i for i, e in enumerate(self.events)}
+        self._key = (str(self.formula), self.vocabulary, self.single_event)
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and self._key == other._key
+
+    def __hash__(self) -> int:
+        return hash(self._key)
 
     def event(self, true_props) -> int:
         """The event index of a step whose true propositions are ``true_props``."""
@@ -51,4 +78,10 @@ class EventIndex:
         return self._index[mine]
 
 
-__all__ = ["MAX_SINGLE_EVENT_PROPS", "MAX_SUBSET_PROPS", "EventIndex", "alphabet"]
+__all__ = [
+    "MAX_SINGLE_EVENT_PROPS",
+    "MAX_SUBSET_PROPS",
+    "EventIndex",
+    "alphabet",
+    "vocabulary_of",
+]

@@ -25,6 +25,7 @@ import numpy as np
 
 from fdo.logic.ltl.automaton import AutomatonTask, NotCoSafe, task_of, to_automaton
 from fdo.logic.ltl.buchi import BuchiTask, CoSafe, to_buchi
+from fdo.logic.ltl.events import vocabulary_of
 from fdo.logic.ltl.syntax import LTL, atoms, nnf, parse_ltl
 from fdo.logic.ttl.formula import FormulaError
 from fdo.logic.ttl.parser import parse
@@ -139,14 +140,7 @@ def infinite_task(
     single_event: bool = True,
 ) -> BuchiTask:
     """The infinite-horizon task of ``formula`` (`fdo.logic.ltl.buchi`) at its start."""
-    mentioned = atoms(formula)
-    vocabulary = tuple(sorted(mentioned)) if vocabulary is None else tuple(vocabulary)
-    unknown = sorted(mentioned - set(vocabulary))
-    if unknown:
-        raise ValueError(
-            f"the task names {', '.join(map(repr, unknown))}, not among the propositions "
-            f"{', '.join(vocabulary)}"
-        )
+    vocabulary = vocabulary_of(atoms(formula), vocabulary)
     automaton = to_buchi(formula, vocabulary, single_event, finite_ok)
     return BuchiTask(automaton, frozenset((automaton.initial,)))
 

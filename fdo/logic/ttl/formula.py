@@ -105,7 +105,9 @@ class Conjunction:
 
     def __post_init__(self) -> None:
         if len(self.names) < 2 or tuple(sorted(set(self.names))) != tuple(self.names):
-            raise ValueError(f"a conjunction names two or more sorted propositions, not {self.names!r}")
+            raise ValueError(
+                f"a conjunction names two or more sorted propositions, not {self.names!r}"
+            )
         for name in self.names:
             _check_name(name)
 

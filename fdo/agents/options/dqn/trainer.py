@@ -24,7 +24,6 @@ from fdo.agents.off_policy.replay import EpisodeReplay
 from fdo.agents.options.dqn.agent import DQNAgent
 from fdo.agents.options.episodes import OptionEpisodes
 from fdo.agents.options.rows import episode_rows
-from fdo.agents.options.subgoals import world_assignments
 from fdo.agents.options.targets import (
     clip_target,
     myopic_reward,
@@ -40,16 +39,7 @@ class DQNTrainer(OptionEpisodes, OffPolicyTrainer):
     """Algorithm 1: future-dependent options, their multi-step value, curriculum and HER."""
 
     def make_agent(self) -> DQNAgent:
-        w = self.world
-        agent = DQNAgent(
-            self.config,
-            w.observation_shape,
-            self.n_actions,
-            w.propositions,
-            assignments=world_assignments(getattr(w, "label_sets", None)),
-        )
-        self.space = agent.space
-        return agent
+        return self.build_agent(DQNAgent)
 
     def make_buffer(self) -> EpisodeReplay:
         w = self.world

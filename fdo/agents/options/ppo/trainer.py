@@ -35,7 +35,7 @@ from fdo.agents.on_policy.rollout import EPISODE_FIELDS, Rollout, as_tensor, sta
 from fdo.agents.options.episodes import OptionEpisodes
 from fdo.agents.options.ppo.agent import PPOAgent
 from fdo.agents.options.rows import episode_rows
-from fdo.agents.options.subgoals import remaining, world_assignments
+from fdo.agents.options.subgoals import remaining
 from fdo.agents.options.targets import clip_target, myopic_reward, v_target
 
 
@@ -44,18 +44,8 @@ class PPOTrainer(OptionEpisodes, OnPolicyTrainer):
     multi-step value, curriculum, the adversarial scheme and HER."""
 
     def make_agent(self) -> PPOAgent:
-        w = self.world
-        rings = w.subgoal_channels() if self.config.goal_planes else None
-        agent = PPOAgent(
-            self.config,
-            w.observation_shape,
-            self.n_actions,
-            w.propositions,
-            assignments=world_assignments(getattr(w, "label_sets", None)),
-            rings=rings,
-        )
-        self.space = agent.space
-        return agent
+        rings = self.world.subgoal_channels() if self.config.goal_planes else None
+        return self.build_agent(PPOAgent, rings=rings)
 
     def make_buffer(self) -> Rollout:
         c = self.config
