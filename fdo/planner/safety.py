@@ -13,6 +13,7 @@ action enters q"); training stores the fitted value with the agent, and the plan
 from __future__ import annotations
 
 from collections.abc import Iterable
+from functools import lru_cache
 from itertools import combinations
 
 import numpy as np
@@ -75,21 +76,21 @@ def avoided_subgoals(formula: Task, space, setbacks: bool = True) -> list[Litera
     (`label_sets`) is judged by itself (it falsifies the task, or sets it back); a bad label is
     avoided through the smallest part of it that every possible label holding it is bad for
     (``green`` when every label with green is; ``blue & green`` when ``blue`` alone is fine). A
-    falsifying label with no such part is avoided as itself (a proposition that some larger
-    label needs, say ``blue`` in ``!blue U (blue & green)``, is still avoided: the planner lets
-    the plan's own subgoal through, `exempt`); a setback with none is not avoided."""
+    bad label with no such part is avoided as itself, more than it needs: ``red`` in ``F
+    (orange & (!red U magenta))`` after orange, though ``{red, magenta}`` would do (measured:
+    without it an agent walks orange, red, orange, red... for 500 steps); the planner lets
+    the plan's own subgoal through (`exempt`)."""
     sets = label_sets(space)
     if sets is None:
         names = avoided_symbols(formula, space.propositions, setbacks)
         return [Literal(q) for q in sorted(names)]
-    now = formula.distance() if is_open(formula) else 0
-    bad, falsify = set(), set()
+    now = label_distance(formula, sets)
+    bad = set()
     for label in sets:
         after, visit = advance(formula, label)
         if is_rejected(after):
             bad.add(label)
-            falsify.add(label)
-        elif setbacks and not visit and is_open(after) and after.distance() > now:
+        elif setbacks and not visit and label_distance(after, sets) > now:
             bad.add(label)
     out: set[frozenset[str]] = set()
     for label in bad:
@@ -103,21 +104,43 @@ def avoided_subgoals(formula: Task, space, setbacks: bool = True) -> list[Litera
             ),
             None,
         )
-        if part is not None:
-            out.add(part)
-        elif label in falsify:
-            out.add(label)
+        out.add(label if part is None else part)
     kept = [a for a in out if not any(b < a for b in out)]  # covered by a smaller one
     return sorted((subgoal_of(a) for a in kept), key=str)
 
 
+@lru_cache(maxsize=1 << 14)
+def label_distance(task: Task, sets: tuple[frozenset[str], ...], limit: int = 12) -> int:
+    """The fewest steps of the world's labels ``sets`` (each step one of them, an empty step
+    free) from ``task`` to its next accepting visit: the task's own `distance` counts events
+    the world never shows (``{orange, magenta}`` in FlatWorld), so a setback is judged by
+    this one. ``limit`` if none is found that near (or the task is no longer open)."""
+    frontier, seen = {task}, {task}
+    for d in range(limit):
+        nxt = set()
+        for t in frontier:
+            if not is_open(t):
+                continue
+            for label in sets:
+                after, visit = advance(t, label)
+                if visit or not is_open(after) and not is_rejected(after):
+                    return d + 1
+                if is_open(after) and after not in seen:
+                    seen.add(after)
+                    nxt.add(after)
+        if not nxt:
+            break
+        frontier = nxt
+    return limit
+
+
 def exempt(avoid: list, subgoal) -> list:
-    """``avoid`` less what reaching ``subgoal`` (the plan's next) reaches by itself: a part of a
-    conjunction it needs, so that the shield does not forbid the plan's own goal."""
-    if not isinstance(subgoal, Conjunction):
+    """``avoid`` less what reaching ``subgoal`` (the plan's next) reaches by itself (it, or a
+    part of a conjunction it needs), so that the shield does not forbid the plan's own goal."""
+    if getattr(subgoal, "negated", False):
         return avoid
     need = subgoal_names(subgoal)
-    return [a for a in avoid if not subgoal_names(a) < need]
+    return [a for a in avoid if not subgoal_names(a) <= need]
 
 
 def default_kappa(gamma: float, step_cost: float, reward_final: float) -> float:
