@@ -2,7 +2,8 @@
 presets hold the per-world values of that table and the budgets this project trains with.
 
 Where the paper leaves a choice open, the field says what we chose; the measurements behind a
-choice are in docs/agent.md and docs/decisions.md, beside the setting's name.
+choice are in docs/agent.md, the learners' pages docs/methods/*.md and docs/decisions.md,
+beside the setting's name.
 """
 
 from __future__ import annotations
@@ -108,14 +109,15 @@ class TrainConfig:
     clip_targets: bool = True
     """Clip the Q and V targets to the returns an option can have, [-c / (1 - gamma), R_F - c],
     as HER does, so that bootstrapping cannot ratchet eq. 2's max above R_F. Not in the paper
-    (docs/agent.md, "Target clipping")."""
+    (docs/methods/options-dqn.md, "Target clipping")."""
     goal_planes: int = 0
     """Draw the first ``goal_planes`` subgoals the nets are conditioned on as extra inputs shared
     by all subgoals, so a net sees "my goal" the same way for every letter or colour: on the
     grids, input planes (1 on their cells) for the CNN; on Navigation, the subgoal colour's lidar
     ring (for a negated subgoal, the max over the rings it allows) beside the head's input, in
     the actor, the option critic and V (`fdo.nets.continuous.GoalRings`). Not in the paper (0 =
-    its A.9 architecture; docs/agent.md, "Networks" and "Goal rings"). Option: its own only."""
+    its A.9 architecture; docs/methods/options-dqn.md, "Goal planes"; docs/methods/options-ppo.md,
+    "Goal rings"). Option: its own only."""
     gcn_steps: int = 8
     """Message-passing rounds of the chain GCN (A.9: T = 8)."""
     hidden: tuple[int, ...] = (64, 64)

@@ -9,10 +9,10 @@ from fdo.agents.config import FORMULA_METHODS, TrainConfig
 # Table 1's PPO values (Navigation, A.5 / A.8 / A.10) and the departures every Navigation preset
 # makes: 64 worlds (the paper gives none; docs/benchmarks.md, "How fast does PPO train on
 # Navigation?"), so a rollout of 2048 env steps is 32 steps of each world, and ppo_epochs keeps
-# its default (the paper gives no epoch count); two goal rings (docs/agent.md, "Goal rings"); an
-# evaluation every 500k steps, not 100k (a navigation episode runs up to 1000 steps); and an
-# entropy bonus that counts each action dimension's std only up to 1, the box's half-width
-# (docs/agent.md, "Navigation: options trained with PPO").
+# its default (the paper gives no epoch count); two goal rings (docs/methods/options-ppo.md,
+# "Goal rings"); an evaluation every 500k steps, not 100k (a navigation episode runs up to 1000
+# steps); and an entropy bonus that counts each action dimension's std only up to 1, the box's
+# half-width (docs/methods/options-ppo.md, "Departures from the paper": `entropy_std_cap`).
 _NAVIGATION = dict(
     num_envs=64,
     total_steps=15_000_000,
@@ -55,7 +55,7 @@ TRAIN_PRESETS: dict[str, dict] = {
     "flatworld": dict(env="flatworld", total_steps=5_000_000, hidden=(256, 256)),
     # Navigation's four worlds, trained with PPO. Nav1-Point's V regresses to the on-policy
     # TD(lambda) return of the whole remaining sequence, not eq. 2 (not in the paper; the other
-    # worlds keep eq. 2: docs/agent.md, "v_target lambda").
+    # worlds keep eq. 2: docs/methods/options-ppo.md, "v_target lambda").
     "nav1-point": dict(env="nav1-point", **_NAVIGATION, v_target="lambda"),
     "nav2-point": dict(env="nav2-point", **_NAVIGATION),
     "nav1-car": dict(env="nav1-car", **_NAVIGATION),

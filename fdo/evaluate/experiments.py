@@ -62,8 +62,8 @@ the budgets tried (docs/benchmarks.md, "Room"), for every method alike. ``fdo ex
 
 V_FLOOR = {"v_q_floor": True}
 """The project's FDO variant beside the paper's (not in the paper): V's eq. 2 target floored at
-the lagged critic's greedy value (``DQNConfig.v_q_floor``, docs/agent.md "V floor"). It is in
-the grids where it was measured against the paper's FDO (Figures 5 and 9)."""
+the lagged critic's greedy value (``DQNConfig.v_q_floor``; docs/methods/options-dqn.md, "V floor").
+It is in the grids where it was measured against the paper's FDO (Figures 5 and 9)."""
 
 GRIDS: dict[str, Grid] = {
     g.name: g

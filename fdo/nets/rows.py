@@ -5,8 +5,8 @@ that depends on ``M`` (BLAS picks its kernel by shape: a matrix-vector product f
 blocked GEMM for many), and an elementwise ``softplus`` or ``sigmoid`` runs the SIMD form on the
 rows that fill a vector and the scalar form on the tail. The results differ in the last bit, and
 a Navigation episode (a MuJoCo rollout steered by the actor and the shield for hundreds of steps)
-amplifies a last-bit difference into another path (docs/agent.md, "Executing tasks in a
-continuous world"). Under `row_invariant()` the nets of
+amplifies a last-bit difference into another path (docs/methods/options-ppo.md,
+"Executing tasks in a continuous world"). Under `row_invariant()` the nets of
 `fdo.nets.continuous` and the chain GCN compute each row with shapes of its own:
 
 * `RowLinear` (the continuous nets' linear layers) and `addmm_rows` multiply row by row (one

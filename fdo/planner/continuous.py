@@ -29,8 +29,8 @@ The option's own action is kept whenever it is safe, so the shield never touches
 that is not about to enter a zone to avoid. Otherwise the planner takes the safe candidate
 whose path comes closest to the way round (`waypoint`: the tangent point of the nearest zone
 in the way to the subgoal); with nothing safe, the one whose path keeps the largest clearance.
-docs/agent.md records what else was tried; benchmarks/nav_eval.py measures the shield against
-no mask (``avoid_unsafe=False``).
+docs/methods/options-ppo.md ("Executing tasks in a continuous world") records what else was
+tried; benchmarks/nav_eval.py measures the shield against no mask (``avoid_unsafe=False``).
 """
 
 from __future__ import annotations

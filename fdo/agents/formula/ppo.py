@@ -21,8 +21,8 @@ differs. Each env of the batch:
                Adam step each, clipped to ``grad_clip``
 
 No options, HER, V(s; xi) or curriculum (A.4). The PPO pieces are the option learner's
-(``fdo.agents.on_policy.gae``, ``fdo.nets.continuous``); docs/agent.md, "Navigation: options
-trained with PPO".
+(``fdo.agents.on_policy.gae``, ``fdo.nets.continuous``); docs/methods/formula-baselines.md,
+"GCN-LTL and GRU-LTL in a continuous world", and docs/methods/options-ppo.md, "How it works".
 """
 
 from __future__ import annotations

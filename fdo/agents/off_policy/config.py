@@ -1,6 +1,6 @@
 """The off-policy learners' settings: the ``dqn`` section of a `fdo.agents.config.TrainConfig`
 (a world with discrete actions). Defaults are Table 2; where the paper leaves a choice open, the
-field says what we chose, and docs/agent.md or docs/decisions.md why."""
+field says what we chose, and docs/methods/options-dqn.md or docs/decisions.md why."""
 
 from __future__ import annotations
 
@@ -41,11 +41,12 @@ class DQNConfig:
     q_return_bound: bool = False
     """Raise each Q target (eq. 4) to the return the stored trajectory got where that return is
     exact (a lower bound of Q in a deterministic world; He et al. 2017), so a long lucky path
-    reaches its first step at once. Not in the paper (docs/agent.md, "Return bound")."""
+    reaches its first step at once. Not in the paper (docs/methods/options-dqn.md,
+    "Return bound on Q")."""
     v_q_floor: bool = False
     """Raise each V target (eq. 2) to the lagged critic's greedy value max_a Q^-_{xi[0]}(s, a;
     xi[1:]). Not in the paper: eq. 2 learns V from epsilon-greedy, relabelled returns, so V lags
-    the options and eq. 4 pays them that low value (docs/agent.md, "V floor")."""
+    the options and eq. 4 pays them that low value (docs/methods/options-dqn.md, "V floor")."""
     cnn_bf16: bool = False
     """Run the CNN's convolutions in bfloat16 (autocast; weights, GCN and MLP stay float32).
     For large views (Room's agent-centred 17x17) on CPUs with AMX / AVX512-BF16; not in the

@@ -1,6 +1,6 @@
 """The on-policy learners' settings: the ``ppo`` section of a `fdo.agents.config.TrainConfig`
 (a world with Box actions). Defaults are Table 1; where the paper leaves a choice open, the
-field says what we chose, and docs/agent.md ("Navigation: options trained with PPO") why."""
+field says what we chose, and docs/methods/options-ppo.md why."""
 
 from __future__ import annotations
 
@@ -28,11 +28,11 @@ class PPOConfig:
     """PPO minibatch size (Table 1: 256)."""
     ppo_epochs: int = 4
     """Passes over each rollout (not in Table 1). 4, Brax's PPO default, where SB3, CleanRL and
-    DeepLTL take 10: the updates are most of a run's time (docs/agent.md, "Navigation: options
-    trained with PPO"; docs/benchmarks.md, "How fast does PPO train on Navigation?")."""
+    DeepLTL take 10: the updates are most of a run's time (docs/methods/options-ppo.md, "The loop";
+    docs/benchmarks.md, "How fast does PPO train on Navigation?")."""
     gae_lambda: float = 0.95
-    """GAE lambda (Table 1: 0.95); the trace is cut where an option ends (docs/agent.md,
-    "Navigation: options trained with PPO", "Eq. 4, on-policy")."""
+    """GAE lambda (Table 1: 0.95); the trace is cut where an option ends
+    (docs/methods/options-ppo.md, "Eq. 4, on-policy")."""
     ent_coef: float = 0.01
     """Entropy bonus coefficient (Table 1: 0.01)."""
     vf_coef: float = 0.5
@@ -42,29 +42,29 @@ class PPOConfig:
     her_is_clip: float = 1.0
     """Truncation of the importance weight pi_old(a | s; xi') / mu(a | s; xi) of a hindsight-
     relabelled row in the policy loss (not in the paper: how relabelled data enters an on-policy
-    update, docs/agent.md, "Navigation: options trained with PPO")."""
+    update, docs/methods/options-ppo.md, "HER in an on-policy update")."""
     max_std: float | None = None
     """Upper bound of the actor's standard deviation (a sigmoid; None: unbounded, softplus, as
     DeepLTL's actor). Not in the paper: the worlds clip actions to [-1, 1], and the entropy
-    bonus widens an unbounded std past the clip (docs/agent.md, "Navigation: options trained
-    with PPO")."""
+    bonus widens an unbounded std past the clip (docs/methods/options-ppo.md,
+    "Departures from the paper")."""
     action_squash: str = "clip"
     """How the actor's Gaussian sample becomes the world's action: ``clip`` (the world clips it
     to [-1, 1]; the paper's form) or ``tanh`` (a squashed Gaussian, a = tanh(u), whose entropy
-    bonus is the squashed action's and so bounded). Not in the paper (docs/agent.md,
-    "Navigation: options trained with PPO")."""
+    bonus is the squashed action's and so bounded). Not in the paper (docs/methods/options-ppo.md,
+    "Departures from the paper")."""
     entropy_std_cap: float | None = None
     """The entropy bonus counts each action dimension's std only up to this (None, ``none`` at
     the command line: the whole Gaussian's entropy, the paper's; clipped actions only; the
     Navigation presets set 1.0). Past the cap the bonus stops widening the std, which with a
     linear mean and clipped actions it otherwise does without end, the mean growing with it
-    (docs/agent.md, "Navigation: options trained with PPO"). Not in the paper."""
+    (docs/methods/options-ppo.md, "Departures from the paper"). Not in the paper."""
     actor_mean: str = "linear"
     """The actor's mean: ``linear`` (a linear layer on the Tanh head) or ``tanh`` (that layer
     through a Tanh, so the mean stays in the action box, as DeepLTL's actor). With a linear
     mean and clipped actions, mean and std can grow together without changing what the world
-    gets, and the entropy bonus drives them there (docs/agent.md, "Navigation: options trained
-    with PPO")."""
+    gets, and the entropy bonus drives them there (docs/methods/options-ppo.md,
+    "Departures from the paper")."""
     obs_norm: bool = True
     """Normalise observations by running mean and variance, clipped to +-10 (CleanRL's recipe,
     not in the paper; the statistics change only between updates)."""
@@ -78,12 +78,12 @@ class PPOConfig:
     boundaries and is cut only where an episode ends; lambda = ``gae_lambda``). ``lambda`` is
     not in the paper: with sampled Gaussian actions eq. 2's max of two noisy returns, and its
     keeping V^-(s; xi) where the next subgoal is never reached, make V optimistic at the option
-    boundary where eq. 4 reads it. The ``nav1-point`` preset sets it (docs/agent.md,
+    boundary where eq. 4 reads it. The ``nav1-point`` preset sets it (docs/methods/options-ppo.md,
     "v_target lambda")."""
     rings_raw: bool = False
     """With ``goal_planes`` on a continuous world: the lidar rings' columns pass the observation
     normaliser unchanged (their values lie in [0, 1]) instead of being standardised with the
-    rest. Not in the paper; off (docs/agent.md, "Goal rings")."""
+    rest. Not in the paper; off (docs/methods/options-ppo.md, "Goal rings")."""
 
     def checks(self) -> dict[str, tuple[bool, str]]:
         """Each field's test and what it must be, for the message that refuses it."""

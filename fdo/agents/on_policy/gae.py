@@ -6,7 +6,7 @@ Arrays are time-major, ``(T, N)``: row t of column n is step t of one env (a rol
 one relabelled episode. The on-policy form of eq. 4: an option's return runs until its subgoal
 is reached and is then bootstrapped from what follows it, V(s'; xi[1:]) for FDO; so the GAE
 trace is cut at every option boundary, and the bootstrap value there switches from the option's
-own critic V_g to the continuation (docs/agent.md, "Navigation: options trained with PPO").
+own critic V_g to the continuation (docs/methods/options-ppo.md, "Eq. 4, on-policy").
 """
 
 from __future__ import annotations

@@ -78,7 +78,7 @@ def clipped_surrogate(
     on relabelled rows); also the approximate KL and the fraction of clipped ratios."""
     # A row whose action the policy has made e^20 times likelier (or rarer) over the epochs is
     # clipped either way; capping the log-ratio keeps exp finite, whose inf would turn the
-    # backward pass into NaN (docs/agent.md, "Files and resume").
+    # backward pass into NaN (docs/methods/options-ppo.md, "Files and resume").
     log_ratio = (logp - logp_old).clamp(-LOG_RATIO_CAP, LOG_RATIO_CAP)
     ratio = log_ratio.exp()
     surrogate = torch.minimum(ratio * advantages, ratio.clamp(1 - eps, 1 + eps) * advantages)

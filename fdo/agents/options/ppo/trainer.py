@@ -14,7 +14,7 @@ Reads top-down like the listing; each env of the batch runs its own episode:
 The loop (stepping, bookkeeping, the optimiser step, health checks) is `fdo.agents.base`, the
 PPO loss and what both PPO learners share `fdo.agents.on_policy.layer`; the
 arithmetic is `fdo.agents.on_policy.gae`; how the relabelled rows enter the update is in
-docs/agent.md, "Navigation: options trained with PPO".
+docs/methods/options-ppo.md, "HER in an on-policy update".
 """
 
 from __future__ import annotations
