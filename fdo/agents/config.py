@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import typing
 from dataclasses import dataclass
 from pathlib import Path
@@ -91,6 +92,11 @@ class TrainConfig:
     """R_F, paid when the last subgoal is reached."""
     step_cost: float = 0.01
     """c: every step pays -c (docs/envs.md, "Tasks: `TaskEnv`")."""
+    fail_reward: float | None = None
+    """What the step on which the world fails pays besides -c (FlatWorld: leaving the square;
+    your own env: ending on its own); None: -c / (1 - gamma), the return of never succeeding
+    (-1 at Table 2's values; DeepLTL pays -1 there), so that no option learns to end a hard
+    episode early by failing. The grids never fail. Not in the paper (its worlds never fail)."""
     her_ratio: float = 0.5
     """Fraction of failed episodes relabelled by HER (Table 2: 0.5 Letter, 1.0 Room)."""
     lr: float = 3e-4
@@ -208,6 +214,10 @@ class TrainConfig:
             "level_window": (c.level_window >= 1, ">= 1"),
             "reward_final": (c.reward_final > 0, "> 0"),
             "step_cost": (c.step_cost >= 0, ">= 0"),
+            "fail_reward": (
+                c.fail_reward is None or math.isfinite(c.fail_reward) and c.fail_reward <= 0,
+                "None or a finite number <= 0",
+            ),
             "her_ratio": (0.0 <= c.her_ratio <= 1.0, "in [0, 1]"),
             "lr": (c.lr > 0, "> 0"),
             "adam_eps": (c.adam_eps > 0, "> 0"),
@@ -317,6 +327,13 @@ class TrainConfig:
     def myopic(self) -> bool:
         """The Option baseline: each option is paid R_F for its own subgoal and ends there."""
         return self.method == "option"
+
+    @property
+    def failure_reward(self) -> float:
+        """``fail_reward``, or its default -c / (1 - gamma)."""
+        if self.fail_reward is not None:
+            return float(self.fail_reward)
+        return -self.step_cost / (1.0 - self.gamma) if self.gamma < 1 else -1.0
 
     @property
     def has_value(self) -> bool:

@@ -163,7 +163,12 @@ def test_a_failed_world_ends_the_episode_as_a_dead_end():
     lengths = [n for _, n in trainer.stats.recent]
     assert lengths and max(lengths) <= 3  # ended where the env did, not at the limit of 20
     assert trainer.ep_obs.dtype == np.float32 and trainer.buffer.frames.dtype == np.float32
-    assert trainer.buffer.dead[: trainer.buffer.size].any()  # no bootstrap after a failure
+    dead = trainer.buffer.dead[: trainer.buffer.size]
+    assert dead.any()  # no bootstrap after a failure
+    # and the failing step pays the return of never succeeding, -c / (1 - gamma), besides -c
+    c = trainer.config
+    expect = -c.step_cost - c.step_cost / (1 - c.gamma)
+    assert np.allclose(trainer.buffer.rewards[: trainer.buffer.size][dead], expect)
 
 
 def test_user_env_configs_refuse_what_they_cannot_train():

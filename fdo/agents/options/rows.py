@@ -60,14 +60,19 @@ def episode_rows(
     gamma: float,
     step_cost: float,
     reward_final: float,
+    fail_reward: float | None = None,
 ) -> Rows:
-    """Replay rows for one episode following subgoal sequence ``seq`` (padded, length K)."""
+    """Replay rows for one episode following subgoal sequence ``seq`` (padded, length K).
+    ``fail_reward``: the episode ended where its world failed (left a bounded world), and its
+    last step, if the sequence is not done by then, pays this too."""
     j, beta, n = walk(space, labels, seq)
     length = int((seq != space.pad).sum())
     success = bool(beta[-1] and j[-1] == length - 1) if n else False
     rewards = np.full(n, -step_cost, dtype=np.float32)
     if success:
         rewards[-1] += reward_final
+    elif fail_reward is not None and n == len(labels) and n:
+        rewards[-1] += fail_reward
     k = len(seq)
     sequences = np.full((n, k), space.pad, dtype=np.int64)
     for t in range(n):

@@ -65,10 +65,14 @@ class DQNTrainer(OptionEpisodes, OffPolicyTrainer):
         c = self.config
         labels, actions = self.ep_labels[b, :n], self.ep_actions[b, :n]
         seq, _ = self.relabel(b, n, success)  # lines 26-28 (HER)
-        rows = episode_rows(self.space, labels, actions, seq, c.gamma, c.step_cost, c.reward_final)
-        # a failed world ends the episode: its last step has no future to bootstrap from (a
-        # relabelled sequence done before that step ends the rows earlier)
-        dead = terminal and not success and len(rows.actions) == n and not rows.success
+        failed = terminal and not success  # the world failed: it ends the episode
+        rows = episode_rows(
+            self.space, labels, actions, seq, c.gamma, c.step_cost, c.reward_final,
+            fail_reward=c.failure_reward if failed else None,
+        )  # fmt: skip
+        # a failed world's last step has no future to bootstrap from (a relabelled sequence
+        # done before that step ends the rows earlier)
+        dead = failed and len(rows.actions) == n and not rows.success
         self.buffer.add(self.ep_obs[b, : len(rows.actions) + 1], rows, dead_end=dead)
 
     # ------------------------------------------------------------------ lines 21-22
