@@ -163,12 +163,14 @@ def safe_actions(unsafe_q: np.ndarray, kappa: float) -> tuple[np.ndarray, np.nda
 
 @torch.no_grad()
 def calibrate_kappa(
-    agent, env_id: str, layouts: int = 40, seed: int = 7
+    agent, env_id: str, layouts: int = 40, seed: int = 7, recall: float | None = None
 ) -> tuple[float, float, float]:
     """Empirical kappa: the threshold at which ``Q_q(s, a; empty) >= kappa`` best predicts
     "action a enters q" (highest F1) on random layouts, judged against the world's own
     transition table (a grid), or on states a world without one samples with the labels after
     each action (``one_step``: FlatWorld, 200 per layout). Returns (kappa, precision, recall).
+    ``recall``: instead of the best F1, the highest kappa that masks at least that share of
+    the entering actions (default: the world's ``shield_recall``, else the best F1).
 
     The analytic midpoint (`default_kappa`) assumes an exact critic; a learned one blurs the
     one-step / two-step gap by a few hundredths (measured:
@@ -197,6 +199,12 @@ def calibrate_kappa(
             values.append(agent.q_values(obs, seq).cpu().numpy())
             truth.append(model.label[model.next_state[states]] == q)
     v, t = np.concatenate(values).ravel(), np.concatenate(truth).ravel()
+    recall = getattr(world, "shield_recall", None) if recall is None else recall
+    if recall is not None:
+        k = float(np.quantile(v[t], 1.0 - recall))
+        pred = v >= k
+        tp = (pred & t).sum()
+        return k, float(tp / max(1, pred.sum())), float(tp / max(1, t.sum()))
     best = (
         default_kappa(agent.config.gamma, agent.config.step_cost, agent.config.reward_final),
         0.0,

@@ -67,3 +67,17 @@ def test_the_shield_avoids_the_smallest_part_that_is_bad_everywhere():
     plain = SubgoalSpace(list("abc"))
     task = parse_task("ltl:!a U b", ["a", "b", "c"])
     assert avoided_subgoals(task, plain) == [Literal("a")]
+
+
+def test_a_setback_is_judged_by_the_labels_the_world_shows():
+    from fdo.logic import advance
+    from fdo.planner.safety import label_distance
+
+    task = parse_task("ltl:F (orange & (!red U magenta))", PROPOSITIONS, single_event=False)
+    after, _ = advance(task, {"orange"})
+    # the automaton alone counts {orange, magenta} as one step; FlatWorld never shows it
+    assert task.distance() == 1 and label_distance(task, label_sets(SPACE)) == 2
+    assert label_distance(after, label_sets(SPACE)) == 1
+    # so red, which sends the task back to needing orange again, is avoided after orange
+    assert [str(g) for g in avoided_subgoals(after, SPACE)] == ["red"]
+    assert avoided_subgoals(task, SPACE) == []
