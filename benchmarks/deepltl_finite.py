@@ -27,16 +27,15 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
 import re
 import time
 from pathlib import Path
 
 import numpy as np
-from _peers import peer_cells
 
 from fdo.agents import load_agent
-from fdo.evaluate.zero_shot import eval_settings, evaluate, write_records
+from fdo.evaluate.tables import run_table, summary_markdown
+from fdo.evaluate.zero_shot import eval_settings, evaluate
 from fdo.logic import DEEPLTL_FLAT, DEEPLTL_LETTER
 from fdo.planner import PlannerConfig
 
@@ -57,76 +56,31 @@ WORLDS = {  # env, its tasks, the families run beside them, the peers' table (pe
 ENV, TASKS, FAMILIES, _ = WORLDS["letterworld"]
 
 
-def _ci(x) -> tuple[float, float]:
-    x = np.asarray(x, dtype=float)
-    if len(x) < 2:
-        return (float(x.mean()) if len(x) else math.nan), math.nan
-    return float(x.mean()), float(1.96 * x.std(ddof=1) / math.sqrt(len(x)))
-
-
-def _row(name: str, text: str, records: list) -> dict:
-    won = [r for r in records if r.success]
-    return {
-        "name": name,
-        "task": text,
-        "episodes": len(records),
-        "success": _ci([r.success for r in records]),
-        "steps": _ci([r.steps for r in won]),
-        "optimal": _ci([r.optimal_steps for r in won]),
-        "optimality": _ci([r.optimality for r in records]),
-    }
-
-
 def cmd_eval(args) -> None:
+    """The table of `fdo.evaluate.tables` (what ``fdo eval --seeds ... --out`` writes) for the
+    world's five tasks and its families, with the peers beside."""
     env, tasks, families, title = WORLDS[args.world]
-    peers_of = peer_cells(args.world)  # DeepLTL, GCRL-LTL, LTL2Action: success / steps
     agent = load_agent(args.checkpoint)
     planner = PlannerConfig.for_agent(agent)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    rows, per_seed = [], {}
-    for name, text in {**tasks, **families}.items():
-        pooled = []
-        for seed in args.seeds:
-            t0 = time.time()
-            records = evaluate(agent, env, text, args.episodes, seed, planner=planner)
-            settings = eval_settings(
-                agent, args.checkpoint, env, text, args.episodes, seed, planner
-            )
-            write_records(out / f"{name}-{seed}.json", settings, records)
-            pooled += records
-            s = np.mean([r.success for r in records])
-            per_seed.setdefault(name, []).append(float(s))
-            print(f"{name} seed {seed}: success {s:.3f} ({time.time() - t0:.0f} s)", flush=True)
-        rows.append(_row(name, text, pooled))
-    lines = [
-        f"# {title} LTL tasks: `{args.checkpoint}`",
-        "",
-        f"Command: `python benchmarks/deepltl_finite.py eval --world {args.world} "
-        f"--checkpoint {args.checkpoint} "
-        f"--seeds {' '.join(map(str, args.seeds))} --episodes {args.episodes}`; planner "
-        f"{planner.to_dict()}. Success and optimality: mean ± 95% CI over all episodes; steps: "
-        "mean over successful episodes (as the peers count them), beside the "
-        + ("exact optimum" if args.world == "letterworld" else "lower bound (not the optimum)")
-        + " of those episodes. Per seed: success of each seed.",
-        "",
-        "| task | success | steps | optimal steps | optimality | per seed | DeepLTL | GCRL-LTL "
-        "| LTL2Action |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
-    ]
-    for r in rows:
-        peers = peers_of.get(r["name"], ("", "", ""))
-        task = r["task"].removeprefix("ltl:").replace("|", "\\|")
-        seeds = " / ".join(f"{s:.3f}" for s in per_seed[r["name"]])
-        lines.append(
-            f"| `{task}` | {r['success'][0]:.3f} ± {r['success'][1]:.3f} | "
-            f"{r['steps'][0]:.1f} | {r['optimal'][0]:.1f} | "
-            f"{r['optimality'][0]:.3f} ± {r['optimality'][1]:.3f} | {seeds} | "
-            + " | ".join(peers)
-            + " |"
-        )
-    (out / "summary.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    rows = run_table(
+        lambda text, seed: evaluate(agent, env, text, args.episodes, seed, planner=planner),
+        lambda text, seed: eval_settings(
+            agent, args.checkpoint, env, text, args.episodes, seed, planner
+        ),
+        {**tasks, **families},
+        args.seeds,
+        Path(args.out),
+        report=lambda line: print(line, flush=True),
+    )
+    command = (
+        f"python benchmarks/deepltl_finite.py eval --world {args.world} --checkpoint "
+        f"{args.checkpoint} --seeds {' '.join(map(str, args.seeds))} --episodes {args.episodes}; "
+        f"planner {planner.to_dict()}"
+    )
+    exact = args.world == "letterworld"
+    text = summary_markdown(f"{title} LTL tasks: `{args.checkpoint}`", command, rows, exact)
+    (Path(args.out) / "summary.md").write_text(text)
+    print(text)
 
 
 def _wall_clock(run: Path) -> list[tuple[int, float]]:

@@ -22,25 +22,15 @@ finite task set on the same world, for the per-step cost ratio.
 from __future__ import annotations
 
 import argparse
-import math
 import time
 from pathlib import Path
 
-import numpy as np
-from _peers import peer_cells
-
 from fdo.agents import load_agent
 from fdo.envs import ExactWorld, make_batch, single_label
-from fdo.evaluate.zero_shot import eval_settings, evaluate, resolve_world, write_records
+from fdo.evaluate.tables import run_table, summary_markdown
+from fdo.evaluate.zero_shot import eval_settings, evaluate, resolve_world
 from fdo.logic import TASK_SETS, parse_task
 from fdo.planner import PlannerConfig
-
-PEERS = peer_cells("infinite")  # DeepLTL, GCRL-LTL: accepting visits, mean ± s.d. (peers.json)
-
-
-def ci(x: np.ndarray) -> tuple[float, float]:
-    half = 1.96 * x.std(ddof=1) / math.sqrt(len(x)) if len(x) > 1 else float("nan")
-    return float(x.mean()), float(half)
 
 
 def main() -> None:
@@ -62,34 +52,27 @@ def main() -> None:
     for text in TASK_SETS[args.tasks]:
         parse_task(text, agent.space.propositions, single_event=single_label(env_id))
     translate_ms = 1000 * (time.perf_counter() - t0) / len(TASK_SETS[args.tasks])
-    rows = []
-    total_s = total_steps = 0.0
-    for k, text in enumerate(TASK_SETS[args.tasks], 1):
-        per_seed, records = [], []
-        for seed in args.seeds:
-            t = time.perf_counter()
-            rs = evaluate(agent, env_id, text, args.episodes, seed, args.batch, planner)
-            total_s += time.perf_counter() - t
-            total_steps += sum(r.steps for r in rs)
-            settings = eval_settings(agent, args.checkpoint, env_id, text, args.episodes, seed,
-                                     planner)  # fmt: skip
-            write_records(args.out / f"{args.tasks}-{k}-{seed}.json", settings, rs)
-            per_seed.append(np.mean([r.visits for r in rs]))
-            records += rs
-            print(f"{text} seed {seed}: visits {per_seed[-1]:.2f}", flush=True)
-        visits = np.array([r.visits for r in records], dtype=float)
-        violated = np.array([not r.success for r in records], dtype=float)
-        row = {
-            "task": text.removeprefix("ltl:"),
-            "visits": ci(visits),
-            "per_seed": per_seed,
-            "violation": violated.mean(),
-        }
-        if exact:
-            row["max"] = float(np.mean([r.max_visits for r in records]))
-            row["ratio"] = ci(np.array([r.optimality for r in records]))
-        rows.append(row)
-    per_step = total_s / max(total_steps, 1)
+    clock = {"s": 0.0, "steps": 0}
+
+    def evaluate_one(text: str, seed: int):
+        t = time.perf_counter()
+        rs = evaluate(agent, env_id, text, args.episodes, seed, args.batch, planner)
+        clock["s"] += time.perf_counter() - t
+        clock["steps"] += sum(r.steps for r in rs)
+        return rs
+
+    tasks = {f"{args.tasks}-{k}": text for k, text in enumerate(TASK_SETS[args.tasks], 1)}
+    rows = run_table(
+        evaluate_one,
+        lambda text, seed: eval_settings(
+            agent, args.checkpoint, env_id, text, args.episodes, seed, planner
+        ),
+        tasks,
+        args.seeds,
+        args.out,
+        report=lambda line: print(line, flush=True),
+    )
+    per_step = clock["s"] / max(clock["steps"], 1)
     finite_line = ""
     if args.finite:
         t, steps = time.perf_counter(), 0
@@ -102,39 +85,18 @@ def main() -> None:
             f"{args.episodes} episodes per task): {1e3 * finite:.3f} ms per env step, so the "
             f"infinite tasks cost {per_step / finite:.2f}x per step."
         )
-    cols = ["task", "accepting visits", "per seed", "violation rate"]
-    cols += ["exact maximum", "visits / maximum"] if exact else []
-    cols += ["DeepLTL", "GCRL-LTL"]
-    lines = [
-        f"# `{args.checkpoint}` on {env_id}: {args.tasks}",
-        "",
-        f"Command: `python benchmarks/infinite_eval.py --checkpoint {args.checkpoint} --tasks "
-        f"{args.tasks} --seeds {' '.join(map(str, args.seeds))} --episodes {args.episodes}`; "
-        "planner defaults (Algorithm 2 on lassos). Accepting visits: mean ± 95% CI over all "
-        f"{args.episodes * len(args.seeds)} episodes of a task; violation rate: episodes that "
-        "made the task unsatisfiable (or left a bounded world) before the horizon. The peers: "
-        "mean ± s.d. over their seeds (DeepLTL's paper, Table 1).",
-        "",
-        "| " + " | ".join(cols) + " |",
-        "| " + " | ".join("---" for _ in cols) + " |",
-    ]
-    for r in rows:
-        peers = PEERS.get(r["task"], ("–", "–"))
-        per_seed = " / ".join(f"{v:.2f}" for v in r["per_seed"])
-        task = r["task"].replace("|", "\\|")
-        cells = [f"`{task}`", f"{r['visits'][0]:.2f} ± {r['visits'][1]:.2f}", per_seed,
-                 f"{r['violation']:.3f}"]  # fmt: skip
-        if exact:
-            cells += [f"{r['max']:.2f}", f"{r['ratio'][0]:.3f} ± {r['ratio'][1]:.3f}"]
-        cells += list(peers)
-        lines.append("| " + " | ".join(cells) + " |")
-    lines += [
-        "",
+    command = (
+        f"python benchmarks/infinite_eval.py --checkpoint {args.checkpoint} --tasks {args.tasks} "
+        f"--seeds {' '.join(map(str, args.seeds))} --episodes {args.episodes}; planner defaults "
+        "(Algorithm 2 on lassos)"
+    )
+    text = summary_markdown(f"`{args.checkpoint}` on {env_id}: {args.tasks}", command, rows, exact)
+    text += (
         f"Translation (parse and Spot, per task, mean): {translate_ms:.1f} ms. Planner and world: "
-        f"{1e3 * per_step:.3f} ms per env step.{finite_line}",
-    ]
-    (args.out / "summary.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+        f"{1e3 * per_step:.3f} ms per env step.{finite_line}\n"
+    )
+    (args.out / "summary.md").write_text(text)
+    print(text)
 
 
 if __name__ == "__main__":

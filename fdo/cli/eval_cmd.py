@@ -38,10 +38,24 @@ def eval(
         help="write the settings and every episode as JSON ({settings, episodes}); "
         "fdo solve --replay runs any of its episodes again",
     ),
+    seeds: str | None = typer.Option(
+        None,
+        help="several evaluation seeds, a range A-B or a list A,B,C (e.g. 1001-1003); with "
+        "--out: a results table of every task on every seed",
+    ),
+    out: Path | None = typer.Option(
+        None,
+        help="a folder for a results table: every episode as <task>-<seed>.json (fdo eval --json "
+        "files) and summary.md (mean ± 95% CI over all seeds, each seed, the peers' published "
+        "numbers beside ours)",
+    ),
     device: str = device_option(),
     planner: dict | None = None,
 ) -> None:
     """Evaluate with the MPC option planner; print success, return, steps and optimality."""
+    if seeds is not None or out is not None:
+        _table(checkpoint, tasks, episodes, _seed_list(seeds, seed), env, out, device, planner)
+        return
     from fdo.agents import load_agent
     from fdo.evaluate import evaluate, summarize
     from fdo.evaluate.zero_shot import (
@@ -128,6 +142,73 @@ def eval(
         typer.echo(f"wrote {len(records)} episodes and their settings to {json_out}")
     if interrupted:
         raise typer.Exit(130)
+
+
+def _seed_list(text: str | None, seed: int) -> list[int]:
+    """``1001-1003`` (a range, both ends included) or ``1001,1002`` (a list); None: ``seed``."""
+    if text is None:
+        return [seed]
+    try:
+        if "-" in text:
+            lo, hi = (int(x) for x in text.split("-", 1))
+            if 0 <= lo <= hi:
+                return list(range(lo, hi + 1))
+        else:
+            chosen = [int(x) for x in text.split(",") if x.strip()]
+            if chosen and min(chosen) >= 0:
+                return chosen
+    except ValueError:
+        pass
+    fail(f"--seeds takes a range A-B or a list A,B of seeds >= 0; got {text!r}")
+
+
+def _table(checkpoint, tasks, episodes, seeds, env, out, device, planner) -> None:
+    """``--out``: the results table of `fdo.evaluate.tables` (every task of a set, or the one
+    task, on every seed), its files in ``out``, its summary printed."""
+    from fdo.agents import load_agent
+    from fdo.evaluate import evaluate
+    from fdo.evaluate.tables import run_table, summary_markdown
+    from fdo.evaluate.zero_shot import UnsolvableTask, eval_settings, resolve_world
+    from fdo.logic import TASK_SETS, FormulaError
+
+    if out is None:
+        fail("--seeds makes a results table: give --out FOLDER for its files")
+    check_writable(out / "summary.md")
+    if tasks in TASK_SETS:
+        members = {f"{tasks}-{k}": t for k, t in enumerate(TASK_SETS[tasks], 1)}
+    else:
+        members = {"task": tasks}
+    try:
+        agent = load_agent(checkpoint, resolve_device_option(device))
+        env_id = resolve_world(agent, env, str(checkpoint))
+        config = resolve_planner(agent, planner or {})
+        rows = run_table(
+            lambda text, s: evaluate(agent, env_id, text, episodes, s, planner=config),
+            lambda text, s: eval_settings(agent, checkpoint, env_id, text, episodes, s, config),
+            members,
+            seeds,
+            out,
+            report=lambda line: typer.echo(line, err=True),
+        )
+    except FormulaError as err:
+        fail(f"bad task formula: {err}")
+    except (FileNotFoundError, ValueError, UnsolvableTask) as err:
+        fail(str(err))
+    except OSError as err:
+        fail(err.strerror or str(err))
+    seed_text = f"{seeds[0]}-{seeds[-1]}" if seeds == list(range(seeds[0], seeds[-1] + 1)) \
+        else ",".join(map(str, seeds))  # fmt: skip
+    command = (
+        f"fdo eval --checkpoint {checkpoint} --tasks {tasks!r} --episodes {episodes} "
+        f"--seeds {seed_text} --out {out}; planner {describe_planner(agent, config)}"
+    )
+    title = f"`{checkpoint}` on {env_id}: {tasks}, {episodes} episodes per task and seed"
+    text = summary_markdown(title, command, rows, _exact(env_id))
+    try:
+        (out / "summary.md").write_text(text)
+    except OSError as err:
+        fail(err.strerror or str(err))
+    typer.echo(text)
 
 
 @contextmanager
