@@ -12,8 +12,9 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def test_a_table_of_a_task_set_over_seeds(tmp_path):
     out = tmp_path / "table"
-    result = invoke("eval", "--checkpoint", ROOT / "checkpoints/letterworld.pt", "--tasks",
-                    "deepltl-letter", "--episodes", 2, "--seeds", "1001-1002", "--out", out)  # fmt: skip
+    ckpt = ROOT / "checkpoints/letterworld.pt"
+    result = invoke("eval", "--checkpoint", ckpt, "--tasks", "deepltl-letter", "--episodes", 2,
+                    "--seeds", "1001-1002", "--out", out)  # fmt: skip
     assert result.exit_code == 0, result.output
     files = sorted(p.name for p in out.glob("*.json"))
     assert files == [f"deepltl-letter-{k}-{s}.json" for k in range(1, 6) for s in (1001, 1002)]
