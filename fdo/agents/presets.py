@@ -50,9 +50,13 @@ TRAIN_PRESETS: dict[str, dict] = {
         for name in ("letter10", "letter15", "letter20")
     },
     # DeepLTL's FlatWorld (Discrete(9) moves of a point among overlapping circles): Table 2's
-    # DQN values with a wider MLP for the position, a 500-step episode and this project's
-    # budget (at most 5M steps; DeepLTL trains 15M).
-    "flatworld": dict(env="flatworld", total_steps=5_000_000, hidden=(256, 256)),
+    # DQN values with a wider MLP for the position, double Q-learning, epsilon's decay over the
+    # first 10% of the steps, half the default failure reward, and this project's budget (at
+    # most 5M steps; DeepLTL trains 15M). Why each: docs/envs.md, "FlatWorld".
+    "flatworld": dict(
+        env="flatworld", total_steps=2_500_000, hidden=(256, 256), double_q=True,
+        eps_fraction=0.1, fail_reward=-0.5,
+    ),  # fmt: skip
     # Navigation's four worlds, trained with PPO. Nav1-Point's V regresses to the on-policy
     # TD(lambda) return of the whole remaining sequence, not eq. 2 (not in the paper; the other
     # worlds keep eq. 2: docs/methods/options-ppo.md, "v_target lambda").
