@@ -89,6 +89,18 @@ def test_shipped_car_agent_solves_unseen_tasks():
     assert s.success[0] >= 0.95 and s.optimality[0] >= 0.2, s
 
 
+def test_shipped_flatworld_agent_solves_deepltls_tasks():
+    """checkpoints/flatworld.pt (DQN options over FlatWorld's colours and their overlaps) on 40
+    episodes of DeepLTL's five FlatWorld tasks drawn uniformly, seed 99. A learned critic on
+    float positions may break a tie otherwise on another CPU, so the floor sits well below what
+    was measured (success 0.95 on the development seed)."""
+    torch.set_num_threads(1)
+    agent = load_agent(ROOT / "checkpoints" / "flatworld.pt")
+    assert agent.assignments and agent.kappa is not None
+    s = summarize(evaluate(agent, "fdo/FlatWorld-v0", "deepltl-flat", 40, SEED))
+    assert s.success[0] >= 0.75 and s.optimality[0] >= 0.4, s
+
+
 @pytest.mark.parametrize(
     "name, speed", [("nav1-point", 2.2), ("nav2-point", 2.2), ("pointltl2", 2.2), ("nav1-car", 3.6)]
 )
