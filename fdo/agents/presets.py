@@ -54,8 +54,12 @@ TRAIN_PRESETS: dict[str, dict] = {
     # first 10% of the steps, half the default failure reward, and this project's budget (at
     # most 5M steps; DeepLTL trains 15M). Why each: docs/envs.md, "FlatWorld".
     "flatworld": dict(
-        env="flatworld", total_steps=2_500_000, hidden=(256, 256), double_q=True,
-        eps_fraction=0.1, fail_reward=-0.5,
+        env="flatworld",
+        total_steps=2_500_000,
+        hidden=(256, 256),
+        double_q=True,
+        eps_fraction=0.1,
+        fail_reward=-0.5,
     ),  # fmt: skip
     # Navigation's four worlds, trained with PPO. Nav1-Point's V regresses to the on-policy
     # TD(lambda) return of the whole remaining sequence, not eq. 2 (not in the paper; the other

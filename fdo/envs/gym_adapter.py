@@ -143,13 +143,10 @@ class GymBatch:
                 f"{self.env_id}: label_sets must be a sequence of sets of proposition names "
                 f"(the sets that can hold together), not {_short(given)}"
             )
-        for s in sets:
-            if not s <= set(self.propositions):
-                raise ValueError(
-                    f"{self.env_id}: label_sets names "
-                    f"{', '.join(sorted(s - set(self.propositions)))}, "
-                    f"not among its propositions ({', '.join(self.propositions)})"
-                )
+        unknown = sorted(set().union(*sets) - set(self.propositions))
+        if unknown:
+            raise ValueError(f"{self.env_id}: label_sets names {', '.join(unknown)}, not among "
+                             f"its propositions ({', '.join(self.propositions)})")  # fmt: skip
         if self.single_label and any(len(s) > 1 for s in sets):
             raise ValueError(
                 f"{self.env_id}: label_sets has sets of several propositions but single_label "

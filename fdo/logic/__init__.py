@@ -49,6 +49,7 @@ from fdo.logic.task import (
     is_open,
     is_rejected,
 )
+from fdo.logic.ttl.conjunction import Conjunction, subgoal_names, subgoal_of
 from fdo.logic.ttl.decomposition import decompose, depth
 from fdo.logic.ttl.formula import (
     FALSE,
@@ -56,7 +57,6 @@ from fdo.logic.ttl.formula import (
     TRUE,
     AnyOf,
     Choice,
-    Conjunction,
     Constant,
     Formula,
     FormulaError,
@@ -72,8 +72,6 @@ from fdo.logic.ttl.formula import (
     propositions,
     seq,
     size,
-    subgoal_names,
-    subgoal_of,
 )
 from fdo.logic.ttl.ltlf import to_ltlf
 from fdo.logic.ttl.parser import parse

@@ -254,3 +254,35 @@ def tiny_cli() -> dict:
             "gcn_steps", "max_level", "n_candidates", "eval_every", "eval_episodes",
             "checkpoint_every", "threads")  # fmt: skip
     return {k: flat[k] for k in keys}
+
+
+class TwoAtOnce(Toy):
+    """Cell 1 holds ``a`` and ``b`` together."""
+
+    def _out(self):
+        obs, _ = super()._out()
+        return obs, {"propositions": {"a", "b"} if self.cell else set()}
+
+
+def _register(name, **attrs):
+    env_id = f"fdo-test/{name}-v0"
+    if env_id not in gym.registry:
+        cls = type(name, (TwoAtOnce,), attrs)
+        gym.register(env_id, entry_point=cls, max_episode_steps=20)
+    return env_id
+
+
+def test_several_propositions_at_once_must_be_declared():
+    world = make_batch(_register("Undeclared"), 1)  # single_label defaults to True
+    world.reset(seed=0)
+    with pytest.raises(ValueError, match="several at once.*single_label = False"):
+        world.step(np.array([1]))
+    sets = (frozenset({"a"}), frozenset({"a", "b"}))
+    world = make_batch(_register("Declared", single_label=False, label_sets=sets), 1)
+    world.reset(seed=0)
+    world.step(np.array([1]))
+    assert world.symbols(0) == {"a", "b"} and not world.single_label
+    with pytest.raises(ValueError, match="label_sets names c"):
+        make_batch(_register("Unknown", single_label=False, label_sets=[{"a", "c"}]), 1)
+    with pytest.raises(ValueError, match="single_label is True"):
+        make_batch(_register("Clash", label_sets=[{"a", "b"}]), 1)

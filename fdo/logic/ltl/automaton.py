@@ -52,7 +52,8 @@ from fdo.logic.ltl.progress import (
     _show_dnf,
 )
 from fdo.logic.ltl.syntax import LTL, atoms, nnf, parse_ltl
-from fdo.logic.ttl.formula import FALSE, TRUE, FormulaError, Literal, subgoal_of
+from fdo.logic.ttl.conjunction import subgoal_of
+from fdo.logic.ttl.formula import FALSE, TRUE, FormulaError, Literal
 
 MAX_STATES = 4096
 """The most states (before minimisation) an automaton may have; a bigger one is refused."""

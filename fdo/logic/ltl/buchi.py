@@ -36,7 +36,8 @@ from fdo.logic.ltl.events import EventIndex, alphabet
 from fdo.logic.ltl.spot import EXTRA, TRANSLATE_SECONDS, translate
 from fdo.logic.ltl.syntax import LTL, atoms
 from fdo.logic.task import Candidate, Status
-from fdo.logic.ttl.formula import Conjunction, FormulaError, Literal, subgoal_of
+from fdo.logic.ttl.conjunction import Conjunction, subgoal_of
+from fdo.logic.ttl.formula import FormulaError, Literal
 
 MAX_MARKS = 12
 """The most acceptance marks (``G F`` conjuncts, roughly) a task may need: nodes are ``2^k``."""
