@@ -182,22 +182,22 @@ def calibrate_kappa(
     world = make_batch(env_id, layouts)
     world.reset(seed=seed)
     values, truth = [], []
-    if not hasattr(world, "tabular"):  # a world that samples its one-step labels (FlatWorld)
-        obs, after = world.one_step(200 * layouts, np.random.default_rng(seed))
+    if hasattr(world, "tabular"):  # the grids: every free cell, against the transition table
+        batches = []
+        for b in range(layouts):
+            model = world.tabular(b)
+            states = np.flatnonzero(model.label < 0)
+            after = model.label[model.next_state[states]]  # (S, A) label index after each action
+            batches.append((model.observe(states), lambda q, after=after: after == q))
+    else:  # a world that samples states and the label masks after each action (FlatWorld)
+        obs, masks = world.one_step(200 * layouts, np.random.default_rng(seed))
+        batches = [(obs, lambda q: (masks >> q) & 1 == 1)]
+    for obs, enters in batches:
         for q in range(agent.space.k):
             seq = np.full((len(obs), 2), agent.space.pad)
             seq[:, 0] = q
             values.append(agent.q_values(obs, seq).cpu().numpy())
-            truth.append((after >> q) & 1 == 1)
-    for b in range(layouts if hasattr(world, "tabular") else 0):
-        model = world.tabular(b)
-        states = np.flatnonzero(model.label < 0)
-        obs = model.observe(states)
-        for q in range(agent.space.k):
-            seq = np.full((len(states), 2), agent.space.pad)
-            seq[:, 0] = q
-            values.append(agent.q_values(obs, seq).cpu().numpy())
-            truth.append(model.label[model.next_state[states]] == q)
+            truth.append(enters(q))
     v, t = np.concatenate(values).ravel(), np.concatenate(truth).ravel()
     recall = getattr(world, "shield_recall", None) if recall is None else recall
     if recall is not None:

@@ -150,12 +150,9 @@ class BatchedFlatWorld:
     action_kind = "discrete"  # fdo.envs.protocol
     single_label = False  # overlapping circles: a step may hold several colours
     label_sets = ASSIGNMENTS  # the 13 sets of colours that can hold together
-    shield_recall = 0.8
-    """The share of the actions that enter a colour the grid planner's mask must catch
-    (`fdo.planner.safety.calibrate_kappa`): a step is small against the circles, so a learned
-    critic's values of entering now and a step later (0.99, 0.97) blur, and the best-F1
-    threshold catches only about 40% of them (measured on a development seed: docs/envs.md,
-    "FlatWorld")."""
+    shield_recall = (
+        0.8  # the mask's kappa catches 80% of entering moves (docs/envs.md, "FlatWorld")
+    )
     n_actions = 9
     binary_observations = False
     observation_shape = (2,)
