@@ -24,12 +24,9 @@ BENCH = ROOT / "benchmarks"
 SCRIPTS = sorted(  # paths under benchmarks/, every folder; _cli.py and the like are helpers
     p.relative_to(BENCH).as_posix() for p in BENCH.rglob("*.py") if not p.name.startswith("_")
 )
-NAV_EVAL = "nav_eval.py"
+NAV_PROBES = "diagnostics/nav_probes.py"
 PPO = "speed/bench_ppo.py"
-SUBCOMMANDS = {
-    NAV_EVAL: ["eval", "shield", "curve", "summary", "motion", "reach", "probe", "actor"],
-    "deepltl_finite.py": ["eval", "curve", "automata"],
-}
+SUBCOMMANDS = {NAV_PROBES: ["motion", "reach", "probe", "actor"]}
 HELPS = [[s] for s in SCRIPTS] + [[s, c] for s, cs in SUBCOMMANDS.items() for c in cs]
 GRID_CKPT = "checkpoints/letter.pt"
 
@@ -37,41 +34,16 @@ GRID_CKPT = "checkpoints/letter.pt"
 BAD_INPUTS = {  # name -> (script and arguments, what its one-line error says); {tmp}: a folder
     "ppo-on-a-grid-world": ([PPO, "--env", "letter"], "grid world"),
     "ppo-zero-epochs": ([PPO, "--epochs", "0", "--envs", "16"], "ppo_epochs=0"),
-    "eval-zero-episodes": (
-        [NAV_EVAL, "eval", "--checkpoint", GRID_CKPT, "--out", "{tmp}/out", "--episodes", "0"],
-        "--episodes must be at least 1",
-    ),
-    "eval-set-without-value": (
-        [NAV_EVAL, "eval", "--checkpoint", GRID_CKPT, "--out", "{tmp}/out", "--set", "stochastic"],
-        "give KEY=VALUE",
-    ),
-    "eval-set-unknown-field": (
-        [NAV_EVAL, "eval", "--checkpoint", GRID_CKPT, "--out", "{tmp}/out", "--set", "nosuch=1"],
-        "unknown planner settings: nosuch",
-    ),
-    "eval-missing-checkpoint": (
-        [NAV_EVAL, "eval", "--checkpoint", "{tmp}/none.pt", "--out", "{tmp}/out"],
-        "none.pt",
-    ),
-    "probe-nothing-to-probe": ([NAV_EVAL, "probe"], "give checkpoints to probe"),
-    "probe-grid-checkpoint": ([NAV_EVAL, "probe", GRID_CKPT], "grid world"),
-    "actor-grid-checkpoint": ([NAV_EVAL, "actor", GRID_CKPT], "grid world"),
+    "probe-nothing-to-probe": ([NAV_PROBES, "probe"], "give checkpoints to probe"),
+    "probe-grid-checkpoint": ([NAV_PROBES, "probe", GRID_CKPT], "grid world"),
+    "actor-grid-checkpoint": ([NAV_PROBES, "actor", GRID_CKPT], "grid world"),
     "probe-zero-worlds": (
-        [NAV_EVAL, "probe", "--controller", "nav1-point", "--worlds", "0"],
+        [NAV_PROBES, "probe", "--controller", "nav1-point", "--worlds", "0"],
         "--worlds must be at least 1",
     ),
-    "motion-grid-world": ([NAV_EVAL, "motion", "--envs", "letter"], "grid world"),
-    "curve-run-without-snapshots": (
-        [NAV_EVAL, "curve", "--runs", "fdo={tmp}/run", "--out", "{tmp}/out"],
-        "no snapshots",
-    ),
-    "summary-missing-folder": ([NAV_EVAL, "summary", "{tmp}/none"], "no such directory"),
-    "paired-no-pair": (["paired.py", "a.json"], "A.json:B.json"),
-    "run-curves-empty-folder": (["run_curves.py", "{tmp}/empty"], "no *-evals.csv"),
+    "motion-grid-world": ([NAV_PROBES, "motion", "--envs", "letter"], "grid world"),
+    "automata-no-draws": (["speed/bench_automata.py", "--n", "0"], "--n must be at least 1"),
 }
-EVAL = [NAV_EVAL, "eval", "--checkpoint", GRID_CKPT, "--env", "letter", "--out", "{tmp}/eval",
-        "--tasks", "dnf", "--seeds", "1", "--episodes", "1",
-        "--set", "avoid_setbacks=False"]  # fmt: skip
 
 
 RUNNER = r"""
@@ -135,13 +107,10 @@ def _run_all(jobs: dict, tmp: Path) -> dict:
 def ran(tmp_path_factory) -> dict:
     """Every command of this module, run together; (kind, name) -> (exit status, out, err)."""
     tmp = tmp_path_factory.mktemp("benchmarks")
-    (tmp / "run" / "snapshots").mkdir(parents=True)  # a run kept without snapshots
-    (tmp / "empty").mkdir()
     (tmp / "output").mkdir()
     jobs = {("help", " ".join(h)): [*h, "--help"] for h in HELPS}
     for name, (argv, _) in BAD_INPUTS.items():
         jobs["bad", name] = [a.format(tmp=tmp) for a in argv]
-    jobs["eval", "letter"] = [a.format(tmp=tmp) for a in EVAL]
     done = _run_all(jobs, tmp / "output")
     done["tmp"] = tmp
     return done
@@ -162,12 +131,3 @@ def test_bad_input_is_refused_in_one_line(ran, name):
     assert "Traceback" not in err, err
     assert err.startswith("error: ") and err.count("\n") == 1, err
     assert says in err
-
-
-def test_an_evaluation_records_its_whole_command_line(ran):
-    code, _, err = ran["eval", "letter"]
-    assert code == 0, err
-    summary = (ran["tmp"] / "eval" / "summary.md").read_text()
-    command = summary.split("Command: `", 1)[1].split("`", 1)[0]
-    assert command.startswith("python ") and command.endswith(" --set avoid_setbacks=False")
-    assert " --env letter " in command and " --episodes 1 " in command

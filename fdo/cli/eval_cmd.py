@@ -41,13 +41,14 @@ def eval(
     seeds: str | None = typer.Option(
         None,
         help="several evaluation seeds, a range A-B or a list A,B,C (e.g. 1001-1003); with "
-        "--out: a results table of every task on every seed",
+        "--out: a results table of every task on every seed (--tasks may then join sets and "
+        "families with commas: dnf,recursive)",
     ),
     out: Path | None = typer.Option(
         None,
         help="a folder for a results table: every episode as <task>-<seed>.json (fdo eval --json "
         "files) and summary.md (mean ± 95% CI over all seeds, each seed, the peers' published "
-        "numbers beside ours)",
+        "numbers beside ours); a file there of the same settings is read, not run again",
     ),
     device: str = device_option(),
     planner: dict | None = None,
@@ -167,17 +168,14 @@ def _table(checkpoint, tasks, episodes, seeds, env, out, device, planner) -> Non
     task, on every seed), its files in ``out``, its summary printed."""
     from fdo.agents import load_agent
     from fdo.evaluate import evaluate
-    from fdo.evaluate.tables import run_table, summary_markdown
+    from fdo.evaluate.tables import run_table, summary_markdown, table_tasks
     from fdo.evaluate.zero_shot import UnsolvableTask, eval_settings, resolve_world
-    from fdo.logic import TASK_SETS, FormulaError
+    from fdo.logic import FormulaError
 
     if out is None:
         fail("--seeds makes a results table: give --out FOLDER for its files")
     check_writable(out / "summary.md")
-    if tasks in TASK_SETS:
-        members = {f"{tasks}-{k}": t for k, t in enumerate(TASK_SETS[tasks], 1)}
-    else:
-        members = {"task": tasks}
+    members = table_tasks(tasks)
     try:
         agent = load_agent(checkpoint, resolve_device_option(device))
         env_id = resolve_world(agent, env, str(checkpoint))

@@ -1,5 +1,6 @@
-"""``fdo experiment``: run one of the paper's grids (methods x worlds x seeds), resumably; or
-draw Figure 10 (``fig10``: option value heat maps) from a trained checkpoint."""
+"""``fdo experiment``: run one of the paper's grids (methods x worlds x seeds), resumably; draw
+Figure 10 (``fig10``: option value heat maps) from a trained checkpoint; or evaluate runs'
+snapshots into learning curves (``curve``: Figures 8 and 11, `fdo.cli.curve_cmd`)."""
 
 from __future__ import annotations
 
@@ -57,13 +58,18 @@ def _seeds(text: str) -> int | list[int]:
 
 def experiment(
     name: str = typer.Argument(
-        ..., help="grid: fig5, fig7, fig8, fig9 or fig11; or fig10 (heat maps)"
+        ...,
+        help="grid: fig5, fig7, fig8, fig9 or fig11; fig10 (heat maps); curve (runs' "
+        "snapshots evaluated: curve.csv, curve.png); final (a grid's final agents on fresh "
+        "episodes: final.md); paired (two evaluations of the same episodes, A - B)",
     ),
     out: Path | None = typer.Option(
         None, help="output folder: OUT/<world>/<method>/seed<k> (fig10: default runs/fig10)"
     ),
-    seeds: str = typer.Option(
-        "5", help="per world and method: N (seeds 0 .. N-1), a range A-B or a list A,B"
+    seeds: str | None = typer.Option(
+        None,
+        help="per world and method: N (seeds 0 .. N-1, default 5), a range A-B or a list A,B; "
+        "final: the evaluation seeds (default 1001-1003)",
     ),
     steps: int | None = typer.Option(None, min=1, help="env steps per run (default: preset)"),
     workers: int | None = typer.Option(
@@ -79,16 +85,63 @@ def experiment(
         [], "--set", help="config field for every run, KEY=VALUE (repeatable)"
     ),
     checkpoint: Path | None = typer.Option(None, help="fig10: the trained agent to draw"),
-    seed: int = typer.Option(0, min=0, help="fig10: seed of the layout draw"),
+    seed: int | None = typer.Option(
+        None,
+        min=0,
+        help="fig10: seed of the layout draw (default 0); curve: evaluation seed "
+        "(default 7, a development seed)",
+    ),  # fmt: skip
+    runs: list[str] = typer.Option(
+        [], "--runs", help="curve: LABEL=RUN, a run of fdo train --snapshot-every N (repeatable)"
+    ),
+    tasks: str = typer.Option(
+        "dnf,recursive", help="curve: the tasks, as fdo eval --out takes them (a set, families)"
+    ),
+    episodes: int | None = typer.Option(
+        None,
+        min=1,
+        help="curve: episodes per task and snapshot (default 100); final: per task "
+        "and evaluation seed (default 500)",
+    ),  # fmt: skip
+    every: int = typer.Option(0, min=0, help="curve: only snapshots at multiples of this"),
+    csv_files: list[str] = typer.Option(
+        [], "--csv", help="curve: rows of an earlier curve.csv to draw beside (repeatable)"
+    ),
+    evals: list[str] = typer.Option(
+        [], "--evals", help="curve: LABEL=evals.csv, a run's own evaluations while training"
+    ),
+    env: str | None = typer.Option(None, help="curve: world (default: the one trained on)"),
+    reference: str = typer.Option("fdo", help="final: the method the others are paired against"),
+    pairs: list[str] = typer.Option(
+        [], "--pairs", help="paired: A.json:B.json, fdo eval --json files of the same episodes"
+    ),
     device: str = device_option(),
 ) -> None:
     """Run a grid; finished runs are skipped, interrupted ones resume from their checkpoint.
     'fig10' instead draws heat maps of one option's value under different futures from
-    --checkpoint (fig10.png, fig10.svg, fig10.json in OUT)."""
+    --checkpoint (fig10.png, fig10.svg, fig10.json in OUT); 'curve' evaluates every snapshot
+    of --runs on --tasks (curve.csv, curve.png in OUT); 'final' every run's agent of the grid
+    OUT (final.md); 'paired' compares --pairs."""
+    if name == "paired":
+        from fdo.cli.final_cmd import paired
+
+        paired(pairs)
+        return
     torch_device = resolve_device_option(device)
+    if name == "final":
+        from fdo.cli.final_cmd import final
+
+        chosen = None if seeds is None else _seeds(seeds)
+        final(out, tasks, episodes or 500, chosen, reference, torch_device)
+        return
     if name == "fig10":
         check_writable(out or Path("runs/fig10"), directory=True)
-        _fig10(checkpoint, out or Path("runs/fig10"), seed, torch_device)
+        _fig10(checkpoint, out or Path("runs/fig10"), seed or 0, torch_device)
+        return
+    if name == "curve":
+        from fdo.cli.curve_cmd import curve
+
+        curve(runs, tasks, out, episodes or 100, seed, every, csv_files, evals, env, torch_device)
         return
     from fdo.evaluate.experiments import GRIDS, run_grid
     from fdo.evaluate.pool import RunsKilled, Terminated
@@ -98,7 +151,7 @@ def experiment(
         raise typer.BadParameter(f"unknown experiment {name!r}; known: {known}")
     if out is None:
         raise typer.BadParameter("--out is required for a training grid")
-    chosen_seeds = _seeds(seeds)
+    chosen_seeds = _seeds(seeds or "5")
     check_writable(out, directory=True)
     grid = GRIDS[name]
     typer.echo(f"{name}: {grid.description} -> {out}")

@@ -16,8 +16,9 @@ SEVERAL_OUT = Path("plots")
 def plot(
     run_dirs: list[Path] = typer.Argument(
         ...,
-        help="one or more folders: a run of fdo train (its evals.csv: one curve) or an "
-        "experiment (OUT of fdo experiment: a curve per variant, over its seeds)",
+        help="one or more folders: a run of fdo train (its evals.csv: one curve), an "
+        "experiment (OUT of fdo experiment: a curve per variant, over its seeds) or a folder "
+        "of <world>-evals.csv files (runs' evaluations kept, e.g. docs/results/nav-rings)",
         show_default=False,
     ),
     out: Path | None = typer.Option(

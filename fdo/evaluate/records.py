@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -48,6 +48,18 @@ class EpisodeRecord:
         d["optimality"] = self.optimality
         return d
 
+    @classmethod
+    def from_json(cls, d: dict) -> EpisodeRecord:
+        """The record `to_json` wrote (``optimality`` is computed again, not read);
+        ``ValueError`` naming the first key it lacks."""
+        names = [f.name for f in fields(cls)]
+        given = {("episode_return" if k == "return" else k): v for k, v in d.items()}
+        missing = [n for n in names[:6] if n not in given]
+        if missing:
+            shown = ["return" if n == "episode_return" else n for n in missing]
+            raise ValueError(f"an episode record lacks {', '.join(shown)}")
+        return cls(**{n: given[n] for n in names if n in given})
+
 
 @dataclass
 class Summary:
@@ -66,6 +78,31 @@ def mean_ci(x: np.ndarray) -> tuple[float, float]:
         return float("nan"), float("nan")
     half = 1.96 * x.std(ddof=1) / math.sqrt(len(x)) if len(x) > 1 else float("nan")
     return float(x.mean()), float(half)
+
+
+# Student t quantiles t_{0.975, df} for df = 1..30; beyond, a first-order expansion around z.
+_T975 = (
+    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+    2.201, 2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
+    2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+)  # fmt: skip
+
+
+def t975(df: int) -> float:
+    if df <= len(_T975):
+        return _T975[df - 1]
+    z = 1.959964
+    return z + (z**3 + z) / (4 * df)
+
+
+def mean_ci_over_seeds(x: np.ndarray) -> str:
+    """A table cell: the mean of one value per seed ± the 95% Student-t half-width."""
+    if len(x) == 0:
+        return "–"
+    if len(x) == 1:
+        return f"{x[0]:.3f}"
+    half = t975(len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x))
+    return f"{x.mean():.3f} ± {half:.3f}"
 
 
 def summarize(records: list[EpisodeRecord]) -> Summary:

@@ -22,6 +22,7 @@ from typing import BinaryIO
 
 import numpy as np
 
+from fdo.evaluate.records import mean_ci_over_seeds
 from fdo.viz.evals import METRICS, Configs, Runs, exact_optimum, load_dirs
 
 
@@ -51,21 +52,6 @@ def _family_order(family: str) -> tuple:
         return (0, known.index(family), "", 0)
     head, _, tail = family.partition(":")
     return (1, 0, head, int(tail)) if tail.isdigit() else (1, 0, family, -1)
-
-
-# Student t quantiles t_{0.975, df} for df = 1..30; beyond, a first-order expansion around z.
-_T975 = (
-    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
-    2.201, 2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
-    2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
-)  # fmt: skip
-
-
-def t975(df: int) -> float:
-    if df <= len(_T975):
-        return _T975[df - 1]
-    z = 1.959964
-    return z + (z**3 + z) / (4 * df)
 
 
 @dataclass
@@ -316,16 +302,6 @@ def _final(per_seed: dict[int, dict], family: str) -> tuple[dict[str, np.ndarray
     return {m: np.array(v) for m, v in finals.items()}, at
 
 
-def mean_ci_over_seeds(x: np.ndarray) -> str:
-    """A table cell: the mean of one value per seed ± the 95% Student-t half-width."""
-    if len(x) == 0:
-        return "–"
-    if len(x) == 1:
-        return f"{x[0]:.3f}"
-    half = t975(len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x))
-    return f"{x.mean():.3f} ± {half:.3f}"
-
-
 def results_table(
     runs, at: int | None = None, exact: dict[str, bool] | None = None, note: str = ""
 ) -> str:
@@ -359,3 +335,41 @@ def results_table(
                     f"{seeds} | {shown} | {cells} |"
                 )
     return "\n".join(lines) + "\n"
+
+
+def plot_snapshot_curves(
+    rows: list[dict], tasks: dict[str, str], out_dir: Path, ylabel: str, level: float = 0.95
+) -> list[Path]:
+    """``curve.png`` and ``curve.svg`` of `fdo.evaluate.snapshots` rows: a panel per task (at
+    most three a row), a line per run, success against env steps, ``level`` dashed."""
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import FuncFormatter
+
+    runs = list(dict.fromkeys(r["run"] for r in rows))
+    cols = min(3, len(tasks))
+    lines = -(-len(tasks) // cols)
+    fig = Figure(figsize=(4.5 * cols, 3.4 * lines + 0.4), layout="constrained")
+    axes = fig.subplots(lines, cols, squeeze=False).ravel()
+    for ax, (name, text) in zip(axes, tasks.items()):
+        for i, label in enumerate(runs):
+            mine = sorted((r for r in rows if r["run"] == label), key=lambda r: r["env_steps"])
+            x = [r["env_steps"] for r in mine]
+            ax.plot(x, [float(r[name]) for r in mine], "o-", ms=3, color=f"C{i}", label=label)
+        ax.axhline(level, color="grey", lw=0.8, ls="--")
+        shown = text.removeprefix("ltl:")
+        ax.set_title(name if shown == name or len(shown) > 48 else f"{name}: {shown}", fontsize=8)
+        ax.set_xlabel("environment steps")
+        ax.xaxis.set_major_formatter(FuncFormatter(_steps_label))
+        ax.set_ylim(0, 1.02)
+        ax.grid(alpha=0.3)
+    for ax in axes[len(tasks) :]:
+        ax.set_visible(False)
+    axes[0].set_ylabel(ylabel)
+    axes[0].legend(fontsize=7, loc="lower right")
+    out_dir = Path(out_dir)
+    written = []
+    for ext in ("png", "svg"):
+        path = out_dir / f"curve.{ext}"
+        _write_whole(path, lambda fh, ext=ext: fig.savefig(fh, format=ext, dpi=120))
+        written.append(path)
+    return written

@@ -79,3 +79,18 @@ def episode_figure(
     out = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
     plt.close(fig)
     return out
+
+
+def controller_frames(world, act, steps: int, every: int = 4, size: int = 256, stop=None):
+    """Frames of world 0 of ``world`` driven by ``act()`` (the batch's actions) for up to
+    ``steps`` steps, one every ``every`` steps (and the first and last), ``size`` pixels square;
+    ``stop()`` true ends it early."""
+    frames = [world.render_rgb(0, size=size)]
+    for t in range(steps):
+        world.step(act())
+        if t % every == every - 1:
+            frames.append(world.render_rgb(0, size=size))
+        if stop is not None and stop():
+            break
+    frames.append(world.render_rgb(0, size=size))
+    return frames

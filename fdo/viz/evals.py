@@ -98,10 +98,10 @@ Configs = dict[tuple[str, str], list[dict]]
 """(world, variant) -> the config.json of each of its runs that has one."""
 
 
-def _config(run: Path) -> dict:
+def _config(run: Path, name: str = "config.json") -> dict:
     """A run's config.json, or {} where it has none (or one that cannot be read)."""
     try:
-        data = json.loads((Path(run) / "config.json").read_text())
+        data = json.loads((Path(run) / name).read_text())
     except (OSError, ValueError):
         return {}
     return data if isinstance(data, dict) else {}
@@ -132,7 +132,8 @@ def is_run(folder: Path) -> bool:
 
 
 def load_dirs(folders: list[Path], configs: Configs | None = None, warn=None) -> Runs:
-    """The runs of ``fdo train`` run folders and ``fdo experiment`` grids, together. A train
+    """The runs of ``fdo train`` run folders, ``fdo experiment`` grids and folders of kept
+    ``<world>-evals.csv`` files (each one run of fdo on that world), together. A train
     run is a curve of its own, on the world of its config.json, labelled by its method; where
     two runs on one world share a method, by the method and the folder's name (or path)."""
     runs: Runs = {}
@@ -146,12 +147,20 @@ def load_dirs(folders: list[Path], configs: Configs | None = None, warn=None) ->
                 runs.setdefault(key, {}).update(per_seed)
                 if configs is not None:
                     configs.setdefault(key, []).extend(found.get(key, []))
+        elif folder.is_dir() and any(folder.glob("*-evals.csv")):
+            for path in sorted(folder.glob("*-evals.csv")):  # kept runs' evals, one per world
+                world = path.name.removesuffix("-evals.csv")
+                runs.setdefault((world, "fdo"), {})[0] = read_evals(path, warn)
+                kept = _config(folder, f"{world}-config.json")
+                if configs is not None and kept:
+                    configs.setdefault((world, "fdo"), []).append(kept)
         elif not folder.exists():
             raise FileNotFoundError(f"{folder}: no such folder")
         else:
             raise FileNotFoundError(
-                f"{folder} holds neither an evals.csv (a fdo train run) nor "
-                "<world>/<variant>/seed<k>/evals.csv (a fdo experiment grid)"
+                f"{folder} holds neither an evals.csv (a fdo train run), "
+                "<world>/<variant>/seed<k>/evals.csv (a fdo experiment grid) nor "
+                "<world>-evals.csv files (runs' evaluations kept beside each other)"
             )
     for (folder, config), label in zip(singles, _labels(singles, set(runs))):
         key = (_world(config), label)

@@ -130,15 +130,9 @@ def test_readers_of_eval_files_take_both_shapes(tmp_path, capsys):
     old.write_text(json.dumps(data["episodes"]))
     assert load_records(path) == (data["settings"], data["episodes"])
     assert load_records(old) == (None, data["episodes"])
-    import importlib.util
-    from pathlib import Path
-
-    path_of = Path(__file__).resolve().parents[2] / "benchmarks" / "paired.py"
-    spec = importlib.util.spec_from_file_location("paired", path_of)
-    paired = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(paired)
-    paired.main([f"{path}:{old}"])
-    assert "optimality +0.000 ± 0.000" in capsys.readouterr().out
+    res = invoke("experiment", "paired", "--pairs", f"{path}:{old}")
+    assert res.exit_code == 0, res.output
+    assert "optimality +0.000 ± 0.000" in res.output
 
 
 def test_a_formula_baseline_has_no_planner_to_set(tmp_path):

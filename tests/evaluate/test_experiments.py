@@ -15,7 +15,8 @@ from fdo.agents.checkpoint import save_trainer
 from fdo.agents.run import EVAL_FIELDS, make_trainer
 from fdo.cli.main import app
 from fdo.evaluate.experiments import FIG9_TASKS, GRIDS, Job, grid_jobs, run_grid, run_job
-from fdo.viz.curves import _families, curve, plot_grid, t975
+from fdo.evaluate.records import t975
+from fdo.viz.curves import _families, curve, plot_grid
 from fdo.viz.evals import load_grid
 
 runner = CliRunner()
