@@ -45,6 +45,8 @@ AnyAgent = DQNAgent | FormulaAgent | PPOAgent | FormulaPPOAgent
 class Learner:
     """One row of `LEARNERS`: the learner of a family of methods on a kind of action space."""
 
+    name: str
+    """What ``TrainConfig.learner`` (``fdo train --learner``) calls it."""
     methods: str
     """``"options"`` (fdo, option and the ablations) or ``"formula"`` (gcn-ltl, gru-ltl)."""
     actions: str
@@ -67,20 +69,35 @@ class Learner:
 
 
 LEARNERS = (
-    Learner("options", "discrete", "dqn", DQNTrainer, DQNAgent),
-    Learner("options", "box", "ppo", PPOTrainer, PPOAgent),
-    Learner("formula", "discrete", "dqn", FormulaTrainer, FormulaAgent),
-    Learner("formula", "box", "ppo", FormulaPPOTrainer, FormulaPPOAgent),
+    Learner("dqn-options", "options", "discrete", "dqn", DQNTrainer, DQNAgent),
+    Learner("ppo-options", "options", "box", "ppo", PPOTrainer, PPOAgent),
+    Learner("dqn-formula", "formula", "discrete", "dqn", FormulaTrainer, FormulaAgent),
+    Learner("ppo-formula", "formula", "box", "ppo", FormulaPPOTrainer, FormulaPPOAgent),
 )
-"""Every learner, by (methods, actions): what `fdo.agents.run` trains a config with, what the
-agent loader builds from a file's format tag, and what the evaluation executes with. A new
-learner is a folder and a row here (docs/architecture.md, "Where to add")."""
+"""Every learner: what `fdo.agents.run` trains a config with (the one its ``learner`` names,
+else the first for its method's family and world's actions), what the agent loader builds from
+a file's format tag, and what the evaluation executes with. A new learner is a folder and a row
+here (docs/architecture.md, "Where to add")."""
 
 
 def learner_for(config: TrainConfig) -> Learner:
-    """The row that trains ``config``: its method's family on its world's actions."""
+    """The row that trains ``config``: the one its ``learner`` names, else the first of its
+    method's family on its world's actions. ``ValueError`` for a name no row has, or a row of
+    another family or action kind."""
     methods = "formula" if config.is_formula else "options"
     actions = "box" if config.on_policy else "discrete"
+    if config.learner is not None:
+        named = {row.name: row for row in LEARNERS}
+        row = named.get(config.learner)
+        if row is None:
+            raise ValueError(f"unknown learner {config.learner!r}; known: {', '.join(named)}")
+        if (row.methods, row.actions) != (methods, actions):
+            raise ValueError(
+                f"learner {row.name!r} trains the {row.methods} methods in worlds of "
+                f"{row.actions} actions; {config.method!r} on {config.env!r} is of the "
+                f"{methods} methods, in a world of {actions} actions"
+            )
+        return row
     for row in LEARNERS:
         if (row.methods, row.actions) == (methods, actions):
             return row
@@ -129,8 +146,10 @@ def load_trainer(path, config: TrainConfig | None = None, device=None):
     return trainer
 
 
-AGENT_CLASSES = {tag: row.agent for row in LEARNERS for tag in row.agent.formats()}
-"""The agent class of each ``agent.pt`` format tag (its own and the older ones it reads)."""
+def agent_classes() -> dict[str, type]:
+    """The agent class of each ``agent.pt`` format tag (its own and the older ones it reads),
+    from the rows of `LEARNERS` as they are now."""
+    return {tag: row.agent for row in LEARNERS for tag in row.agent.formats()}
 
 
 def agent_from_export(data, device=None) -> AnyAgent:
@@ -139,10 +158,11 @@ def agent_from_export(data, device=None) -> AnyAgent:
     moved."""
     device = resolve_device(device)
     kind = data.get("format") if isinstance(data, dict) else None
-    newer = newer_format(kind, (*AGENT_CLASSES, *DQNAgent.formats()))
+    classes = agent_classes()
+    newer = newer_format(kind, (*classes, *DQNAgent.formats()))
     if newer:
         raise ValueError(newer)
-    return AGENT_CLASSES.get(kind, DQNAgent).from_export(data).to(device)
+    return classes.get(kind, DQNAgent).from_export(data).to(device)
 
 
 def load_agent(path, device=None) -> AnyAgent:

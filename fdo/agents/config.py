@@ -59,6 +59,10 @@ class TrainConfig:
     'gru-ltl': the A.4 baselines, a DQN Q(s, a; task) on the progressed task through an R-GCN /
     on the unprogressed task through a GRU (no options, HER, V or curriculum); in a continuous
     world a PPO actor-critic pi(a | s; task), V(s; task) on the same inputs."""
+    learner: str | None = None
+    """The row of `fdo.agents.LEARNERS` that trains the run, by name: ``dqn-options``,
+    ``ppo-options``, ``dqn-formula``, ``ppo-formula`` or one added beside them. None: the row
+    of the method's family for the world's actions (a grid: DQN; a continuous world: PPO)."""
     encoder: Encoder | None = None
     """Sequence encoder for xi: the chain GCN (paper) or a bidirectional GRU (A.5 ablation).
     None: the method's own (GRU for gru-ltl, GCN otherwise); the formula baselines fix it."""

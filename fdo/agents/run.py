@@ -126,7 +126,10 @@ def train(
     already, having taken it before touching anything in the directory). ``device``: where the
     nets train and are evaluated (``auto``, ``cpu``, ``cuda``, ``cuda:N``; None, the CPU); a
     run option, not in ``config``: a run started on one device resumes on any."""
+    from fdo.agents import learner_for
+
     device = resolve_device(device)  # a GPU that is not here: refused before anything is done
+    learner_for(config)  # and a learner that does not train this config
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     with nullcontext() if locked else run_lock(out_dir):
