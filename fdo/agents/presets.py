@@ -14,24 +14,11 @@ from fdo.agents.config import FORMULA_METHODS, TrainConfig
 # steps); and an entropy bonus that counts each action dimension's std only up to 1, the box's
 # half-width (docs/methods/options-ppo.md, "Departures from the paper": `entropy_std_cap`).
 _NAVIGATION = dict(
-    num_envs=64,
-    total_steps=15_000_000,
-    ppo_steps=2048,
-    ppo_minibatch=256,
-    gamma=0.995,
-    reward_final=10.0,
-    her_ratio=1.0,
-    lr=3e-4,
-    gae_lambda=0.95,
-    ent_coef=0.01,
-    vf_coef=0.5,
-    grad_clip=0.5,
-    clip_eps=0.2,
-    goal_planes=2,
-    eval_every=500_000,
-    eval_episodes=50,
-    entropy_std_cap=1.0,
-)
+    num_envs=64, total_steps=15_000_000, eval_every=500_000, eval_episodes=50,  # the run
+    ppo_steps=2048, ppo_minibatch=256, lr=3e-4, grad_clip=0.5, clip_eps=0.2,  # the PPO update
+    gamma=0.995, gae_lambda=0.95, ent_coef=0.01, vf_coef=0.5, entropy_std_cap=1.0,  # its loss
+    reward_final=10.0, her_ratio=1.0, goal_planes=2,  # the options
+)  # fmt: skip
 
 _ROOM = dict(total_steps=3_000_000, q_update_every=5, v_update_every=5,
              target_update_every=1500, her_ratio=1.0, lr=2e-4)  # fmt: skip

@@ -244,9 +244,10 @@ class OptionValue(_Conditioned):
         gcn_steps: int = 8,
         rings: tuple[int, int, int] | None = None,
         n_rings: int = 0,
+        use_goal: bool = True,
     ):
         super().__init__(
-            obs_dim, n_subgoals, encoder, True, use_future, perception, hidden, nn.ReLU,
+            obs_dim, n_subgoals, encoder, use_goal, use_future, perception, hidden, nn.ReLU,
             gcn_steps, rings=rings, n_rings=n_rings,
         )  # fmt: skip
         self.out = _orthogonal(RowLinear(self.out_dim, 1), 1.0)
@@ -255,27 +256,14 @@ class OptionValue(_Conditioned):
         return self.out(self.trunk(obs, goal, future)).squeeze(1)
 
 
-class VectorSequenceValue(_Conditioned):
-    """V(s; xi): the multi-step value (A.2) on vector observations, the critic without the
-    subgoal input (A.9); V(s; empty) = 0 by construction."""
+class VectorSequenceValue(OptionValue):
+    """V(s; xi): the multi-step value (A.2) on vector observations, the option critic without
+    the subgoal input (A.9); V(s; empty) = 0 by construction. Takes `OptionValue`'s trunk
+    settings (``perception``, ``hidden``, ``gcn_steps``, ``rings``, ``n_rings``)."""
 
-    def __init__(
-        self,
-        obs_dim: int,
-        n_subgoals: int,
-        encoder: str = "gcn",
-        perception=(256, 256),
-        hidden=(64, 64),
-        gcn_steps: int = 8,
-        rings: tuple[int, int, int] | None = None,
-        n_rings: int = 0,
-    ):
-        super().__init__(
-            obs_dim, n_subgoals, encoder, False, True, perception, hidden, nn.ReLU,
-            gcn_steps, rings=rings, n_rings=n_rings,
-        )  # fmt: skip
+    def __init__(self, obs_dim: int, n_subgoals: int, encoder: str = "gcn", **trunk):
+        super().__init__(obs_dim, n_subgoals, encoder, True, use_goal=False, **trunk)
         self.pad = n_subgoals
-        self.out = _orthogonal(RowLinear(self.out_dim, 1), 1.0)
 
     def forward(self, obs: torch.Tensor, seq: torch.Tensor) -> torch.Tensor:
         v = self.out(self.trunk(obs, None, seq)).squeeze(1)

@@ -67,7 +67,7 @@ class OptionCritic(nn.Module):
     observation: the MLP perception of `fdo.nets.perception.VectorMLP` for the CNN).
 
     With ``use_future=False`` (the myopic Option baseline, A.4) there is no sequence module and
-    xi is ignored.
+    xi is ignored; with ``use_goal=False`` no subgoal input (`SequenceValue`).
     """
 
     def __init__(
@@ -83,9 +83,11 @@ class OptionCritic(nn.Module):
         bf16: bool = False,
         goal_planes: int = 0,
         letter_channels=(),
+        use_goal: bool = True,
     ):
         super().__init__()
         self.n_subgoals = n_subgoals
+        self.use_goal = use_goal
         # the myopic critic sees no future, so at most its own subgoal is drawn
         self.n_planes = goal_planes if use_future else min(goal_planes, 1)
         self.planes = GoalPlanes(letter_channels, n_subgoals) if self.n_planes else None
@@ -94,47 +96,36 @@ class OptionCritic(nn.Module):
         self.encoder = (
             make_sequence_encoder(encoder, n_subgoals, dim, gcn_steps) if use_future else None
         )
-        width = self.perception.out_dim + n_subgoals + (self.encoder.out_dim if use_future else 0)
+        width = self.perception.out_dim + (n_subgoals if use_goal else 0)
+        width += self.encoder.out_dim if use_future else 0
         self.head = _mlp(width, tuple(hidden), n_actions)
 
-    def forward(self, obs: torch.Tensor, goal: torch.Tensor, future: torch.Tensor) -> torch.Tensor:
+    def forward(
+        self, obs: torch.Tensor, goal: torch.Tensor | None, future: torch.Tensor
+    ) -> torch.Tensor:
         if self.planes is not None:
-            seq = _leading(torch.cat([goal[:, None], future], 1), self.n_planes, self.n_subgoals)
-            obs = torch.cat([obs.float(), self.planes(obs, seq)], dim=1)
-        parts = [self.perception(obs), nn.functional.one_hot(goal, self.n_subgoals).float()]
+            seq = future if goal is None else torch.cat([goal[:, None], future], 1)
+            lead = _leading(seq, self.n_planes, self.n_subgoals)
+            obs = torch.cat([obs.float(), self.planes(obs, lead)], dim=1)
+        parts = [self.perception(obs)]
+        if self.use_goal:
+            parts.append(nn.functional.one_hot(goal, self.n_subgoals).float())
         if self.encoder is not None:
             parts.append(self.encoder(future))
         return self.head(torch.cat(parts, dim=1))
 
 
-class SequenceValue(nn.Module):
-    """V(s; xi): the critic's architecture without the subgoal input (A.9). V(s; empty) = 0."""
+class SequenceValue(OptionCritic):
+    """V(s; xi): the critic's architecture without the subgoal input (A.9), one output.
+    V(s; empty) = 0. Takes `OptionCritic`'s settings (``hidden``, ``gcn_steps``, ``dim``,
+    ``bf16``, ``goal_planes``, ``letter_channels``)."""
 
-    def __init__(
-        self,
-        obs_shape,
-        n_subgoals: int,
-        encoder: str = "gcn",
-        hidden=(64, 64),
-        gcn_steps: int = 8,
-        dim: int = 32,
-        bf16: bool = False,
-        goal_planes: int = 0,
-        letter_channels=(),
-    ):
-        super().__init__()
+    def __init__(self, obs_shape, n_subgoals: int, encoder: str = "gcn", **settings):
+        super().__init__(obs_shape, n_subgoals, 1, encoder, True, use_goal=False, **settings)
         self.pad = n_subgoals
-        self.n_planes = goal_planes
-        self.planes = GoalPlanes(letter_channels, n_subgoals) if goal_planes else None
-        self.perception = perception_for(_with_planes(obs_shape, goal_planes), bf16)
-        self.encoder = make_sequence_encoder(encoder, n_subgoals, dim, gcn_steps)
-        self.head = _mlp(self.perception.out_dim + self.encoder.out_dim, tuple(hidden), 1)
 
     def forward(self, obs: torch.Tensor, seq: torch.Tensor) -> torch.Tensor:
-        if self.planes is not None:
-            lead = _leading(seq, self.n_planes, self.pad)
-            obs = torch.cat([obs.float(), self.planes(obs, lead)], dim=1)
-        v = self.head(torch.cat([self.perception(obs), self.encoder(seq)], dim=1)).squeeze(1)
+        v = super().forward(obs, None, seq).squeeze(1)
         return v * (seq[:, 0] != self.pad).float()
 
 

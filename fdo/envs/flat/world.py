@@ -98,16 +98,13 @@ _INT64 = np.dtype(np.int64)
 _HIGH = np.float32(BOUND + STEP)  # the farthest an observation gets on the step that fails
 _TRAIL = 1001  # the most positions a picture's trail keeps (the start and 1,000 steps)
 
-#: RGB of the colours (matplotlib's named colours, as DeepLTL draws them).
-COLOURS = {
-    "red": (255, 0, 0),
-    "magenta": (255, 0, 255),
-    "yellow": (255, 255, 0),
-    "orange": (255, 165, 0),
-    "blue": (0, 0, 255),
-    "green": (0, 128, 0),
-    "aqua": (0, 255, 255),
-}
+
+def colour_rgb(name: str) -> np.ndarray:
+    """RGB (0-255) of a circle's colour: matplotlib's colour of that name, as DeepLTL draws
+    them (``green`` is matplotlib's dark green, 0 128 0)."""
+    from matplotlib.colors import to_rgb
+
+    return np.round(255 * np.array(to_rgb(name), dtype=np.float64))
 
 
 @dataclass(frozen=True)
@@ -342,7 +339,7 @@ class BatchedFlatWorld:
         ring = 1.0 / px
         for colour, cx, cy, r in CIRCLES:
             d = np.hypot(X - cx, Y - cy)
-            fill = np.array(COLOURS[colour], dtype=np.float64)
+            fill = colour_rgb(colour)
             inside = d < r
             img[inside] = 0.6 * img[inside] + 0.4 * fill
             img[np.abs(d - r) <= 0.6 * ring] = 0.5 * fill

@@ -16,6 +16,7 @@ from __future__ import annotations
 import abc
 import dataclasses
 import functools
+import string
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -52,6 +53,19 @@ def view_symmetries() -> tuple[tuple[int, bool, np.ndarray], ...]:
             perm = np.array([int(np.flatnonzero((MOVES == m).all(1))[0]) for m in moved])
             out.append((k, flip, perm))
     return tuple(out)
+
+
+def letter_names(k: int | None, propositions: Sequence[str] | None) -> tuple[str, ...]:
+    """A grid world's letters: ``propositions`` if given (``k``, if also given, must count
+    them), else the first ``k`` (default 5) of ``a`` .. ``z``."""
+    if propositions is None:
+        k = 5 if k is None else k
+        if not 1 <= k <= 26:
+            raise ValueError(f"k (number of letters) must be in 1..26, got {k}")
+        return tuple(string.ascii_lowercase[:k])
+    if k is not None and k != len(propositions):
+        raise ValueError(f"k={k} but {len(propositions)} propositions were given")
+    return tuple(propositions)
 
 
 def reachable(next_state: np.ndarray, start: int) -> np.ndarray:

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import string
 from collections import deque
 from collections.abc import Sequence
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from fdo.envs.grid.core import MOVES, BatchedGridWorld, Layout
+from fdo.envs.grid.core import MOVES, BatchedGridWorld, Layout, letter_names
 from fdo.envs.single import GridWorldEnv
 
 # Above this many bytes per env, observations are gathered from a tiled map at each step
@@ -80,13 +79,7 @@ class BatchedLetterWorld(BatchedGridWorld):
         balanced: bool = False,
         max_episode_steps: int = 75,
     ) -> None:
-        if propositions is None:
-            k = 5 if k is None else k
-            if not 1 <= k <= 26:
-                raise ValueError(f"k (number of letters) must be in 1..26, got {k}")
-            propositions = tuple(string.ascii_lowercase[:k])
-        elif k is not None and k != len(propositions):
-            raise ValueError(f"k={k} but {len(propositions)} propositions were given")
+        propositions = letter_names(k, propositions)
         k = len(propositions)
         if n < 2:
             raise ValueError(f"n (grid size) must be >= 2, got {n}")

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import string
 from collections.abc import Sequence
 
 import numpy as np
 
-from fdo.envs.grid.core import MOVES, BatchedGridWorld, Cell, Layout, reachable
+from fdo.envs.grid.core import MOVES, BatchedGridWorld, Cell, Layout, letter_names, reachable
 from fdo.envs.single import GridWorldEnv
 
 _MAX_TRIES = 1000
@@ -110,10 +109,8 @@ class BatchedRoomWorld(BatchedGridWorld):
         num_envs: batch size ``B``.
         size: the map is ``size x size`` including the outer walls (odd, >= 7); each room has a
             ``(size - 3) / 2`` square interior (9: 3x3 rooms, 11: 4x4 rooms).
-        m: number of cells holding a letter.
-        k: number of distinct letters (``propositions`` ``a``, ``b``, ...).
-        propositions: custom letter names (then ``k = len(propositions)``).
-        max_episode_steps: the episode limit advised to the task layer and trainer.
+        m: number of cells holding a letter; ``k``, ``propositions``, ``max_episode_steps`` as
+            for `fdo.envs.grid.letter.BatchedLetterWorld`.
     """
 
     def __init__(
@@ -126,13 +123,7 @@ class BatchedRoomWorld(BatchedGridWorld):
         max_episode_steps: int = 100,
         egocentric: bool = False,
     ) -> None:
-        if propositions is None:
-            k = 5 if k is None else k
-            if not 1 <= k <= 26:
-                raise ValueError(f"k (number of letters) must be in 1..26, got {k}")
-            propositions = tuple(string.ascii_lowercase[:k])
-        elif k is not None and k != len(propositions):
-            raise ValueError(f"k={k} but {len(propositions)} propositions were given")
+        propositions = letter_names(k, propositions)
         k = len(propositions)
         if size < 7 or size % 2 == 0:
             raise ValueError(f"size (map side incl. walls) must be odd and >= 7, got {size}")
