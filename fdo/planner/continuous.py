@@ -30,7 +30,7 @@ that is not about to enter a zone to avoid. Otherwise the planner takes the safe
 whose path comes closest to the way round (`waypoint`: the tangent point of the nearest zone
 in the way to the subgoal); with nothing safe, the one whose path keeps the largest clearance.
 docs/methods/options-ppo.md ("Executing tasks in a continuous world") records what else was
-tried; benchmarks/nav_eval.py measures the shield against no mask (``avoid_unsafe=False``).
+tried; ``fdo eval --no-avoid-unsafe`` measures the shield against no mask.
 """
 
 from __future__ import annotations
