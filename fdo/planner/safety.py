@@ -77,8 +77,8 @@ def avoided_subgoals(formula: Task, space, setbacks: bool = True) -> list[Litera
     avoided through the smallest part of it that every possible label holding it is bad for
     (``green`` when every label with green is; ``blue & green`` when ``blue`` alone is fine). A
     bad label with no such part is avoided as itself, more than it needs: ``red`` in ``F
-    (orange & (!red U magenta))`` after orange, though ``{red, magenta}`` would do (measured:
-    without it an agent walks orange, red, orange, red... for 500 steps); the planner lets
+    (orange & (!red U magenta))`` after orange, though ``{red, magenta}`` would do (left
+    alone, an agent walks orange, red, orange, red... until the time-out); the planner lets
     the plan's own subgoal through (`exempt`)."""
     sets = label_sets(space)
     if sets is None:

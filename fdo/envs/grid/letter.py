@@ -112,7 +112,7 @@ class BatchedLetterWorld(BatchedGridWorld):
 
     # ``_windows`` is a view of ``_tiled``: pickled, it would become a copy frozen at the save,
     # and every layout installed after a resume would be drawn into ``_tiled`` but never seen
-    # (measured: a resumed 15x15 run's training success fell from 1.00 to 0.04 in 50k steps).
+    # (a resumed run would train on observations of layouts that are not there).
     def __getstate__(self) -> dict:
         state = dict(self.__dict__)
         state.pop("_windows", None)
