@@ -69,7 +69,8 @@ def experiment(
     seeds: str | None = typer.Option(
         None,
         help="per world and method: N (seeds 0 .. N-1, default 5), a range A-B or a list A,B; "
-        "final: the evaluation seeds (default 1001-1003)",
+        "final: the evaluation seeds as fdo eval takes them, a seed, a range or a list "
+        "(default 1001-1003)",
     ),
     steps: int | None = typer.Option(None, min=1, help="env steps per run (default: preset)"),
     workers: int | None = typer.Option(
@@ -129,9 +130,10 @@ def experiment(
         return
     torch_device = resolve_device_option(device)
     if name == "final":
+        from fdo.cli.eval_cmd import _seed_list
         from fdo.cli.final_cmd import final
 
-        chosen = None if seeds is None else _seeds(seeds)
+        chosen = None if seeds is None else _seed_list(seeds, 0)  # evaluation seeds, as fdo eval
         final(out, tasks, episodes or 500, chosen, reference, torch_device)
         return
     if name == "fig10":

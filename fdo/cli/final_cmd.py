@@ -26,9 +26,7 @@ def final(grid: Path | None, tasks_spec: str, episodes: int, seeds, reference: s
 
     if grid is None:
         fail("final: give --out GRID, the folder of a fdo experiment grid")
-    chosen = (
-        EVAL_SEEDS if seeds is None else (list(range(seeds)) if isinstance(seeds, int) else seeds)
-    )
+    chosen = EVAL_SEEDS if seeds is None else seeds
     tasks = table_tasks(tasks_spec)
 
     def evaluator(run: Path):
@@ -44,6 +42,9 @@ def final(grid: Path | None, tasks_spec: str, episodes: int, seeds, reference: s
 
     try:
         runs = grid_runs(grid)
+        methods = sorted({m for _, m in runs})
+        if reference not in methods:
+            fail(f"--reference {reference}: {grid} has no such method; it has {', '.join(methods)}")
         check_writable(grid / "final.md")
         results = evaluate_grid(
             runs, tasks, chosen, evaluator, report=lambda x: typer.echo(x, err=True)
