@@ -64,7 +64,9 @@ def experiment(
         "episodes: final.md); paired (two evaluations of the same episodes, A - B)",
     ),
     out: Path | None = typer.Option(
-        None, help="output folder: OUT/<world>/<method>/seed<k> (fig10: default runs/fig10)"
+        None,
+        help="output folder: OUT/<world>/<method>/seed<k> (fig10: default runs/fig10; curve: for "
+        "curve.csv and curve.png; final: the grid to evaluate)",
     ),
     seeds: str | None = typer.Option(
         None,
@@ -96,7 +98,8 @@ def experiment(
         [], "--runs", help="curve: LABEL=RUN, a run of fdo train --snapshot-every N (repeatable)"
     ),
     tasks: str = typer.Option(
-        "dnf,recursive", help="curve: the tasks, as fdo eval --out takes them (a set, families)"
+        "dnf,recursive",
+        help="curve, final: the tasks, as fdo eval --out takes them (a set, families)",
     ),
     episodes: int | None = typer.Option(
         None,
