@@ -1,6 +1,6 @@
 """A grid's final agents on many fresh episodes: the tables of Figures 5, 7, 8, 9 and 11.
 
-``fdo experiment final GRID --tasks dnf,recursive --seeds 1001-1003`` evaluates the
+``fdo experiment final --out GRID --tasks dnf,recursive --seeds 1001-1003`` evaluates the
 ``agent.pt`` of every run of a grid (``GRID/<world>/<method>/seed<k>/``, `fdo experiment`'s
 layout) on every task and evaluation seed, writes each run's episodes under ``RUN/final/``
 (``<task>-<seed>.json``, `fdo.evaluate.tables.run_table`: a file of the same settings is read,
@@ -92,7 +92,7 @@ def final_markdown(
         f"({methods[0]}) minus the method, episode by episode on the same episodes, pooled "
         "over the training seeds both have, ± 95% half-width.",
         "",
-        "| world | task | method | seeds | episodes per seed | success | return | optimality "
+        "| world | task | method | seeds | episodes per run | success | return | optimality "
         "| paired: success | paired: optimality |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]

@@ -63,7 +63,7 @@ def test_final_pairs_every_method_against_the_reference_on_the_same_episodes(tmp
     rows = [line for line in table.splitlines() if line.startswith("| letter |")]
     assert [r.split(" | ")[2] for r in rows] == ["fdo", "option"]
     assert rows[1].endswith("| +0.000 ± 0.000 | +0.000 ± 0.000 |")  # the same agent twice
-    assert rows[0].split(" | ")[3:5] == ["2", "8"]  # training seeds, episodes per seed
+    assert rows[0].split(" | ")[3:5] == ["2", "8"]  # training seeds, episodes per run
     assert len(list((tmp_path / "grid").rglob("final/dnf-100*.json"))) == 8
     again = invoke(*args)
     assert again.exit_code == 0 and again.output.count("(read from its file)") == 8
