@@ -13,6 +13,9 @@ so) is redrawn: such episodes would measure the layout generator, not the agent.
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -389,6 +392,27 @@ def episode_records(config, policy, formulas, seeds, optima, steps, success) -> 
     return out
 
 
+def file_digest(path: str | Path) -> str | None:
+    """The SHA-256 of a file (None if it cannot be read), cached by path, size and mtime."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return _digest(str(path), st.st_size, st.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=64)
+def _digest(path: str, size: int, mtime: int) -> str | None:
+    try:
+        digest = hashlib.sha256()
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                digest.update(block)
+        return digest.hexdigest()
+    except OSError:
+        return None
+
+
 def eval_settings(
     agent: AnyAgent,
     checkpoint: str | Path | None,
@@ -399,11 +423,14 @@ def eval_settings(
     planner: PlannerConfig | None,
 ) -> dict:
     """What an evaluation ran with, recorded beside its episodes (``write_records``), so that any
-    episode replays without retyping flags (``fdo solve --replay``)."""
+    episode replays without retyping flags (``fdo solve --replay``); the checkpoint's SHA-256
+    tells another agent written to the same path apart (a results table reads back only files
+    of the same agent, `fdo.evaluate.tables`)."""
     from fdo import __version__
 
     return {
         "checkpoint": None if checkpoint is None else str(checkpoint),
+        "checkpoint_sha256": None if checkpoint is None else file_digest(checkpoint),
         "method": agent.config.method,
         "env": env_id,
         "tasks": tasks,

@@ -53,6 +53,8 @@ def test_the_shipped_room_agent_runs_with_the_planner_it_ships_with():
 
 
 def test_eval_takes_its_defaults_from_the_agent_and_records_them(tmp_path, stored):
+    from fdo.evaluate.zero_shot import file_digest
+
     stored(None)
     _, _, flagged = evaluated(tmp_path, "flags", "--score", "q", "--symmetric")
     stored(SHIPPED)
@@ -60,6 +62,7 @@ def test_eval_takes_its_defaults_from_the_agent_and_records_them(tmp_path, store
     assert "planner: score=q, symmetric=True" in output
     assert shipped["settings"] == {
         "checkpoint": LETTER,
+        "checkpoint_sha256": file_digest(LETTER),
         "method": "fdo",
         "env": "fdo/Letter-v0",
         "tasks": "recursive",

@@ -104,3 +104,20 @@ def test_a_table_names_its_rows_by_set_family_or_formula():
     assert table_tasks("dnf,long:6") == {"dnf": "dnf", "long-6": "long:6"}
     assert table_tasks("a ; b") == {"task": "a ; b"}
     assert table_tasks("ltl:F (a, b)") == {"task": "ltl:F (a, b)"}  # a comma in a formula
+
+
+def test_a_table_runs_again_for_another_agent_at_the_same_path(tmp_path):
+    import torch
+
+    agent = tmp_path / "agent.pt"
+    shutil.copy(LETTER, agent)
+    args = ["eval", "--checkpoint", agent, "--tasks", "dnf", "--episodes", 2, "--seeds", "1-2",
+            "--out", tmp_path / "table"]  # fmt: skip
+    assert invoke(*args).exit_code == 0
+    data = torch.load(agent, weights_only=True)
+    data["kappa"] = 0.5  # another agent, written where the first was
+    torch.save(data, agent)
+    again = invoke(*args)
+    assert again.exit_code == 0 and "(read from its file)" not in again.output
+    settings = json.loads((tmp_path / "table" / "dnf-1.json").read_text())["settings"]
+    assert len(settings["checkpoint_sha256"]) == 64

@@ -16,6 +16,7 @@ from fdo.cli.config_options import overrides
 from fdo.cli.main import app
 from fdo.cli.train_cmd import CONFIG_CLASSES
 from fdo.evaluate import evaluate, evaluate_trainer, summarize, task_sampler
+from fdo.evaluate.zero_shot import file_digest
 from fdo.logic import decompose, depth, parse
 from fdo.planner import PlannerConfig
 
@@ -90,6 +91,7 @@ def test_eval_command_writes_every_episode(checkpoint, tmp_path):
     data = json.loads(out.read_text())
     assert data["settings"] == {
         "checkpoint": str(checkpoint),
+        "checkpoint_sha256": file_digest(checkpoint),
         "method": "fdo",
         "env": "fdo/Letter-v0",
         "tasks": "a ; (b | c)",
