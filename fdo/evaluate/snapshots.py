@@ -38,8 +38,9 @@ def snapshots(run: Path, every: int = 0) -> list[tuple[int, Path]]:
 
 
 def wall_clock(run: Path) -> Callable[[int], float] | None:
-    """The run's training seconds at a number of env steps (``progress.csv``, interpolated);
-    None if the run kept no progress file."""
+    """The run's training seconds at a number of env steps (``progress.csv``, interpolated;
+    a resumed run's clock starts again at each resume, so its segments are added up); None if
+    the run kept no progress file."""
     path = Path(run) / "progress.csv"
     if not path.is_file():
         return None
@@ -47,7 +48,14 @@ def wall_clock(run: Path) -> Callable[[int], float] | None:
         rows = [(int(r["env_steps"]), float(r["seconds"])) for r in csv.DictReader(f)]
     if not rows:
         return None
-    steps, seconds = (np.array(c, dtype=float) for c in zip(*rows))
+    total, offset, last = [], 0.0, 0.0
+    for _, t in rows:
+        if t < last:  # a resume: the clock started again
+            offset += last
+        total.append(offset + t)
+        last = t
+    steps = np.array([n for n, _ in rows], dtype=float)
+    seconds = np.array(total)
     return lambda n: round(float(np.interp(n, steps, seconds)), 1)
 
 

@@ -12,11 +12,12 @@ from tests.cli.helpers import LETTER, invoke, refused
 
 def _kept_run(folder: Path, steps=(1000, 2000)) -> Path:
     """A run folder as ``fdo train --snapshot-every 1000`` keeps it (the shipped agent as every
-    snapshot, a progress.csv of its wall-clock)."""
+    snapshot, a progress.csv of its wall-clock, resumed once)."""
     (folder / "snapshots").mkdir(parents=True)
     for n in steps:
         shutil.copy(LETTER, folder / "snapshots" / f"agent-{n}.pt")
-    (folder / "progress.csv").write_text("env_steps,seconds\n0,0\n1000,60\n2000,120\n")
+    # resumed at 1000 steps: the clock starts again there
+    (folder / "progress.csv").write_text("env_steps,seconds\n0,0\n1000,60\n1500,20\n2000,80\n")
     return folder
 
 
@@ -30,7 +31,7 @@ def test_a_curve_evaluates_every_snapshot_and_joins_earlier_rows(tmp_path):
     assert lines[0].startswith("run,env_steps,seconds,dnf,dnf-steps,recursive")
     assert [line.split(",")[:3] for line in lines[1:]] == [
         ["fdo", "1000", "60.0"],
-        ["fdo", "2000", "120.0"],
+        ["fdo", "2000", "140.0"],
     ]
     assert lines[1].split(",")[3:] == lines[2].split(",")[3:]  # one agent, the same episodes
     assert (out / "curve.png").stat().st_size > 10_000 and (out / "curve.svg").is_file()
