@@ -1,6 +1,8 @@
 """``fdo experiment``: run one of the paper's grids (methods x worlds x seeds), resumably; draw
-Figure 10 (``fig10``: option value heat maps) from a trained checkpoint; or evaluate runs'
-snapshots into learning curves (``curve``: Figures 8 and 11, `fdo.cli.curve_cmd`)."""
+Figure 10 (``fig10``: option value heat maps) from a trained checkpoint; evaluate runs'
+snapshots into learning curves (``curve``, `fdo.cli.curve_cmd`); evaluate a grid's final agents,
+paired against a reference (``final``), or compare two evaluations (``paired``,
+`fdo.cli.final_cmd`)."""
 
 from __future__ import annotations
 

@@ -122,3 +122,15 @@ def test_a_table_runs_again_for_another_agent_at_the_same_path(tmp_path):
     assert again.exit_code == 0 and "(read from its file)" not in again.output
     settings = json.loads((tmp_path / "table" / "dnf-1.json").read_text())["settings"]
     assert len(settings["checkpoint_sha256"]) == 64
+
+
+def test_plot_reads_a_folder_of_kept_evaluations(tmp_path):
+    kept = Path(__file__).resolve().parents[2] / "docs" / "results" / "nav-rings"
+    for name in ("nav1-point-evals.csv", "nav1-point-config.json", "pointltl2-evals.csv"):
+        shutil.copy(kept / name, tmp_path / name)
+    res = invoke("plot", tmp_path, "--out", tmp_path / "plots")
+    assert res.exit_code == 0, res.output
+    table = (tmp_path / "plots" / "results.md").read_text()
+    assert "| nav1-point | DNF | fdo | 1 |" in table and "| pointltl2 | DNF | fdo | 1 |" in table
+    assert (tmp_path / "plots" / "success.png").is_file()
+    refused(invoke("plot", tmp_path / "plots"), "<world>-evals.csv")
