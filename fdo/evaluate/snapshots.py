@@ -123,6 +123,8 @@ def first_solved(rows: list[dict], tasks: Mapping[str, str], level: float = 0.95
 
 def _read_csv(path: Path, types: dict) -> list[dict]:
     """A CSV file's rows, the columns of ``types`` converted; ``ValueError`` naming the file."""
+    if not Path(path).is_file():
+        raise ValueError(f"{path}: no such file")
     with open(path, newline="") as f:
         reader = csv.DictReader(f)
         missing = sorted(set(types) - set(reader.fieldnames or ()))

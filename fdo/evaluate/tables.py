@@ -86,7 +86,8 @@ def _reused(path: Path, settings: dict) -> list[EpisodeRecord] | None:
             return None
         return [EpisodeRecord.from_json(e) for e in episodes]
     except (ValueError, TypeError) as err:
-        raise ValueError(f"{path}: {err}; delete it to evaluate again") from None
+        told = str(err) if str(path) in str(err) else f"{path}: {err}"
+        raise ValueError(f"{told}; delete it to evaluate again") from None
 
 
 def run_table(

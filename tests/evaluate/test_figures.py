@@ -134,3 +134,13 @@ def test_plot_reads_a_folder_of_kept_evaluations(tmp_path):
     assert "| nav1-point | DNF | fdo | 1 |" in table and "| pointltl2 | DNF | fdo | 1 |" in table
     assert (tmp_path / "plots" / "success.png").is_file()
     refused(invoke("plot", tmp_path / "plots"), "<world>-evals.csv")
+
+
+def test_a_damaged_file_in_a_table_is_named_not_overwritten(tmp_path):
+    (tmp_path / "dnf-1.json").write_text("{bad")
+    res = invoke("eval", "--checkpoint", LETTER, "--tasks", "dnf", "--seeds", "1",
+                 "--episodes", 2, "--out", tmp_path)  # fmt: skip
+    refused(res, "dnf-1.json: not a JSON file", "delete it to evaluate again")
+    assert (tmp_path / "dnf-1.json").read_text() == "{bad"
+    refused(invoke("experiment", "curve", "--csv", tmp_path / "none.csv", "--out", tmp_path),
+            "none.csv: no such file")  # fmt: skip
