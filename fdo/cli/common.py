@@ -19,6 +19,23 @@ def fail(message: str) -> NoReturn:
     raise typer.Exit(2)
 
 
+def seed_list(text: str) -> list[int] | None:
+    """``1001-1003`` (a range, both ends included), ``1001,1002`` (a list) or ``7`` (one seed),
+    all >= 0; None if ``text`` is none of them (the caller says what it takes)."""
+    try:
+        if "-" in text and "," not in text:
+            lo, hi = (int(x) for x in text.split("-", 1))
+            if 0 <= lo <= hi:
+                return list(range(lo, hi + 1))
+        elif "-" not in text:
+            chosen = [int(x) for x in text.split(",") if x.strip()]
+            if chosen and min(chosen) >= 0:
+                return chosen
+    except ValueError:
+        pass
+    return None
+
+
 DEVICE_HELP = (
     "where the nets run: auto (a CUDA GPU if torch sees one, else the CPU), cpu, cuda or "
     "cuda:N; the results of this project were measured on the CPU"

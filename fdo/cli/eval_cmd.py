@@ -10,7 +10,7 @@ from rich.console import Console
 from rich.table import Table
 
 from fdo.agents.config import MAX_EVAL_EPISODES
-from fdo.cli.common import check_writable, device_option, fail, resolve_device_option
+from fdo.cli.common import check_writable, device_option, fail, resolve_device_option, seed_list
 from fdo.cli.planner_options import describe_planner, resolve_planner, with_planner_options
 
 
@@ -146,21 +146,13 @@ def eval(
 
 
 def _seed_list(text: str | None, seed: int) -> list[int]:
-    """``1001-1003`` (a range, both ends included) or ``1001,1002`` (a list); None: ``seed``."""
+    """``--seeds`` (`fdo.cli.common.seed_list`); None: ``[seed]``."""
     if text is None:
         return [seed]
-    try:
-        if "-" in text:
-            lo, hi = (int(x) for x in text.split("-", 1))
-            if 0 <= lo <= hi:
-                return list(range(lo, hi + 1))
-        else:
-            chosen = [int(x) for x in text.split(",") if x.strip()]
-            if chosen and min(chosen) >= 0:
-                return chosen
-    except ValueError:
-        pass
-    fail(f"--seeds takes a range A-B or a list A,B of seeds >= 0; got {text!r}")
+    chosen = seed_list(text)
+    if chosen is None:
+        fail(f"--seeds takes a range A-B or a list A,B of seeds >= 0; got {text!r}")
+    return chosen
 
 
 def _table(checkpoint, tasks, episodes, seeds, env, out, device, planner) -> None:

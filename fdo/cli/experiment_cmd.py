@@ -11,7 +11,13 @@ from pathlib import Path
 
 import typer
 
-from fdo.cli.common import check_writable, device_option, fail_write, resolve_device_option
+from fdo.cli.common import (
+    check_writable,
+    device_option,
+    fail_write,
+    resolve_device_option,
+    seed_list,
+)
 from fdo.cli.config_options import comma_names
 
 
@@ -38,24 +44,14 @@ def _parse_set(items: list[str]) -> dict:
 
 def _seeds(text: str) -> int | list[int]:
     """``5`` (seeds 0 .. 4), ``3-4`` (a range, both ends included) or ``1,3`` (a list)."""
-    try:
-        if text.strip().isdigit():
-            count = int(text)
-            if count >= 1:
-                return count
-        elif "-" in text and "," not in text:
-            first, last = (int(part) for part in text.split("-"))
-            if 0 <= first <= last:
-                return list(range(first, last + 1))
-        elif "," in text:
-            seeds = [int(part) for part in text.split(",") if part.strip()]
-            if seeds and min(seeds) >= 0:
-                return seeds
-    except ValueError:
-        pass
-    raise typer.BadParameter(
-        f"--seeds takes a count (5: seeds 0-4), a range (3-4) or a list (1,3); got {text!r}"
-    )
+    if text.strip().isdigit() and int(text) >= 1:
+        return int(text)
+    chosen = None if text.strip().isdigit() else seed_list(text)
+    if chosen is None:
+        raise typer.BadParameter(
+            f"--seeds takes a count (5: seeds 0-4), a range (3-4) or a list (1,3); got {text!r}"
+        )
+    return chosen
 
 
 def experiment(
@@ -135,10 +131,13 @@ def experiment(
         return
     torch_device = resolve_device_option(device)
     if name == "final":
-        from fdo.cli.eval_cmd import _seed_list
         from fdo.cli.final_cmd import final
 
-        chosen = None if seeds is None else _seed_list(seeds, 0)  # evaluation seeds, as fdo eval
+        chosen = None if seeds is None else seed_list(seeds)  # evaluation seeds, as fdo eval
+        if seeds is not None and chosen is None:
+            raise typer.BadParameter(
+                f"--seeds takes a seed, a range A-B or a list A,B; got {seeds!r}"
+            )
         final(out, tasks, episodes or 500, chosen, reference, torch_device)
         return
     if name == "fig10":

@@ -20,11 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from fdo.evaluate.paired import paired_differences
+from fdo.evaluate.paired import METRICS, paired_differences
 from fdo.evaluate.records import EpisodeRecord, mean_ci, mean_ci_over_seeds
 from fdo.evaluate.tables import TaskRow, run_table
-
-METRICS = ("success", "return", "optimality")
 
 Runs = dict[tuple[str, str], dict[int, Path]]
 """(world, method) -> training seed -> run folder."""

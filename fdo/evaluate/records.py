@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import asdict, dataclass, fields
+from dataclasses import MISSING, asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -54,7 +54,7 @@ class EpisodeRecord:
         ``ValueError`` naming the first key it lacks."""
         names = [f.name for f in fields(cls)]
         given = {("episode_return" if k == "return" else k): v for k, v in d.items()}
-        missing = [n for n in names[:6] if n not in given]
+        missing = [f.name for f in fields(cls) if f.default is MISSING and f.name not in given]
         if missing:
             shown = ["return" if n == "episode_return" else n for n in missing]
             raise ValueError(f"an episode record lacks {', '.join(shown)}")

@@ -94,13 +94,16 @@ def read_curve(path: Path, tasks: Mapping[str, str]) -> list[dict]:
 
 
 def read_evals(label: str, path: Path, tasks: Mapping[str, str]) -> list[dict]:
-    """A run's own evaluations while training (its ``evals.csv``), as curve rows: the steps at
-    which every family of ``tasks`` was evaluated."""
+    """A run's own evaluations while training (its ``evals.csv``, read by
+    `fdo.viz.evals.read_evals`), as curve rows: the steps at which every family of ``tasks`` was
+    evaluated."""
+    from fdo.viz.evals import read_evals as read_run_evals
+
     by_steps: dict[int, dict] = {}
-    for r in _read_csv(path, {"family": str, "env_steps": int, "success": float}):
-        if r["family"] in tasks:
-            by_steps.setdefault(r["env_steps"], {"run": label, "env_steps": r["env_steps"]})
-            by_steps[r["env_steps"]][r["family"]] = r["success"]
+    for (family, steps), metrics in sorted(read_run_evals(Path(path)).items()):
+        if family in tasks:
+            row = by_steps.setdefault(steps, {"run": label, "env_steps": steps})
+            row[family] = metrics["success"]
     found = [r for _, r in sorted(by_steps.items()) if all(n in r for n in tasks)]
     if not found:
         raise ValueError(f"{path}: no evaluation of all of {', '.join(tasks)}")

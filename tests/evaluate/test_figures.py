@@ -91,7 +91,11 @@ def test_a_table_reads_back_its_own_files_and_runs_other_settings_again(tmp_path
     assert sorted(p.name for p in tmp_path.glob("*.json")) == [
         "dnf-1.json", "dnf-2.json", "recursive-1.json", "recursive-2.json"
     ]  # fmt: skip
-    assert "| successes" not in first.output and " / 0 / " in first.output  # outcomes column
+    summary = (tmp_path / "summary.md").read_text()
+    assert "| per seed | outcomes |" in summary
+    for row in [r for r in summary.splitlines() if r.startswith("| `")]:
+        outcomes = row.split(" | ")[6].strip(" |").split(" / ")  # successes / falsified / time-outs
+        assert sum(map(int, outcomes)) == 4, row  # 2 seeds x 2 episodes
     second = invoke(*args, "--episodes", 2)
     assert second.output.count("(read from its file)") == 4
     third = invoke(*args, "--episodes", 3)  # other settings: evaluated again, files replaced
